@@ -1,0 +1,58 @@
+"""Straightforward NumPy implementations of the strut laws: the benchmark baseline.
+
+The same equations as ``materials`` (Eqs 1-10), written as plain array code, one
+temporary per operation, as a careful user would write them without JAX.
+"""
+
+import numpy as np
+
+
+def e0(l, l_a, l_c, p):
+    return l / (l_a / p.E_a + l_c / p.E_c)
+
+
+def elastic(strain, l, l_a, l_c, p):
+    E0 = e0(l, l_a, l_c, p)
+    return strain * np.stack([E0, p.alpha * E0, p.alpha * E0], axis=1)
+
+
+def sigma0(s, c, p):
+    sa = 0.5 * p.sigma_t * ((p.sigma_s / (p.mu * p.sigma_t)) ** 2 - 1.0)
+    b = (p.sigma_t + sa) * s
+    cc = (p.sigma_t + 2.0 * sa) * p.sigma_t
+    d = p.alpha * c**2 / p.mu**2 - s**2
+    root = np.sqrt(np.maximum(b**2 + d * cc, 1e-300))
+    hyp = np.full_like(s, np.inf)
+    pos = s >= 0
+    hyp[pos] = cc / (b[pos] + root[pos])
+    meets = (~pos) & (d > 0)
+    hyp[meets] = (root[meets] - b[meets]) / d[meets]
+    cut = p.sigma_c / np.sqrt(s**2 + p.alpha * c**2 / p.beta)
+    return np.where(pos, hyp, np.minimum(hyp, cut))
+
+
+def csl(strain, strain_old, sigma_old, dt, l, l_a, l_c, p, rate_dependent):
+    """One step of the (rate-dependent) CSL law; returns (stress, sigma)."""
+    E0 = e0(l, l_a, l_c, p)
+    et = np.sqrt(strain[:, 1] ** 2 + strain[:, 2] ** 2)
+    eps = np.sqrt(strain[:, 0] ** 2 + p.alpha * et**2)
+    eps_old = np.sqrt(strain_old[:, 0] ** 2 + p.alpha * (strain_old[:, 1] ** 2 + strain_old[:, 2] ** 2))
+    safe = np.where(eps > 0, eps, 1.0)
+    s = np.where(eps > 0, strain[:, 0] / safe, 0.0)
+    c = np.where(eps > 0, np.sqrt(p.alpha) * et / safe, 1.0)
+    omega = np.arctan2(strain[:, 0], np.sqrt(p.alpha) * et)
+    trial = sigma_old + E0 * (eps - eps_old)
+    F = 1.0 + p.c1 * np.arcsinh(l * np.abs((eps - eps_old) / dt) / p.c0) if rate_dependent else 1.0
+    s0 = sigma0(s, c, p)
+    l_t = 2 * E0 * p.G_t / p.sigma_t**2
+    l_s = 2 * p.alpha * E0 * p.G_s / p.sigma_s**2
+    K_t = 2 * E0 / (l_t / l - 1)
+    K_s = 2 * p.alpha * E0 / (l_s / l - 1)
+    x = omega / (np.pi / 2)
+    shear = -K_s / p.alpha
+    K = np.where(x >= 0, shear + (-K_t - shear) * x, shear + (shear - p.K_c) * x)
+    sb = F * s0 * np.exp(K * np.maximum(eps - F * s0 / E0, 0.0) / s0)
+    sigma = np.clip(trial, 0.0, sb)
+    ratio = np.where(eps > 0, sigma / safe, 0.0)
+    stress = strain * np.stack([ratio, p.alpha * ratio, p.alpha * ratio], axis=1)
+    return stress, sigma

@@ -1,0 +1,179 @@
+"""The ``cslbench`` command line.
+
+    cslbench demo  [--out DIR]                       the main job: single-strut law comparison
+    cslbench strut --law NAME --direction D --rate R [R ...] --out DIR
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+DIRECTION_HELP = (
+    "loading direction: tension, shear, tension-shear, compression-shear, compression, or the "
+    "coupling angle omega in DEGREES from -90 (compression) through 0 (shear) to 90 (tension); "
+    "tan(omega) = eps_N / (sqrt(alpha) eps_T)"
+)
+
+
+def _parser() -> argparse.ArgumentParser:
+    from . import protocols
+    from .specimens.strut import DEFAULT_DIAMETER_MM, DEFAULT_LENGTH_MM
+
+    p = argparse.ArgumentParser(
+        prog="cslbench",
+        description="A bench for meso-scale concrete strut laws (CSL with rate effects). Units: N, mm, s, MPa.",
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser(
+        "demo",
+        help="run the main job: single-strut law comparison (table + figure)",
+        description="Elastic, rate-independent CSL and rate-dependent CSL at 3.3e-5, 3.3e-3 and 0.2 1/s in "
+        "pure tension, pure shear, tension-shear and compression, on the default strut. Writes results.csv "
+        "(every curve, tidy), summary.csv (peaks and work per case), meta.json and comparison.png.",
+    )
+    d.add_argument("--out", default="demo_out", help="output directory (default: demo_out)")
+    d.add_argument("--params", default=None, help="parameter TOML file (default: the paper's set)")
+    d.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+
+    s = sub.add_parser(
+        "strut",
+        help="load one strut with one law",
+        description="Monotonic loading of a single strut at a constant effective strain rate along a "
+        "direction, or any piecewise-linear history from a CSV file. Writes DIR/results.csv (tidy; one "
+        "block per rate, column rate_per_s), DIR/meta.json and DIR/curves.png.",
+    )
+    s.add_argument("--law", required=True, choices=["elastic", "csl", "csl-rate"],
+                   help="elastic | csl (rate-independent) | csl-rate (rate-dependent cohesion, Eqs 9-10)")
+    s.add_argument("--direction", default=None, help=DIRECTION_HELP + " (required unless --history)")
+    s.add_argument("--rate", type=float, nargs="+", default=None, metavar="PER_S",
+                   help="effective strain rate(s), 1/s; several give one run each (required unless --history)")
+    s.add_argument("--history", default=None, metavar="FILE",
+                   help="CSV with time_s and, per component X in N, M, L, either strain_X (strain-controlled) "
+                   "or stress_X_MPa (stress-controlled); the first row must be zero")
+    s.add_argument("--steps-per-segment", type=int, default=100,
+                   help="steps between consecutive rows of --history (default: 100)")
+    s.add_argument("--control", default="strain,strain,strain", metavar="N,M,L",
+                   help="with --direction: 'strain' or 'stress' per component N,M,L; stress-controlled "
+                   "components are held at zero stress, e.g. strain,stress,stress = tension with free "
+                   "shear (default: strain,strain,strain)")
+    s.add_argument("--strut-length", type=float, default=DEFAULT_LENGTH_MM, metavar="MM",
+                   help=f"centre distance l, mm (default: {DEFAULT_LENGTH_MM:g})")
+    s.add_argument("--diameters", type=float, nargs=2, default=(DEFAULT_DIAMETER_MM, DEFAULT_DIAMETER_MM),
+                   metavar=("D1", "D2"), help=f"particle diameters, mm (default: {DEFAULT_DIAMETER_MM:g} "
+                   f"{DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2")
+    s.add_argument("--max-strain", type=float, default=protocols.DEFAULT_MAX_STRAIN, metavar="X",
+                   help=f"end effective strain, - (default: {protocols.DEFAULT_MAX_STRAIN:g})")
+    s.add_argument("--strain-step", type=float, default=protocols.DEFAULT_STRAIN_STEP, metavar="X",
+                   help=f"effective strain per step, - (default: {protocols.DEFAULT_STRAIN_STEP:g})")
+    s.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    s.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    s.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+    s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+    return p
+
+
+def _direction(text: str):
+    from . import protocols
+
+    if text in protocols.DIRECTIONS:
+        return text
+    try:
+        degrees = float(text)
+    except ValueError:
+        raise ValueError(f"--direction = {text!r} must be one of {sorted(protocols.DIRECTIONS)} or degrees") from None
+    if not -90.0 <= degrees <= 90.0:
+        raise ValueError(f"--direction = {degrees!r} degrees must lie in [-90, 90]")
+    return math.radians(degrees)
+
+
+def _strut(args) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    import materials
+    from integrators import StrutControl
+
+    from . import protocols
+    from .driver import run
+    from .results import _json_default
+    from .specimens import SingleStrut
+
+    ps = materials.load_parameters(args.params)
+    law = materials.LAWS[args.law].from_parameters(ps)
+    specimen = SingleStrut(args.strut_length, *args.diameters)
+    if args.history:
+        if args.direction or args.rate:
+            raise ValueError("give either --history or --direction/--rate, not both")
+        runs = [(None, protocols.from_csv(args.history, steps_per_segment=args.steps_per_segment))]
+    else:
+        if args.direction is None or args.rate is None:
+            raise ValueError("--direction and --rate are required unless --history is given")
+        control = tuple(c.strip() for c in args.control.split(","))
+        direction = _direction(args.direction)
+        runs = []
+        for r in args.rate:
+            pr = protocols.monotonic(direction, r, max_strain=args.max_strain, alpha=ps.csl.alpha,
+                                     strain_step=args.strain_step)
+            runs.append((r, protocols.hold_stress(pr, control)))
+    frames, metas = [], []
+    for rate, pr in runs:
+        res = run(specimen, law, StrutControl(), pr, progress=False if args.no_progress else None)
+        frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
+        metas.append({"rate_per_s": rate, **res.meta})
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    data = pd.concat(frames, ignore_index=True)
+    data.to_csv(out / "results.csv", index=False, float_format="%.10g")
+    meta = {"command": "strut", "law": args.law, "parameters": ps.to_dict(), "runs": metas}
+    (out / "meta.json").write_text(json.dumps(meta, indent=2, default=_json_default) + "\n")
+    if not args.no_figure:
+        from .results import Result
+
+        fig = None
+        for (rate, _), frame, m in zip(runs, frames, metas):
+            r = Result(frame, m)
+            if fig is None:
+                fig = r.plot()
+            else:
+                r.plot(fig.axes)
+            if rate is not None:
+                fig.axes[-1].lines[-1].set_label(f"{args.law} {rate:g}/s")
+        fig.axes[-1].legend()
+        fig.savefig(out / "curves.png", dpi=120)
+        plt.close(fig)
+    print(f"wrote {out / 'results.csv'} ({len(data)} rows) and {out / 'meta.json'}")
+    return 0
+
+
+def _demo(args) -> int:
+    import materials
+
+    from .compare import demo
+
+    res = demo(args.out, parameter_set=materials.load_parameters(args.params), figure=not args.no_figure)
+    summary = res["summary"]
+    cols = ["label", "direction", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]
+    print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print("wrote " + ", ".join(str(p) for p in res["paths"].values()))
+    return 0
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return {"demo": _demo, "strut": _strut}[args.command](args)
+    except ValueError as err:
+        print(f"cslbench {args.command}: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,9 @@
+"""Time stepping: advance a specimen and a material along a loading protocol."""
+
+import materials  # noqa: F401  (enables float64 before any array is made)
+
+from .base import Integrator
+from .errors import ConvergenceError, NonFiniteStateError
+from .strut import StrutControl
+
+__all__ = ["ConvergenceError", "Integrator", "NonFiniteStateError", "StrutControl"]

@@ -1,0 +1,17 @@
+"""Errors raised when a run cannot go on; each carries what was computed before it."""
+
+
+class IntegrationError(RuntimeError):
+    """Base class. ``partial`` holds the observations up to the last good step (a dict)."""
+
+    def __init__(self, message: str, partial: dict | None = None):
+        super().__init__(message)
+        self.partial = partial
+
+
+class ConvergenceError(IntegrationError):
+    """The stress-controlled components could not be solved for within tolerance."""
+
+
+class NonFiniteStateError(IntegrationError, FloatingPointError):
+    """A stress or state entry became NaN or infinite."""

@@ -1,0 +1,61 @@
+"""Strut constitutive laws of the Confinement-Shear Lattice (CSL) family.
+
+Importing this package enables JAX float64 once, for the whole bench
+(``integrators`` and ``cslbench`` import it first).
+"""
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+from .base import Material, StrutGeometry, elastic_modulus  # noqa: E402
+from .compliance import (  # noqa: E402
+    b3_compliance,
+    b3_compliance_rate,
+    maxwell_equivalent,
+    q_approx,
+    q_integral,
+)
+from .csl import CSL, CSLState, RateCSL  # noqa: E402
+from .elastic import Elastic  # noqa: E402
+from .parameters import (  # noqa: E402
+    CSLParameters,
+    MSParameters,
+    ParameterSet,
+    load_parameters,
+)
+from .strength import (  # noqa: E402
+    boundary,
+    rate_factor,
+    softening_moduli,
+    strength_limit,
+    strength_slope,
+)
+
+LAWS = {"elastic": Elastic, "csl": CSL, "csl-rate": RateCSL}
+"""Command-line law names and the classes they build (each has ``from_parameters``)."""
+
+__all__ = [
+    "CSL",
+    "CSLParameters",
+    "CSLState",
+    "Elastic",
+    "LAWS",
+    "MSParameters",
+    "Material",
+    "ParameterSet",
+    "RateCSL",
+    "StrutGeometry",
+    "b3_compliance",
+    "b3_compliance_rate",
+    "boundary",
+    "elastic_modulus",
+    "load_parameters",
+    "maxwell_equivalent",
+    "q_approx",
+    "q_integral",
+    "rate_factor",
+    "softening_moduli",
+    "strength_limit",
+    "strength_slope",
+]

@@ -1,0 +1,118 @@
+"""The rate-independent CSL strut law (Eqs 1-6) and its rate-dependent cohesion (Eqs 9-10)."""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .effective import effective_strain, stress_components
+from .parameters import CSLParameters
+from .strength import (
+    boundary,
+    characteristic_lengths,
+    rate_factor,
+    softening_moduli,
+    strength_limit_sc,
+    strength_slope,
+)
+
+
+class CSLState(eqx.Module):
+    """State of a CSL-family strut: total strain (n, 3) and effective stress σ (n,), MPa,
+    both at the end of the last step."""
+
+    strain: Float[Array, "n 3"]
+    sigma: Float[Array, " n"]
+
+    @classmethod
+    def virgin(cls, n: int) -> "CSLState":
+        return cls(strain=jnp.zeros((n, 3)), sigma=jnp.zeros((n,)))
+
+
+def check_no_snapback(E, struts: StrutGeometry, p: CSLParameters) -> None:
+    """Refuse struts at least as long as l_t or l_s: their softening would snap back."""
+    l = np.asarray(struts.l)
+    for name, lc in zip(("l_t", "l_s"), characteristic_lengths(np.asarray(E), p)):
+        bad = l >= np.asarray(lc)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(
+                f"strut {i}: l = {l[i]!r} mm must be < {name} = {float(np.broadcast_to(lc, l.shape)[i])!r} mm "
+                "(longer struts snap back in softening; shorten the strut or raise the fracture energy)"
+            )
+
+
+def vertical_return(trial, eps, s, c, omega, F, E, K_c, struts, p):
+    """Return the trial effective stress to [0, σ_b(ε, ε̇, ω)] at constant strain (Eq 3).
+
+    ``E`` is the strut modulus that sets ε0 = σ0/E and the softening moduli (E0 for
+    CSL, the Maxwell E for the creep simplification); ``F`` the rate factor (1 for
+    the rate-independent law).
+    """
+    sigma0 = strength_limit_sc(s, c, p)
+    K_t, K_s = softening_moduli(E, struts.l, p)
+    K = strength_slope(omega, K_t, K_s, K_c, p.alpha)
+    return jnp.clip(trial, 0.0, boundary(eps, F, sigma0, K, E))
+
+
+def _csl_step(p: CSLParameters, rate_dependent: bool, state: CSLState, strain, dt, struts):
+    E0 = elastic_modulus(struts, p.E_a, p.E_c)
+    eps, s, c, omega = effective_strain(strain, p.alpha)
+    eps_old, *_ = effective_strain(state.strain, p.alpha)
+    d_eps = eps - eps_old
+    trial = state.sigma + E0 * d_eps
+    if rate_dependent:
+        rate = jnp.where(dt > 0.0, d_eps / jnp.where(dt > 0.0, dt, 1.0), 0.0)
+        F = rate_factor(rate, struts.l, p.c0, p.c1)
+    else:
+        F = 1.0
+    sigma = vertical_return(trial, eps, s, c, omega, F, E0, p.K_c, struts, p)
+    return stress_components(sigma, strain, eps, p.alpha), CSLState(strain=strain, sigma=sigma)
+
+
+class _CSLFamily(Material):
+    params: CSLParameters
+
+    @classmethod
+    def from_parameters(cls, parameter_set):
+        return cls(parameter_set.csl)
+
+    def elastic_stiffness(self, struts: StrutGeometry):
+        E0 = elastic_modulus(struts, self.params.E_a, self.params.E_c)
+        return diagonal_stiffness(E0, self.params.alpha)
+
+    def init_state(self, struts: StrutGeometry) -> CSLState:
+        check_no_snapback(elastic_modulus(struts, self.params.E_a, self.params.E_c), struts, self.params)
+        return CSLState.virgin(struts.n)
+
+
+class CSL(_CSLFamily):
+    """Rate-independent CSL law: damage-like effective stress with a vertical return to
+    the boundary σ_b(ε, ω) of Eq 4 (Eqs 1-6). State: ``CSLState``.
+
+    Arguments:
+        params: ``CSLParameters``.
+    """
+
+    name = "csl"
+
+    def update(self, state, strain, t, dt, struts):
+        return _csl_step(self.params, False, state, strain, dt, struts)
+
+
+class RateCSL(_CSLFamily):
+    """Rate-dependent CSL law: the boundary of Eq 9 scaled by F(ε̇) of Eq 10, with ε̇ the
+    rate of the effective strain over the step, Δε/Δt. For c1 = 0 it is the
+    rate-independent ``CSL`` bit for bit. State: ``CSLState``.
+
+    Arguments:
+        params: ``CSLParameters``.
+    """
+
+    name = "csl-rate"
+
+    def update(self, state, strain, t, dt, struts):
+        return _csl_step(self.params, True, state, strain, dt, struts)

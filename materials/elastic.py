@@ -1,0 +1,34 @@
+"""The linear elastic strut law."""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .parameters import CSLParameters
+
+
+class Elastic(Material):
+    """σ_N = E0 ε_N, σ_{M,L} = α E0 ε_{M,L}, with E0 from Eq 2. Stateless (state ``()``).
+
+    Arguments:
+        params: ``CSLParameters``; only ``alpha``, ``E_a`` and ``E_c`` are used.
+    """
+
+    params: CSLParameters
+
+    name = "elastic"
+
+    @classmethod
+    def from_parameters(cls, parameter_set) -> "Elastic":
+        return cls(parameter_set.csl)
+
+    def init_state(self, struts: StrutGeometry):
+        return ()
+
+    def elastic_stiffness(self, struts: StrutGeometry):
+        E0 = elastic_modulus(struts, self.params.E_a, self.params.E_c)
+        return diagonal_stiffness(E0, self.params.alpha)
+
+    def update(self, state, strain, t, dt, struts):
+        return self.elastic_stiffness(struts) * strain, state

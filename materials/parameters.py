@@ -1,0 +1,271 @@
+"""Validated, frozen parameter sets, and the loader of the shipped TOML files.
+
+Every field carries its unit and valid range in ``_RANGES``; construction checks
+each concrete value against it and raises a ``ValueError`` naming the field, its
+value and the range.  Values that are JAX tracers (inside ``jit``/``vmap``) are not
+checked: validation happens where a user builds the object.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from importlib import resources
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import numpy as np
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class _Range:
+    lo: float
+    hi: float
+    unit: str
+    lo_open: bool = True
+    hi_open: bool = False
+
+    def describe(self) -> str:
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open or self.hi == INF else "]"
+        return f"{left}{self.lo:g}, {self.hi:g}{right} {self.unit}".rstrip()
+
+    def contains(self, v: np.ndarray) -> np.ndarray:
+        """Elementwise membership; NaN and infinities are never inside."""
+        with np.errstate(invalid="ignore"):
+            above = v > self.lo if self.lo_open else v >= self.lo
+            below = v < self.hi if (self.hi_open or self.hi == INF) else v <= self.hi
+        return above & below & np.isfinite(v)
+
+
+def check_range(name: str, value, rng: _Range) -> None:
+    """Raise ``ValueError`` unless every entry of the concrete ``value`` lies in ``rng``."""
+    if isinstance(value, jax.core.Tracer):
+        return
+    arr = np.asarray(value, dtype=float)
+    bad = ~rng.contains(arr)
+    if np.any(bad):
+        shown = arr if arr.ndim == 0 else arr[bad].ravel()[0]
+        raise ValueError(f"{name} = {float(shown)!r} is outside the valid range {rng.describe()}")
+
+
+def _concrete(*values) -> bool:
+    return not any(isinstance(v, jax.core.Tracer) for v in values)
+
+
+_CSL_RANGES = {
+    "alpha": _Range(0.0, 1.0, "(-)", lo_open=True, hi_open=False),
+    "E_a": _Range(0.0, INF, "MPa"),
+    "E_c": _Range(0.0, INF, "MPa"),
+    "sigma_t": _Range(0.0, INF, "MPa"),
+    "G_t": _Range(0.0, INF, "N/mm"),
+    "sigma_s": _Range(0.0, INF, "MPa"),
+    "G_s": _Range(0.0, INF, "N/mm"),
+    "sigma_c": _Range(0.0, INF, "MPa"),
+    "mu": _Range(0.0, INF, "(-)"),
+    "beta": _Range(0.0, INF, "(-)"),
+    "kc_over_ec": _Range(0.0, INF, "(-)", lo_open=False),
+    "c0": _Range(0.0, INF, "mm/s"),
+    "c1": _Range(0.0, INF, "(-)", lo_open=False),
+}
+
+
+class CSLParameters(eqx.Module):
+    """Meso-scale parameters of the CSL strut law (paper §2-3, Eqs 1-10).
+
+    Every field is a float (a pytree leaf, so a law can be ``vmap``-ped over them).
+
+    - ``alpha``: shear-normal coupling, ratio of shear to normal stiffness (-), (0, 1].
+    - ``E_a``, ``E_c``: elastic moduli of aggregate and mortar (MPa); Eq 2.
+    - ``sigma_t``, ``sigma_s``, ``sigma_c``: tensile, shear, compressive strengths (MPa).
+    - ``G_t``, ``G_s``: tensile and shear fracture energies (N/mm).
+    - ``mu``: friction coefficient (-); ``beta``: compression cut-off shape (-).
+    - ``kc_over_ec``: compressive hardening modulus K_c as a fraction of E_c (-).
+    - ``c0`` (mm/s, a crack-opening rate) and ``c1`` (-): rate parameters of Eq 10.
+
+    Cross-field conditions (checked): ``sigma_s >= mu*sigma_t`` (else the hyperbola of
+    Eq 5 does not pass through sigma_t in tension), and ``beta >= (sigma_s/sigma_c)**2``
+    (else the cut-off undercuts the hyperbola at omega = 0 and sigma0 jumps there).
+    """
+
+    alpha: float
+    E_a: float
+    E_c: float
+    sigma_t: float
+    G_t: float
+    sigma_s: float
+    G_s: float
+    sigma_c: float
+    mu: float
+    beta: float
+    kc_over_ec: float
+    c0: float
+    c1: float
+
+    def __check_init__(self):
+        for name, rng in _CSL_RANGES.items():
+            check_range(name, getattr(self, name), rng)
+        if _concrete(self.sigma_s, self.mu, self.sigma_t) and self.sigma_s < self.mu * self.sigma_t:
+            raise ValueError(
+                f"sigma_s = {self.sigma_s!r} MPa must be >= mu*sigma_t = {self.mu * self.sigma_t!r} MPa "
+                "(hyperbola of Eq 5)"
+            )
+        if _concrete(self.beta, self.sigma_s, self.sigma_c):
+            beta_min = (self.sigma_s / self.sigma_c) ** 2
+            if self.beta < beta_min:
+                raise ValueError(
+                    f"beta = {self.beta!r} must be >= (sigma_s/sigma_c)**2 = {beta_min!r} "
+                    "so that the compression cut-off does not cut the hyperbola at omega = 0"
+                )
+
+    @property
+    def K_c(self):
+        """Compressive hardening modulus K_c = kc_over_ec * E_c (MPa)."""
+        return self.kc_over_ec * self.E_c
+
+
+_MS_RANGES = {
+    "q1c": _Range(0.0, INF, "1/MPa"),
+    "q2": _Range(0.0, INF, "1/MPa", lo_open=False),
+    "q3": _Range(0.0, INF, "1/MPa", lo_open=False),
+    "q4": _Range(0.0, INF, "1/MPa", lo_open=False),
+    "n": _Range(0.0, 1.0, "(-)", hi_open=True),
+    "m": _Range(0.0, 1.0, "(-)", hi_open=True),
+    "lambda0_days": _Range(0.0, INF, "day"),
+    "k0": _Range(0.0, INF, "1/(MPa day)"),
+    "age_at_loading_days": _Range(0.0, INF, "day"),
+}
+
+
+class MSParameters(eqx.Module):
+    """Microprestress-Solidification (B3 basic creep) parameters of the mortar (paper §4).
+
+    - ``q1c``: instantaneous mortar compliance (1/MPa), the paper's q1;
+    - ``q2``, ``q3``, ``q4``: aging viscoelastic, non-aging viscoelastic and flow
+      compliances (1/MPa);
+    - ``n``, ``m``, ``lambda0_days``: exponents and time unit of Eqs 16-18;
+    - ``k0``: microprestress relaxation constant (1/(MPa day)); does not enter at
+      constant temperature and humidity;
+    - ``age_at_loading_days``: the concrete age t0 at which loading starts (day).
+    """
+
+    q1c: float
+    q2: float
+    q3: float
+    q4: float
+    n: float
+    m: float
+    lambda0_days: float
+    k0: float
+    age_at_loading_days: float
+
+    def __check_init__(self):
+        for name, rng in _MS_RANGES.items():
+            check_range(name, getattr(self, name), rng)
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """A loaded parameter file: CSL and MS parameters plus provenance.
+
+    ``E_c_source`` says where ``csl.E_c`` came from: ``"file"`` or the Maxwell
+    equivalent of the MS compliance at a loading duration (paper §5).
+    """
+
+    csl: CSLParameters
+    ms: MSParameters
+    source: str
+    E_c_source: str
+
+    def to_dict(self) -> dict:
+        return {
+            "source": self.source,
+            "E_c_source": self.E_c_source,
+            "csl": module_to_dict(self.csl),
+            "ms": module_to_dict(self.ms),
+        }
+
+
+def module_to_dict(module: eqx.Module) -> dict:
+    """The fields of a parameter module as plain floats (for JSON metadata)."""
+    return {f.name: float(np.asarray(getattr(module, f.name))) for f in fields(module)}
+
+
+def _build(cls, table: dict, section: str, ranges: dict):
+    names = set(ranges)
+    unknown = sorted(set(table) - names)
+    if unknown:
+        raise ValueError(f"[{section}] has unknown field(s) {unknown}; valid fields: {sorted(names)}")
+    missing = sorted(names - set(table))
+    if missing:
+        raise ValueError(f"[{section}] is missing field(s) {missing}")
+    values = {}
+    for name in ranges:
+        v = table[name]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"[{section}] {name} = {v!r} must be a number in {ranges[name].describe()}")
+        values[name] = float(v)
+    return cls(**values)
+
+
+DEFAULT_PARAMETERS = "cusatis2011.toml"
+
+
+def load_parameters(path: str | Path | None = None, **overrides) -> ParameterSet:
+    """Load and validate a parameter file (the paper's set when ``path`` is None).
+
+    The file has tables ``[csl]`` and ``[ms]``.  ``csl.E_c`` may be given as a number
+    (MPa) or left out in favour of ``csl.E_c_from_ms_duration_s``: then E_c is the
+    Maxwell-equivalent mortar modulus E*_c of the MS compliance for that loading
+    duration at the age ``ms.age_at_loading_days`` (paper §5).
+
+    Keyword ``overrides`` replace single fields after loading, named
+    ``"csl.sigma_t"`` style or by bare field name; e.g.
+    ``load_parameters(**{"csl.c1": 0.0})``.
+    """
+    if path is None:
+        text = resources.files("materials").joinpath("data", DEFAULT_PARAMETERS).read_text()
+        source = f"materials/data/{DEFAULT_PARAMETERS}"
+    else:
+        p = Path(path)
+        if not p.is_file():
+            raise ValueError(f"params = {str(p)!r}: no such parameter file")
+        text = p.read_text()
+        source = str(p)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"params = {source!r} is not valid TOML: {err}") from None
+    unknown = sorted(set(doc) - {"csl", "ms"})
+    if unknown:
+        raise ValueError(f"parameter file has unknown table(s) {unknown}; valid tables: ['csl', 'ms']")
+    csl_table = dict(doc.get("csl", {}))
+    ms_table = dict(doc.get("ms", {}))
+    for key, value in overrides.items():
+        section, _, name = key.rpartition(".")
+        if not section:
+            section = "csl" if name in _CSL_RANGES or name == "E_c_from_ms_duration_s" else "ms"
+        {"csl": csl_table, "ms": ms_table}[section][name] = value
+        if section == "csl" and name == "E_c":
+            csl_table.pop("E_c_from_ms_duration_s", None)
+    ms = _build(MSParameters, ms_table, "ms", _MS_RANGES)
+
+    duration = csl_table.pop("E_c_from_ms_duration_s", None)
+    if "E_c" in csl_table and duration is not None:
+        raise ValueError("[csl] give either E_c or E_c_from_ms_duration_s, not both")
+    if "E_c" not in csl_table:
+        if duration is None:
+            raise ValueError("[csl] is missing E_c (or E_c_from_ms_duration_s)")
+        check_range("E_c_from_ms_duration_s", duration, _Range(0.0, INF, "s"))
+        from .compliance import maxwell_equivalent
+
+        csl_table["E_c"], _ = maxwell_equivalent(float(duration), ms)
+        e_c_source = f"Maxwell-equivalent E*_c of the MS compliance, t_load = {float(duration):g} s"
+    else:
+        e_c_source = "file"
+    csl = _build(CSLParameters, csl_table, "csl", _CSL_RANGES)
+    return ParameterSet(csl=csl, ms=ms, source=source, E_c_source=e_c_source)

@@ -1,0 +1,21 @@
+import os
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+import materials
+
+# CI profile: derandomised, bounded, no deadline (the machine is shared and jit
+# compiles on first use).  Select another with HYPOTHESIS_PROFILE=dev.
+settings.register_profile(
+    "ci", derandomize=True, max_examples=20, deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+settings.register_profile("dev", max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+@pytest.fixture(scope="session")
+def paper():
+    """The paper's parameter set."""
+    return materials.load_parameters()

@@ -1,0 +1,32 @@
+"""Small helpers shared by the tests: independent restatements of Eq 2 and a driver."""
+
+import math
+
+import numpy as np
+
+import cslbench
+from integrators import StrutControl
+
+
+def series_modulus(l, d1, d2, E_a, E_c):
+    """Eq 2 in plain floats: E0 = E_c l/(r l_a + l_c), r = E_c/E_a."""
+    l_a = 0.5 * (d1 + d2)
+    return E_c * l / ((E_c / E_a) * l_a + (l - l_a))
+
+
+def run_strut(law, protocol, length=10.0, d1=6.0, d2=6.0):
+    return cslbench.run(cslbench.SingleStrut(length, d1, d2), law, StrutControl(), protocol, progress=False).data
+
+
+def trapezoid(y, x):
+    y, x = np.asarray(y), np.asarray(x)
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(x)))
+
+
+def char_lengths(E0, p):
+    return 2 * E0 * p.G_t / p.sigma_t**2, 2 * p.alpha * E0 * p.G_s / p.sigma_s**2
+
+
+def rate_factor(rate, l, p):
+    """Eq 10 in plain floats."""
+    return 1.0 + p.c1 * math.asinh(l * abs(rate) / p.c0)
