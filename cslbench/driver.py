@@ -11,7 +11,6 @@ import numpy as np
 import pandas as pd
 
 from materials.effective import effective_strain, effective_stress
-from materials.parameters import module_to_dict
 
 from .results import Result
 
@@ -29,16 +28,22 @@ def versions() -> dict:
     return out
 
 
+def _jsonable(value):
+    """Plain-JSON view of law fields: modules as dicts of their fields, small arrays as lists."""
+    if hasattr(value, "__dataclass_fields__"):
+        return {f.name: _jsonable(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, (bool, int, float, str)) or value is None:
+        return value
+    if isinstance(value, (tuple, list)):
+        return [_jsonable(v) for v in value]
+    arr = np.asarray(value)
+    return arr.item() if arr.ndim == 0 else (arr.tolist() if arr.size <= 1000 else f"array{arr.shape}")
+
+
 def describe_material(material) -> dict:
-    """Law name, class and parameters (every float field of its parameter modules)."""
-    out = {"name": getattr(material, "name", type(material).__name__), "class": type(material).__name__}
-    for f in fields(material):
-        value = getattr(material, f.name)
-        if hasattr(value, "__dataclass_fields__"):
-            out[f.name] = module_to_dict(value)
-        elif isinstance(value, (int, float)):
-            out[f.name] = value
-    return out
+    """Law name, class, and every field (parameters, chain, solver settings)."""
+    return {"name": getattr(material, "name", type(material).__name__), "class": type(material).__name__,
+            **_jsonable(material)}
 
 
 def strut_frame(raw: dict, alpha) -> pd.DataFrame:

@@ -249,3 +249,60 @@ def hold_stress(protocol: Protocol, control, value=0.0) -> Protocol:
     new_control = tuple("stress" if m else c for m, c in zip(mask, protocol.control))
     desc = {**protocol.description, "held_stress_MPa": {k: float(value) for k, m in zip(COMPONENTS, mask) if m}}
     return Protocol(protocol.time, values, new_control, desc)
+
+
+SECONDS_PER_DAY = 86400.0
+DEFAULT_CREEP_START_S = 1e-6 * SECONDS_PER_DAY
+"""First recorded time after loading for creep and relaxation, s (10⁻⁶ day)."""
+
+
+def _held(duration_s, start_s, ramp_s, per_decade):
+    duration_s = _positive("duration_s", duration_s, "s")
+    start_s = _positive("start_s", start_s, "s")
+    ramp_s = _positive("ramp_s", ramp_s, "s")
+    per_decade = _count("per_decade", per_decade)
+    if not ramp_s < start_s < duration_s:
+        raise ValueError(f"need ramp_s < start_s < duration_s, got {ramp_s!r}, {start_s!r}, {duration_s!r} s")
+    decades = math.log10(duration_s / start_s)
+    return np.concatenate([[0.0, ramp_s], np.logspace(math.log10(start_s), math.log10(duration_s),
+                                                       max(2, int(math.ceil(decades * per_decade)) + 1))])
+
+
+def creep(stress_MPa, duration_s, *, component="N", start_s=DEFAULT_CREEP_START_S, ramp_s=None, per_decade=20):
+    """Creep: the stress ``stress_MPa`` on ``component`` (N, M or L) applied over ``ramp_s``
+    (default start_s/1000) and held for ``duration_s`` after loading; the other strain
+    components held at zero. Output times log-spaced from ``start_s``, ``per_decade`` a decade."""
+    if component not in COMPONENTS:
+        raise ValueError(f"component = {component!r} must be one of {COMPONENTS}")
+    if not (isinstance(stress_MPa, (int, float)) and math.isfinite(stress_MPa) and stress_MPa != 0):
+        raise ValueError(f"stress_MPa = {stress_MPa!r} must be a finite non-zero number, MPa")
+    times = _held(duration_s, start_s, start_s * 1e-3 if ramp_s is None else ramp_s, per_decade)
+    k = COMPONENTS.index(component)
+    values = np.zeros((times.size, 3))
+    values[1:, k] = stress_MPa
+    control = tuple("stress" if i == k else "strain" for i in range(3))
+    desc = {"kind": "creep", "stress_MPa": stress_MPa, "component": component, "duration_s": duration_s}
+    return history(times, values, control, steps_per_segment=1, description=desc)
+
+
+def relaxation(strain, duration_s, *, component="N", start_s=DEFAULT_CREEP_START_S, ramp_s=None, per_decade=20):
+    """Relaxation: the strain ``strain`` on ``component`` imposed over ``ramp_s`` and held
+    for ``duration_s``; the other components held at zero strain."""
+    if component not in COMPONENTS:
+        raise ValueError(f"component = {component!r} must be one of {COMPONENTS}")
+    if not (isinstance(strain, (int, float)) and math.isfinite(strain) and strain != 0):
+        raise ValueError(f"strain = {strain!r} must be a finite non-zero number")
+    times = _held(duration_s, start_s, start_s * 1e-3 if ramp_s is None else ramp_s, per_decade)
+    values = np.zeros((times.size, 3))
+    values[1:, COMPONENTS.index(component)] = strain
+    desc = {"kind": "relaxation", "strain": strain, "component": component, "duration_s": duration_s}
+    return history(times, values, "strain", steps_per_segment=1, description=desc)
+
+
+def constant_rate(direction, duration_s, max_strain, *, alpha=DEFAULT_ALPHA, strain_step=DEFAULT_STRAIN_STEP):
+    """Monotonic loading to the effective strain ``max_strain`` in ``duration_s`` (s): the
+    rate is max_strain/duration.  The loading duration sets the Maxwell parameters."""
+    duration_s = _positive("duration_s", duration_s, "s")
+    max_strain = _positive("max_strain", max_strain)
+    pr = monotonic(direction, max_strain / duration_s, max_strain=max_strain, alpha=alpha, strain_step=strain_step)
+    return Protocol(pr.time, pr.value, pr.control, {**pr.description, "kind": "constant-rate", "t_load_s": duration_s})

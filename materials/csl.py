@@ -8,7 +8,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
-from .effective import effective_strain, stress_components
+from .effective import effective_strain, step_rate, stress_components
 from .parameters import CSLParameters
 from .strength import (
     boundary,
@@ -65,8 +65,7 @@ def _csl_step(p: CSLParameters, rate_dependent: bool, state: CSLState, strain, d
     d_eps = eps - eps_old
     trial = state.sigma + E0 * d_eps
     if rate_dependent:
-        rate = jnp.where(dt > 0.0, d_eps / jnp.where(dt > 0.0, dt, 1.0), 0.0)
-        F = rate_factor(rate, struts.l, p.c0, p.c1)
+        F = rate_factor(step_rate(d_eps, dt), struts.l, p.c0, p.c1)
     else:
         F = 1.0
     sigma = vertical_return(trial, eps, s, c, omega, F, E0, p.K_c, struts, p)

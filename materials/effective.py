@@ -36,3 +36,8 @@ def stress_components(sigma, strain, eps, alpha):
 def effective_stress(stress, alpha):
     """σ = √(σ_N² + σ_T²/α), MPa, of ``(n, 3)`` stresses."""
     return jnp.sqrt(stress[..., 0] ** 2 + (stress[..., 1] ** 2 + stress[..., 2] ** 2) / alpha)
+
+
+def step_rate(d_eps, dt):
+    """Δε/Δt over a step (1/s); zero for Δt = 0."""
+    return jnp.where(dt > 0.0, d_eps / jnp.where(dt > 0.0, dt, 1.0), 0.0)

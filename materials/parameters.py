@@ -137,6 +137,7 @@ _MS_RANGES = {
     "m": _Range(0.0, 1.0, "(-)", hi_open=True),
     "lambda0_days": _Range(0.0, INF, "day"),
     "k0": _Range(0.0, INF, "1/(MPa day)"),
+    "k1": _Range(0.0, INF, "MPa/K", lo_open=False),
     "age_at_loading_days": _Range(0.0, INF, "day"),
 }
 
@@ -150,6 +151,7 @@ class MSParameters(eqx.Module):
     - ``n``, ``m``, ``lambda0_days``: exponents and time unit of Eqs 16-18;
     - ``k0``: microprestress relaxation constant (1/(MPa day)); does not enter at
       constant temperature and humidity;
+    - ``k1``: microprestress source constant (MPa/K), Eq 20; acts only when T or h change;
     - ``age_at_loading_days``: the concrete age t0 at which loading starts (day).
     """
 
@@ -161,6 +163,7 @@ class MSParameters(eqx.Module):
     m: float
     lambda0_days: float
     k0: float
+    k1: float
     age_at_loading_days: float
 
     def __check_init__(self):
