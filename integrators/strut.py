@@ -126,6 +126,8 @@ class StrutControl(Integrator):
         if struts.n != 1:
             raise ValueError(f"StrutControl drives one strut; the specimen has {struts.n}")
         state = material.init_state(struts)  # geometry checks raise here, before tracing
+        if hasattr(material, "check_times"):  # laws valid on a bounded time range (MS chain)
+            material.check_times(protocol.time)
         mask = tuple(bool(b) for b in protocol.stress_controlled)
         times = np.asarray(protocol.time, dtype=float)
         values = np.asarray(protocol.value, dtype=float)

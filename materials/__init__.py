@@ -17,7 +17,10 @@ from .compliance import (  # noqa: E402
     q_integral,
 )
 from .csl import CSL, CSLState, RateCSL  # noqa: E402
+from .creep_solvers import DiffraxCreep, Environment, ExponentialCreep  # noqa: E402
 from .elastic import Elastic  # noqa: E402
+from .maxwell import Maxwell  # noqa: E402
+from .ms import MS, MSState  # noqa: E402
 from .parameters import (  # noqa: E402
     CSLParameters,
     MSParameters,
@@ -32,14 +35,20 @@ from .strength import (  # noqa: E402
     strength_slope,
 )
 
-LAWS = {"elastic": Elastic, "csl": CSL, "csl-rate": RateCSL}
-"""Command-line law names and the classes they build (each has ``from_parameters``)."""
+LAWS = {"elastic": Elastic, "csl": CSL, "csl-rate": RateCSL, "maxwell": Maxwell, "ms": MS}
+"""Command-line law names and their classes (each has ``from_parameters``)."""
 
 __all__ = [
     "CSL",
     "CSLParameters",
     "CSLState",
+    "DiffraxCreep",
     "Elastic",
+    "Environment",
+    "ExponentialCreep",
+    "MS",
+    "MSState",
+    "Maxwell",
     "LAWS",
     "MSParameters",
     "Material",

@@ -89,6 +89,15 @@ class MS(Material):
         return cls(parameter_set.csl, ms, jnp.asarray(tau), jnp.asarray(amp), solver,
                    environment or Environment.constant(), (lo, hi), err)
 
+    def check_times(self, time_s) -> None:
+        """Refuse a protocol that runs past the time range the chain was built for."""
+        end = (float(np.max(time_s)) - float(np.min(time_s))) / SECONDS_PER_DAY
+        if end > self.chain_range_days[1] * (1 + 1e-9):
+            raise ValueError(
+                f"the protocol lasts {end:.6g} days but the MS Kelvin chain covers times up to "
+                f"{self.chain_range_days[1]:.6g} days; build the law with t_range_s reaching the protocol's end"
+            )
+
     def instantaneous_modulus(self, struts: StrutGeometry):
         """1/q1 = l/(l_a/E_a + l_c q1c) (Eq 15), MPa."""
         return elastic_modulus(struts, self.params.E_a, 1.0 / self.ms.q1c)
