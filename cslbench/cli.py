@@ -19,9 +19,28 @@ DIRECTION_HELP = (
 )
 
 
+LAW_NAMES = ["elastic", "csl", "csl-rate", "maxwell", "ms"]
+LAW_HELP = ("elastic | csl (rate-independent) | csl-rate (rate-dependent cohesion, Eqs 9-10) | maxwell "
+            "(Maxwell creep simplification, E*_c and eta*_c from the loading duration, Eq 21) | ms (full "
+            "Microprestress-Solidification creep, Eqs 11-20)")
+
+
+def _strut_options(s, defaults):
+    """Strut geometry and parameter options shared by strut, compare and creep."""
+    s.add_argument("--strut-length", type=float, default=defaults.DEFAULT_LENGTH_MM, metavar="MM",
+                   help=f"centre distance l, mm (default: {defaults.DEFAULT_LENGTH_MM:g})")
+    s.add_argument("--diameters", type=float, nargs=2,
+                   default=(defaults.DEFAULT_DIAMETER_MM, defaults.DEFAULT_DIAMETER_MM),
+                   metavar=("D1", "D2"), help=f"particle diameters, mm (default: {defaults.DEFAULT_DIAMETER_MM:g} "
+                   f"{defaults.DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2")
+    s.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    s.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    s.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+
+
 def _parser() -> argparse.ArgumentParser:
     from . import protocols
-    from .specimens.strut import DEFAULT_DIAMETER_MM, DEFAULT_LENGTH_MM
+    from .specimens import strut as strut_defaults
 
     p = argparse.ArgumentParser(
         prog="cslbench",
@@ -47,8 +66,9 @@ def _parser() -> argparse.ArgumentParser:
         "direction, or any piecewise-linear history from a CSV file. Writes DIR/results.csv (tidy; one "
         "block per rate, column rate_per_s), DIR/meta.json and DIR/curves.png.",
     )
-    s.add_argument("--law", required=True, choices=["elastic", "csl", "csl-rate"],
-                   help="elastic | csl (rate-independent) | csl-rate (rate-dependent cohesion, Eqs 9-10)")
+    s.add_argument("--law", required=True, choices=LAW_NAMES, help=LAW_HELP)
+    s.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"],
+                   help="creep ODE solver of the ms law (default: exponential)")
     s.add_argument("--direction", default=None, help=DIRECTION_HELP + " (required unless --history)")
     s.add_argument("--rate", type=float, nargs="+", default=None, metavar="PER_S",
                    help="effective strain rate(s), 1/s; several give one run each (required unless --history)")
@@ -61,19 +81,52 @@ def _parser() -> argparse.ArgumentParser:
                    help="with --direction: 'strain' or 'stress' per component N,M,L; stress-controlled "
                    "components are held at zero stress, e.g. strain,stress,stress = tension with free "
                    "shear (default: strain,strain,strain)")
-    s.add_argument("--strut-length", type=float, default=DEFAULT_LENGTH_MM, metavar="MM",
-                   help=f"centre distance l, mm (default: {DEFAULT_LENGTH_MM:g})")
-    s.add_argument("--diameters", type=float, nargs=2, default=(DEFAULT_DIAMETER_MM, DEFAULT_DIAMETER_MM),
-                   metavar=("D1", "D2"), help=f"particle diameters, mm (default: {DEFAULT_DIAMETER_MM:g} "
-                   f"{DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2")
     s.add_argument("--max-strain", type=float, default=protocols.DEFAULT_MAX_STRAIN, metavar="X",
                    help=f"end effective strain, - (default: {protocols.DEFAULT_MAX_STRAIN:g})")
     s.add_argument("--strain-step", type=float, default=protocols.DEFAULT_STRAIN_STEP, metavar="X",
                    help=f"effective strain per step, - (default: {protocols.DEFAULT_STRAIN_STEP:g})")
-    s.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
-    s.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    s.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+    _strut_options(s, strut_defaults)
     s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+
+    c = sub.add_parser(
+        "compare",
+        help="one strut protocol with several laws: one table, one overlay figure",
+        description="Monotonic loading of the default strut along a direction at a constant effective strain "
+        "rate, run with each law. Maxwell takes E*_c, eta*_c from the loading duration (max strain / rate); ms "
+        "builds its Kelvin chain for the protocol's time range. Writes DIR/results.csv (long format, column "
+        "law, the strut columns of `cslbench strut`), DIR/summary.csv, DIR/meta.json, DIR/comparison.png.",
+    )
+    c.add_argument("--laws", default="csl-rate,maxwell,ms", help="comma-separated law names (default: "
+                   "csl-rate,maxwell,ms); " + LAW_HELP)
+    c.add_argument("--direction", default="compression", help=DIRECTION_HELP + " (default: compression)")
+    c.add_argument("--rate", type=float, default=3.3e-5, metavar="PER_S",
+                   help="effective strain rate, 1/s (default: 3.3e-5, Dilger's slowest)")
+    c.add_argument("--max-strain", type=float, default=2e-3, metavar="X", help="end effective strain (default: 2e-3)")
+    c.add_argument("--strain-step", type=float, default=1e-5, metavar="X",
+                   help="effective strain per step (default: 1e-5)")
+    c.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"], help="ms creep solver")
+    _strut_options(c, strut_defaults)
+
+    k = sub.add_parser(
+        "creep",
+        help="hold a normal stress on one strut; compliance vs B3",
+        description="A normal stress held on one strut from a given age, log-spaced output from 1e-6 days "
+        "after loading. Writes DIR/results.csv (time_after_loading_d, strain_N, compliance_per_MPa, "
+        "b3_compliance_per_MPa, ...), DIR/meta.json and DIR/compliance.png (against the strut-level B3 curve).",
+    )
+    k.add_argument("--law", default="ms", choices=["ms", "maxwell", "csl-rate"], help="creep law (default: ms)")
+    k.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"],
+                   help="ms creep solver (default: exponential)")
+    k.add_argument("--age-days", type=float, default=28.0, metavar="T0", help="age at loading, days (default: 28)")
+    k.add_argument("--stress-MPa", type=float, default=2.0, metavar="S",
+                   help="held normal stress, MPa; negative = compression (default: 2, elastic range)")
+    k.add_argument("--duration-days", type=float, default=1e4, metavar="D", help="days after loading (default: 1e4)")
+    k.add_argument("--per-decade", type=int, default=20, help="steps per decade of time (default: 20)")
+    k.add_argument("--l-a", type=float, default=6.0, metavar="MM", help="aggregate length l_a, mm (default: 6)")
+    k.add_argument("--l-c", type=float, default=4.0, metavar="MM", help="mortar length l_c, mm (default: 4)")
+    k.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    k.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    k.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
     return p
 
 
@@ -106,8 +159,9 @@ def _strut(args) -> int:
     from .results import _json_default
     from .specimens import SingleStrut
 
+    from .compare import build_law
+
     ps = materials.load_parameters(args.params)
-    law = materials.LAWS[args.law].from_parameters(ps)
     specimen = SingleStrut(args.strut_length, *args.diameters)
     if args.history:
         if args.direction or args.rate:
@@ -125,6 +179,7 @@ def _strut(args) -> int:
             runs.append((r, protocols.hold_stress(pr, control)))
     frames, metas = [], []
     for rate, pr in runs:
+        law = build_law(args.law, ps, pr, solver=args.solver)
         res = run(specimen, law, StrutControl(), pr, progress=False if args.no_progress else None)
         frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
         metas.append({"rate_per_s": rate, **res.meta})
@@ -166,10 +221,55 @@ def _demo(args) -> int:
     return 0
 
 
+def _compare(args) -> int:
+    import materials
+
+    from . import protocols
+    from .compare import Case, build_law, comparison_figure, run_cases, write_comparison
+    from .specimens import SingleStrut
+
+    ps = materials.load_parameters(args.params)
+    names = [n.strip() for n in args.laws.split(",") if n.strip()]
+    for n in names:
+        if n not in LAW_NAMES:
+            raise ValueError(f"--laws entry {n!r} must be one of {LAW_NAMES}")
+    direction = _direction(args.direction)
+    pr = protocols.monotonic(direction, args.rate, max_strain=args.max_strain, alpha=ps.csl.alpha,
+                             strain_step=args.strain_step)
+    label = args.direction
+    cases = [Case(n, build_law(n, ps, pr, solver=args.solver), label, args.rate, pr) for n in names]
+    specimen = SingleStrut(args.strut_length, *args.diameters)
+    curves, summary, metas = run_cases(cases, specimen)
+    paths = write_comparison(args.out, curves, summary, {"command": "compare", "laws": names,
+                                                           "parameters": ps.to_dict(), "runs": metas})
+    if not args.no_figure:
+        comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), paths["results"].parent / "comparison.png")
+    print(summary[["label", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]]
+          .to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    return 0
+
+
+def _creep(args) -> int:
+    from .creep import creep_test
+
+    res = creep_test(args.law, stress_MPa=args.stress_MPa, age_days=args.age_days, duration_days=args.duration_days,
+                     l_a=args.l_a, l_c=args.l_c, solver=args.solver, per_decade=args.per_decade,
+                     params=args.params)
+    out = res.save(args.out)
+    if not args.no_figure:
+        from .creep import compliance_figure
+
+        compliance_figure([res], out / "compliance.png")
+    d = res.data
+    print(f"compliance at {d['time_after_loading_d'].iloc[-1]:.4g} days: {d['compliance_per_MPa'].iloc[-1]:.5g} /MPa "
+          f"(B3 {d['b3_compliance_per_MPa'].iloc[-1]:.5g}); wrote {out / 'results.csv'}")
+    return 0
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"demo": _demo, "strut": _strut}[args.command](args)
+        return {"demo": _demo, "strut": _strut, "compare": _compare, "creep": _creep}[args.command](args)
     except ValueError as err:
         print(f"cslbench {args.command}: error: {err}", file=sys.stderr)
         return 2

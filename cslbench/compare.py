@@ -45,6 +45,21 @@ class Case:
         return self.law_name
 
 
+def build_law(name: str, parameter_set, protocol: protocols.Protocol, *, solver: str = "exponential"):
+    """The law ``name`` (``materials.LAWS``) set up for ``protocol``: Maxwell takes its
+    E*_c, η*_c from the protocol's duration (paper §5), MS builds its Kelvin chain for
+    the protocol's time range (shortest step to duration)."""
+    if name not in materials.LAWS:
+        raise ValueError(f"law = {name!r} must be one of {sorted(materials.LAWS)}")
+    duration = float(protocol.time[-1] - protocol.time[0])
+    if name == "maxwell":
+        return materials.Maxwell.from_ms(parameter_set, duration)
+    if name == "ms":
+        shortest = float(np.min(np.diff(protocol.time)))
+        return materials.MS.from_parameters(parameter_set, (max(shortest, duration * 1e-12), duration), solver=solver)
+    return materials.LAWS[name].from_parameters(parameter_set)
+
+
 def summarize(df: pd.DataFrame) -> dict:
     """Peak effective stress (MPa), effective strain at peak (-), and the work per unit
     volume W = ∫σ·dε (MPa = N·mm/mm³) of one run, trapezoidal over its rows."""
@@ -115,6 +130,7 @@ def comparison_figure(curves: pd.DataFrame, summary: pd.DataFrame, params: mater
             top.plot(sub["effective_strain"] * 1e3, sub["effective_stress_MPa"], color=colors[lab], label=lab)
         # The elastic law has no strength: scale the axes to the inelastic laws.
         inelastic = curves[(curves["direction"] == d) & (curves["label"] != "elastic")]
+        inelastic = inelastic if not inelastic.empty else curves[curves["direction"] == d]
         top.set_ylim(0, 1.3 * float(inelastic["effective_stress_MPa"].max()))
         top.set_title(d)
         top.set_xlabel("effective strain ε (‰)")
@@ -167,6 +183,17 @@ def comparison_figure(curves: pd.DataFrame, summary: pd.DataFrame, params: mater
     return fig
 
 
+def write_comparison(out, curves: pd.DataFrame, summary: pd.DataFrame, meta: dict) -> dict:
+    """Write ``results.csv`` (every curve, long format), ``summary.csv`` and ``meta.json``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"results": out / "results.csv", "summary": out / "summary.csv", "meta": out / "meta.json"}
+    curves.to_csv(paths["results"], index=False, float_format="%.10g")
+    summary.to_csv(paths["summary"], index=False, float_format="%.6g")
+    paths["meta"].write_text(json.dumps(meta, indent=2, default=_json_default) + "\n")
+    return paths
+
+
 def demo(out="demo_out", *, parameter_set=None, figure=True, progress=None, **case_options) -> dict:
     """The main job: run ``demo_cases``, write ``results.csv`` (every curve, tidy),
     ``summary.csv`` (one row per case), ``meta.json`` and ``comparison.png`` into ``out``.
@@ -178,21 +205,17 @@ def demo(out="demo_out", *, parameter_set=None, figure=True, progress=None, **ca
     cases = demo_cases(ps, **case_options)
     specimen = SingleStrut()
     curves, summary, metas = run_cases(cases, specimen, progress=progress)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {"results": out / "results.csv", "summary": out / "summary.csv", "meta": out / "meta.json"}
-    curves.to_csv(paths["results"], index=False, float_format="%.10g")
-    summary.to_csv(paths["summary"], index=False, float_format="%.6g")
-    if figure:
-        paths["figure"] = out / "comparison.png"
-        comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), paths["figure"])
     meta = {
         "job": "single-strut law comparison",
         "parameters": ps.to_dict(),
         "specimen": specimen.describe(),
         "versions": versions(),
-        "wall_time_s": time.perf_counter() - start,
         "runs": metas,
     }
+    paths = write_comparison(out, curves, summary, meta)
+    if figure:
+        paths["figure"] = Path(out) / "comparison.png"
+        comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), paths["figure"])
+    meta["wall_time_s"] = time.perf_counter() - start
     paths["meta"].write_text(json.dumps(meta, indent=2, default=_json_default) + "\n")
     return {"paths": paths, "summary": summary}

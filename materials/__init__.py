@@ -15,6 +15,7 @@ from .compliance import (  # noqa: E402
     maxwell_equivalent,
     q_approx,
     q_integral,
+    strut_creep_compliance,
 )
 from .csl import CSL, CSLState, RateCSL  # noqa: E402
 from .creep_solvers import DiffraxCreep, Environment, ExponentialCreep  # noqa: E402
@@ -67,4 +68,5 @@ __all__ = [
     "softening_moduli",
     "strength_limit",
     "strength_slope",
+    "strut_creep_compliance",
 ]

@@ -97,3 +97,14 @@ def maxwell_equivalent(t_load_s: float, ms, age_at_loading_days: float | None = 
     e_star = 1.0 / (j - t_ch * jdot)
     eta_star = SECONDS_PER_DAY / jdot
     return e_star, eta_star
+
+
+def strut_creep_compliance(t_after_days, ms, E_a: float, l_a: float, l_c: float,
+                           age_at_loading_days: float | None = None) -> np.ndarray:
+    """Normal strain per unit constant normal stress of a strut (1/MPa), EQUATIONS.md §5:
+    (l_a/E_a + l_c q1c)/l + (l_c/l)[q2 Q + q3 ln(1 + ((t - t0)/λ0)^n) + q4 ln(t/t0)]."""
+    t0 = ms.age_at_loading_days if age_at_loading_days is None else age_at_loading_days
+    t_after = np.asarray(t_after_days, dtype=float)
+    l = l_a + l_c
+    mortar_creep = b3_compliance(t0 + t_after, t0, ms) - ms.q1c
+    return (l_a / E_a + l_c * ms.q1c) / l + (l_c / l) * mortar_creep
