@@ -184,3 +184,32 @@ def test_bad_creep_inputs(paper):
         protocols.relaxation(1e-4, -1.0)
     with pytest.raises(ValueError, match="E_star"):
         materials.Maxwell(paper.csl, -1.0, 1.0)
+
+
+def test_environment_source_by_hand():
+    env = materials.Environment(np.array([0.0, 10.0, 20.0]), np.array([293.0, 303.0, 303.0]),
+                                np.array([1.0, 0.8, 0.8]))
+    t = 5.0
+    T, h, T_dot, h_dot = 298.0, 0.9, 1.0, -0.02
+    assert float(env.source(t)) == pytest.approx(abs(T_dot * math.log(h) + T * h_dot / h), rel=1e-12)
+    assert float(env.source(15.0)) == 0.0 and float(env.source(25.0)) == 0.0
+
+
+def test_drying_raises_microprestress_and_flow():
+    """A humidity drop after loading feeds the microprestress (Eq 20), so the strut creeps
+    more than at constant h = 1 (the Pickett effect of MS theory); k1 = 0.5 MPa/K makes it
+    large.  The exponential algorithm (source frozen per step) follows the diffrax one."""
+    ps = materials.load_parameters(**{"ms.k1": 0.5})
+    dry = materials.Environment(np.array([28.0, 38.0]), np.array([293.15, 293.15]), np.array([1.0, 0.6]))
+    pr = protocols.creep(2.0, 100.0 * DAY, per_decade=6)
+    final = {}
+    for solver in ("exponential", "diffrax"):
+        build = lambda env: MS.from_parameters(ps, (protocols.DEFAULT_CREEP_START_S, 100 * DAY), solver=solver,
+                                               environment=env)
+        wet = run_strut(build(None), pr)["strain_N"].to_numpy()[1:]
+        drying = run_strut(build(dry), pr)["strain_N"].to_numpy()[1:]
+        assert drying[-1] > wet[-1] * 1.01
+        early = pr.time[1:] < 0.1 * DAY  # before any drying has acted the two agree
+        np.testing.assert_allclose(drying[early], wet[early], rtol=1e-6)
+        final[solver] = drying[-1]
+    assert final["exponential"] == pytest.approx(final["diffrax"], rel=2e-3)
