@@ -1,0 +1,87 @@
+"""Quasi-static elastic response of a lattice: the assembled stiffness and a uniaxial test."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from .lattice import LatticeData
+from .specimens import face_nodes
+
+
+def _skew(r):
+    """(..., 3, 3) matrices [r]x with [r]x v = r x v."""
+    z = np.zeros(r.shape[:-1])
+    return np.stack([np.stack([z, -r[..., 2], r[..., 1]], -1), np.stack([r[..., 2], z, -r[..., 0]], -1),
+                     np.stack([-r[..., 1], r[..., 0], z], -1)], -2)
+
+
+def strain_operator(data: LatticeData):
+    """Per-strut blocks B_1, B_2 (s, 3, 6): ε = B_1 q_1 + B_2 q_2 with q = (u, θ) of the ends.
+
+    From EQUATIONS.md §2: u_c = u + θ x (c - x) = u - [c - x]x θ, ε = R Δ/l.
+    """
+    R = data.frames / data.length[:, None, None]
+    blocks = []
+    for k, sign in ((0, -1.0), (1, 1.0)):
+        r = data.centres - data.positions[data.ends[:, k]]
+        blocks.append(sign * np.concatenate([R, -R @ _skew(r)], axis=2))
+    return blocks
+
+
+def stiffness_matrix(data: LatticeData, strut_stiffness) -> sp.csr_matrix:
+    """Global stiffness (6p x 6p, N/mm and N·mm/rad), K = Σ A l Bᵀ diag(k) B, for the
+    diagonal strut stiffness ``strut_stiffness`` (s, 3) in MPa (a law's ``elastic_stiffness``)."""
+    B1, B2 = strain_operator(data)
+    B = np.concatenate([B1, B2], axis=2)  # (s, 3, 12)
+    w = (data.area * data.length)[:, None] * np.asarray(strut_stiffness)
+    Ke = np.einsum("sai,sa,saj->sij", B, w, B)
+    dofs = np.concatenate([6 * data.ends[:, :1] + np.arange(6), 6 * data.ends[:, 1:] + np.arange(6)], axis=1)
+    rows = np.repeat(dofs, 12, axis=1)
+    cols = np.tile(dofs, (1, 12))
+    n = 6 * data.n_particles
+    return sp.csr_matrix((Ke.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n))
+
+
+def uniaxial_elastic(data: LatticeData, strut_stiffness, *, strain=1e-4, axis=2) -> dict:
+    """Uniaxial test with laterally free ends: the nodes of the face axis = 0 held at
+    u_axis = 0, those of the opposite face moved by strain·L; lateral translations free
+    except three DOFs that remove the rigid-body modes.  Returns E (MPa) and ν measured
+    on the central half of the specimen, the reaction force and the solve residual."""
+    K = stiffness_matrix(data, strut_stiffness)
+    L = data.shape.size[axis]
+    lo, hi = face_nodes(data, axis, "min"), face_nodes(data, axis, "max")
+    lat = [a for a in range(3) if a != axis]
+    n = K.shape[0]
+    fixed = {int(6 * i + axis): 0.0 for i in lo}
+    fixed.update({int(6 * i + axis): strain * L for i in hi})
+    corner = lo[np.argmin(np.sum(data.positions[lo][:, lat] ** 2, axis=1))]
+    far = lo[np.argmax(data.positions[lo][:, lat[1]] - np.abs(data.positions[lo][:, lat[0]]))]
+    fixed.update({int(6 * corner + lat[0]): 0.0, int(6 * corner + lat[1]): 0.0, int(6 * far + lat[0]): 0.0})
+    idx = np.array(sorted(fixed))
+    val = np.array([fixed[i] for i in idx])
+    free = np.setdiff1d(np.arange(n), idx)
+    q = np.zeros(n)
+    q[idx] = val
+    Kff = K[free][:, free].tocsc()
+    q[free] = spla.spsolve(Kff, -K[free][:, idx] @ val)
+    f = K @ q
+    residual = float(np.abs(f[free]).max() / max(np.abs(f[idx]).max(), 1e-300))
+    area = np.prod([data.shape.size[a] for a in lat])
+    force = float(f[6 * hi + axis].sum())
+    u = q.reshape(-1, 6)[:, :3]
+    centre = np.abs(data.positions[:, axis] - 0.5 * L) <= 0.25 * L
+    lateral = []
+    for a in lat:
+        w = data.shape.size[a]
+        lo_a = centre & (np.abs(data.positions[:, a]) <= 1e-9)
+        hi_a = centre & (np.abs(data.positions[:, a] - w) <= 1e-9)
+        lateral.append((u[hi_a, a].mean() - u[lo_a, a].mean()) / w)
+    lo_c = centre & (np.abs(data.positions[:, axis] - 0.25 * L) <= 0.05 * L)
+    hi_c = centre & (np.abs(data.positions[:, axis] - 0.75 * L) <= 0.05 * L)
+    axial = (u[hi_c, axis].mean() - u[lo_c, axis].mean()) / (
+        data.positions[hi_c, axis].mean() - data.positions[lo_c, axis].mean())
+    return {"E_MPa": force / area / strain, "nu": float(-np.mean(lateral) / axial), "force_N": force,
+            "axial_strain_centre": float(axial), "lateral_strains": [float(v) for v in lateral],
+            "relative_residual": residual}

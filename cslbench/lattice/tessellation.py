@@ -1,0 +1,73 @@
+"""Delaunay struts and their tessellated areas, particle cell volumes and inertias.
+
+Every Delaunay tetrahedron is cut into 24 sub-tetrahedra (vertex, edge midpoint, face
+centroid, tetrahedron centroid).  The sub-tetrahedra with edge ij and vertex i or j
+form the part of the tetrahedron that belongs to strut ij: a double pyramid with apexes
+i and j over the strut's facets, of volume A·l/3 where A is the facets' area projected
+on the plane normal to the strut.  So A = 3 V_ij/l, and Σ A·l/3 is the volume of the
+tetrahedra to round-off.  The sub-tetrahedra with vertex i form particle i's cell: its
+volume and inertia give the lumped mass and rotational inertia.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import Delaunay
+
+# the 6 edges of a tetrahedron (local vertex pairs) and, for each, the 2 faces that
+# contain it (a face is named by the local vertex it does not contain)
+_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]])
+_EDGE_FACES = np.array([[2, 3], [1, 3], [1, 2], [0, 3], [0, 2], [0, 1]])
+
+
+def delaunay(points):
+    """Tetrahedra (t, 4) of the Delaunay triangulation of ``points`` (scipy/Qhull)."""
+    return Delaunay(points).simplices.astype(np.int64)
+
+
+def _det(a, b, c):
+    return np.einsum("...i,...i->...", a, np.cross(b, c))
+
+
+def tessellate(points, tets):
+    """Struts, areas, cell volumes and cell inertias of a tetrahedralisation.
+
+    Returns a dict with ``ends`` (s, 2) sorted particle pairs, ``length`` (s,), ``area``
+    (s,) projected facet areas (mm²), ``strut_volume`` (s,) = A·l/3, ``cell_volume``
+    (p,) and ``cell_second_moment`` (p, 3, 3) = ∫(x - x_p)(x - x_p)ᵀ dV over each cell
+    (mm⁵), and ``tet_volume`` (t,).
+    """
+    x = points[tets]  # (t, 4, 3)
+    centroid = x.mean(axis=1)  # (t, 3)
+    face_c = (x.sum(axis=1, keepdims=True) - x) / 3.0  # face opposite vertex k, (t, 4, 3)
+    vi, vj = x[:, _EDGES[:, 0]], x[:, _EDGES[:, 1]]  # (t, 6, 3)
+    mid = 0.5 * (vi + vj)
+    faces = face_c[:, _EDGE_FACES]  # (t, 6, 2, 3)
+    ends_local = np.stack([vi, vj], axis=2)  # (t, 6, 2, 3)
+    # sub-tetrahedra (vertex e, edge midpoint, face f, centroid): (t, 6, 2 faces, 2 ends)
+    v = ends_local[:, :, None, :, :]
+    a = mid[:, :, None, None, :] - v
+    b = faces[:, :, :, None, :] - v
+    c = centroid[:, None, None, None, :] - v
+    vol = np.abs(_det(a, b, c)) / 6.0  # (t, 6, 2, 2)
+
+    gi, gj = tets[:, _EDGES[:, 0]], tets[:, _EDGES[:, 1]]
+    lo, hi = np.minimum(gi, gj).ravel(), np.maximum(gi, gj).ravel()
+    n = len(points)
+    keys, inverse = np.unique(lo * n + hi, return_inverse=True)
+    ends = np.stack([keys // n, keys % n], axis=1)
+    strut_volume = np.bincount(inverse, weights=vol.sum(axis=(2, 3)).ravel(), minlength=len(keys))
+    length = np.linalg.norm(points[ends[:, 1]] - points[ends[:, 0]], axis=1)
+
+    owner = np.stack([gi, gj], axis=2)[:, :, None, :]  # global vertex of each sub-tet
+    owner = np.broadcast_to(owner, vol.shape).ravel()
+    cell_volume = np.bincount(owner, weights=vol.ravel(), minlength=n)
+    # second moment of each sub-tet about its vertex: V/20 (Σ p pᵀ + (Σ p)(Σ p)ᵀ), p0 = 0
+    p = np.stack(np.broadcast_arrays(a, b, c), axis=-2)  # (t, 6, 2, 2, 3 vertices, 3)
+    s = p.sum(axis=-2)
+    mom = vol[..., None, None] / 20.0 * (np.einsum("...ki,...kj->...ij", p, p) + s[..., :, None] * s[..., None, :])
+    second = np.zeros((n, 3, 3))
+    np.add.at(second, owner, mom.reshape(-1, 3, 3))
+    tv = np.abs(_det(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 3] - x[:, 0])) / 6.0
+    return {"ends": ends, "length": length, "area": 3.0 * strut_volume / length, "strut_volume": strut_volume,
+            "cell_volume": cell_volume, "cell_second_moment": second, "tet_volume": tv}
