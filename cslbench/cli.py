@@ -12,6 +12,8 @@ import math
 import sys
 from pathlib import Path
 
+import numpy as np
+
 DIRECTION_HELP = (
     "loading direction: tension, shear, tension-shear, compression-shear, compression, or the "
     "coupling angle omega in DEGREES from -90 (compression) through 0 (shear) to 90 (tension); "
@@ -127,6 +129,32 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     k.add_argument("--out", required=True, metavar="DIR", help="output directory")
     k.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+
+    lat = sub.add_parser("lattice", help="3D particle lattices: build, inspect, elastic check")
+    lsub = lat.add_subparsers(dest="lattice_command", required=True)
+    b = lsub.add_parser(
+        "build",
+        help="generate a specimen's lattice; print statistics, write VTK + JSON",
+        description="Mix design -> particles (seeded try-and-reject placement) -> surface nodes -> Delaunay "
+        "struts -> tessellated areas and masses. Writes DIR/lattice.vtu (particles and struts, for ParaView) "
+        "and DIR/lattice.json (counts per size, surface nodes, struts, volumes, mass, timings).",
+    )
+    e = lsub.add_parser(
+        "elastic",
+        help="quasi-static elastic uniaxial test: macroscopic E and Poisson's ratio",
+        description="Builds the lattice, assembles the elastic stiffness of the Elastic law (E0 of Eq 2 per strut, "
+        "shear alpha E0) and solves a uniaxial test with laterally free ends. Writes DIR/elastic.json with E_MPa, "
+        "nu, E0_MPa (mean strut modulus) and alpha.",
+    )
+    for q in (b, e):
+        q.add_argument("--specimen", default="prism", choices=["prism", "notched"],
+                       help="prism: 60 x 60 x 240 mm (Dilger); notched: 100 x 40 x 100 mm with two 12.5 mm side "
+                       "notches (default: prism)")
+        q.add_argument("--mix", default=None, metavar="FILE", help="mix-design TOML (default: the Dilger mix)")
+        q.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
+        q.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
+    e.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     return p
 
 
@@ -266,10 +294,43 @@ def _creep(args) -> int:
     return 0
 
 
+def _lattice(args) -> int:
+    from . import lattice as L
+    from .results import _json_default
+
+    mix = L.MixDesign.from_toml(args.mix)
+    data = getattr(L, args.specimen)(args.seed, mix=mix)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    stats = data.statistics()
+    if args.lattice_command == "build":
+        L.write_vtk(data, out / "lattice.vtu")
+        (out / "lattice.json").write_text(json.dumps(stats, indent=2, default=_json_default) + "\n")
+        for key in ("particles", "particles_per_size", "surface_nodes", "struts", "struts_by_kind", "volume_mm3",
+                    "strut_volume_mm3", "aggregate_volume_fraction", "mass_t", "strut_length_mm"):
+            print(f"{key:>26}: {stats[key]}")
+        print(f"wrote {out / 'lattice.vtu'} and {out / 'lattice.json'}")
+        return 0
+    import materials
+
+    overrides = {} if args.alpha is None else {"csl.alpha": args.alpha}
+    ps = materials.load_parameters(args.params, **overrides)
+    spec = L.LatticeSpecimen.from_data(data)
+    k = np.asarray(materials.Elastic(ps.csl).elastic_stiffness(spec.struts))
+    res = L.uniaxial_elastic(data, k)
+    res.update({"alpha": ps.csl.alpha, "E0_MPa": float(k[:, 0].mean()), "seed": args.seed,
+                "specimen": args.specimen, "lattice": {key: stats[key] for key in ("particles", "struts")}})
+    (out / "elastic.json").write_text(json.dumps(res, indent=2, default=_json_default) + "\n")
+    print(f"E = {res['E_MPa']:.0f} MPa, nu = {res['nu']:.4f} (alpha = {ps.csl.alpha:g}, mean E0 = "
+          f"{res['E0_MPa']:.0f} MPa); wrote {out / 'elastic.json'}")
+    return 0
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return {"demo": _demo, "strut": _strut, "compare": _compare, "creep": _creep}[args.command](args)
+        return {"demo": _demo, "strut": _strut, "compare": _compare, "creep": _creep,
+                "lattice": _lattice}[args.command](args)
     except ValueError as err:
         print(f"cslbench {args.command}: error: {err}", file=sys.stderr)
         return 2

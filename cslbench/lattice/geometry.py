@@ -101,19 +101,20 @@ def place_particles(shape: Shape, counts: dict, *, seed: int, margin: float, gap
         lo, hi = np.full(3, r + margin), size - r - margin
         if np.any(hi <= lo):
             raise PlacementError(f"particles of {d:g} mm do not fit in the specimen {tuple(size)} mm with margin {margin:g} mm")
-        x_all, d_all = np.concatenate(xs), np.concatenate(ds)
-        tree = cKDTree(x_all) if len(x_all) else None
-        r_max = 0.5 * float(d_all.max()) if len(d_all) else r
         got, tried = [], 0
         budget = attempts_per_particle * need
         while len(got) < need:
+            # the KD-tree holds every particle placed so far, this size's included
+            x_all = np.concatenate(xs + ([np.asarray(got)] if got else []))
+            d_all = np.concatenate(ds + [np.full(len(got), float(d))])
+            tree = cKDTree(x_all) if len(x_all) else None
+            r_max = 0.5 * float(d_all.max()) if len(d_all) else r
             if tried >= budget:
                 placed_per_size[d] = len(got)
-                frac = (np.sum(np.pi * d_all**3 / 6) + len(got) * np.pi * d**3 / 6) / shape.volume
+                frac = float(np.sum(np.pi * d_all**3 / 6)) / shape.volume
                 raise PlacementError(
                     f"could not place particle {len(got) + 1} of {need} of diameter {d:g} mm after {tried} attempts; "
-                    f"placed per size: {({**{k: v for k, v in placed_per_size.items()}})}; volume fraction reached "
-                    f"{frac:.4f}")
+                    f"placed per size (mm: count): {placed_per_size}; volume fraction reached {frac:.4f}")
             m = min(batch, max(64, 4 * (need - len(got))))
             cand = lo + rng.random((m, 3)) * (hi - lo)
             tried += m
@@ -124,15 +125,18 @@ def place_particles(shape: Shape, counts: dict, *, seed: int, margin: float, gap
                         dist = np.linalg.norm(x_all[nb] - cand[k], axis=1)
                         ok[k] = np.all(dist >= r + 0.5 * d_all[nb] + gap)
             cand = cand[ok]
-            # accept in draw order against this size's earlier acceptances
-            for c in cand:
-                if got:
-                    prev = np.asarray(got)
-                    if np.any(np.sum((prev - c) ** 2, axis=1) < (2 * r + gap) ** 2):
-                        continue
-                got.append(c)
+            # accept in draw order: a candidate loses to an earlier accepted one of this batch
+            earlier = [[] for _ in range(len(cand))]
+            if len(cand) > 1:
+                for i, j in cKDTree(cand).query_pairs(2 * r + gap, output_type="ndarray"):
+                    earlier[max(i, j)].append(min(i, j))
+            accepted = np.zeros(len(cand), bool)
+            for k in range(len(cand)):
                 if len(got) == need:
                     break
+                if not accepted[earlier[k]].any():
+                    accepted[k] = True
+                    got.append(cand[k])
         placed_per_size[d] = len(got)
         xs.append(np.asarray(got))
         ds.append(np.full(len(got), float(d)))
