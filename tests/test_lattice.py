@@ -14,7 +14,8 @@ from scipy.spatial.distance import pdist
 import materials
 from cslbench.cli import main
 from cslbench.lattice import (LatticeSpecimen, MixDesign, PlacementError, Shape, build_lattice, notched,
-                              place_particles, prism, stiffness_matrix, uniaxial_elastic, write_vtk)
+                              place_particles, prism, stiffness_matrix, supports, uniaxial_elastic, write_vtk)
+from cslbench.lattice.specimens import gauge_strain
 from cslbench.lattice.geometry import in_void
 from cslbench.lattice.tessellation import delaunay, tessellate
 
@@ -197,6 +198,10 @@ def test_elastic_prism(dilger_prism):
     assert 0.3 * k[:, 0].mean() < r["E_MPa"] < k[:, 0].mean()
     assert 0.12 < r["nu"] < 0.22
     assert r["lateral_strains"][0] == pytest.approx(r["lateral_strains"][1], rel=0.1)  # isotropic in the plane
+    assert r["sigma_R_MPa"] == pytest.approx(r["sigma_A_MPa"], rel=1e-9)  # static equilibrium
+    assert r["axial_strain_centre"] == pytest.approx(1e-4, rel=0.05)  # uniform with free ends
+    bonded = uniaxial_elastic(dilger_prism, k, end="bonded")
+    assert bonded["E_MPa"] > r["E_MPa"]  # glued platens restrain the lateral expansion
 
 
 def test_poisson_ratio_falls_with_alpha(small):
@@ -231,3 +236,7 @@ def test_vtk_and_cli(tmp_path, small):
     assert main(["lattice", "elastic", "--seed", "1", "--alpha", "0.25", "--out", str(tmp_path / "e")]) == 0
     el = json.loads((tmp_path / "e" / "elastic.json").read_text())
     assert {"E_MPa", "nu", "E0_MPa", "alpha"} <= set(el) and el["alpha"] == 0.25
+    with pytest.raises(ValueError, match="end"):
+        supports(small, 2, "glued")
+    with pytest.raises(ValueError, match="gauge"):
+        gauge_strain(small, np.zeros((small.n_particles, 3)), 2, gauge=100.0)

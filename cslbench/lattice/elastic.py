@@ -7,7 +7,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .lattice import LatticeData
-from .specimens import face_nodes
+from .specimens import gauge_strain, nominal_stresses, supports
 
 
 def _skew(r):
@@ -44,33 +44,28 @@ def stiffness_matrix(data: LatticeData, strut_stiffness) -> sp.csr_matrix:
     return sp.csr_matrix((Ke.ravel(), (rows.ravel(), cols.ravel())), shape=(n, n))
 
 
-def uniaxial_elastic(data: LatticeData, strut_stiffness, *, strain=1e-4, axis=2) -> dict:
-    """Uniaxial test with laterally free ends: the nodes of the face axis = 0 held at
-    u_axis = 0, those of the opposite face moved by strain·L; lateral translations free
-    except three DOFs that remove the rigid-body modes.  Returns E (MPa) and ν measured
-    on the central half of the specimen, the reaction force and the solve residual."""
+def uniaxial_elastic(data: LatticeData, strut_stiffness, *, strain=1e-4, axis=2, end="free") -> dict:
+    """Uniaxial elastic test (``supports``): the far face moved by strain·L along ``axis``.
+
+    Returns E = σ_A/ε (MPa) with ε the imposed end strain, the gauge strain, ν measured on
+    the central half of the specimen (lateral faces' mean displacements over the mean
+    axial strain there), σ_A and σ_R (equal in equilibrium) and the solve residual.
+    """
     K = stiffness_matrix(data, strut_stiffness)
     L = data.shape.size[axis]
-    lo, hi = face_nodes(data, axis, "min"), face_nodes(data, axis, "max")
-    lat = [a for a in range(3) if a != axis]
+    fixed, driven = supports(data, axis, end)
+    idx = np.concatenate([fixed, driven])
+    val = np.concatenate([np.zeros(len(fixed)), np.full(len(driven), strain * L)])
     n = K.shape[0]
-    fixed = {int(6 * i + axis): 0.0 for i in lo}
-    fixed.update({int(6 * i + axis): strain * L for i in hi})
-    corner = lo[np.argmin(np.sum(data.positions[lo][:, lat] ** 2, axis=1))]
-    far = lo[np.argmax(data.positions[lo][:, lat[1]] - np.abs(data.positions[lo][:, lat[0]]))]
-    fixed.update({int(6 * corner + lat[0]): 0.0, int(6 * corner + lat[1]): 0.0, int(6 * far + lat[0]): 0.0})
-    idx = np.array(sorted(fixed))
-    val = np.array([fixed[i] for i in idx])
     free = np.setdiff1d(np.arange(n), idx)
     q = np.zeros(n)
     q[idx] = val
-    Kff = K[free][:, free].tocsc()
-    q[free] = spla.spsolve(Kff, -K[free][:, idx] @ val)
-    f = K @ q
-    residual = float(np.abs(f[free]).max() / max(np.abs(f[idx]).max(), 1e-300))
-    area = np.prod([data.shape.size[a] for a in lat])
-    force = float(f[6 * hi + axis].sum())
+    q[free] = spla.spsolve(K[free][:, free].tocsc(), -K[free][:, idx] @ val)
+    f = (K @ q).reshape(-1, 6)
+    residual = float(np.abs(f.ravel()[free]).max() / np.abs(f.ravel()[idx]).max())
     u = q.reshape(-1, 6)[:, :3]
+    sigma_a, sigma_r = nominal_stresses(data, f, axis)
+    lat = [a for a in range(3) if a != axis]
     centre = np.abs(data.positions[:, axis] - 0.5 * L) <= 0.25 * L
     lateral = []
     for a in lat:
@@ -78,10 +73,7 @@ def uniaxial_elastic(data: LatticeData, strut_stiffness, *, strain=1e-4, axis=2)
         lo_a = centre & (np.abs(data.positions[:, a]) <= 1e-9)
         hi_a = centre & (np.abs(data.positions[:, a] - w) <= 1e-9)
         lateral.append((u[hi_a, a].mean() - u[lo_a, a].mean()) / w)
-    lo_c = centre & (np.abs(data.positions[:, axis] - 0.25 * L) <= 0.05 * L)
-    hi_c = centre & (np.abs(data.positions[:, axis] - 0.75 * L) <= 0.05 * L)
-    axial = (u[hi_c, axis].mean() - u[lo_c, axis].mean()) / (
-        data.positions[hi_c, axis].mean() - data.positions[lo_c, axis].mean())
-    return {"E_MPa": force / area / strain, "nu": float(-np.mean(lateral) / axial), "force_N": force,
-            "axial_strain_centre": float(axial), "lateral_strains": [float(v) for v in lateral],
-            "relative_residual": residual}
+    axial = gauge_strain(data, u, axis, gauge=0.5 * L)
+    return {"E_MPa": sigma_a / strain, "nu": float(-np.mean(lateral) / axial), "sigma_A_MPa": sigma_a,
+            "sigma_R_MPa": sigma_r, "axial_strain_centre": float(axial),
+            "lateral_strains": [float(v) for v in lateral], "end": end, "relative_residual": residual}

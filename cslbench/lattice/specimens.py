@@ -41,3 +41,66 @@ def face_nodes(data: LatticeData, axis: int, side: str, tol: float = 1e-9) -> np
     """Indices of the surface nodes on the face ``axis`` = 0 (``side="min"``) or = size."""
     value = 0.0 if side == "min" else data.shape.size[axis]
     return np.flatnonzero(np.abs(data.positions[:, axis] - value) <= tol)
+
+
+END_CONDITIONS = ("free", "bonded")
+
+
+def supports(data: LatticeData, axis: int = 2, end: str = "free"):
+    """Prescribed DOFs of a uniaxial test along ``axis``: ``(fixed, driven)``, arrays of
+    global DOF indices (6 per particle: u_x, u_y, u_z, θ_x, θ_y, θ_z).
+
+    The surface nodes of the face axis = 0 are held, those of the opposite face are
+    driven along ``axis``.  ``end="free"``: only the axial DOF of the end nodes is
+    prescribed (laterally free, frictionless platens), plus three lateral DOFs at the
+    held face that remove the rigid-body modes; ``end="bonded"``: every DOF of the end
+    nodes is prescribed (glued platens; the driven face's lateral DOFs and rotations
+    held at zero).
+    """
+    if end not in END_CONDITIONS:
+        raise ValueError(f"end = {end!r} must be one of {END_CONDITIONS}")
+    lo, hi = face_nodes(data, axis, "min"), face_nodes(data, axis, "max")
+    driven = 6 * hi + axis
+    if end == "bonded":
+        fixed = np.concatenate([(6 * lo[:, None] + np.arange(6)).ravel(),
+                                (6 * hi[:, None] + np.delete(np.arange(6), axis)).ravel()])
+        return np.sort(fixed), driven
+    lat = [a for a in range(3) if a != axis]
+    p = data.positions[lo][:, lat]
+    corner = lo[np.argmin(np.sum(p**2, axis=1))]
+    far = lo[np.argmax(p[:, 1] - np.abs(p[:, 0]))]  # along the second lateral axis from the corner
+    fixed = np.concatenate([6 * lo + axis, [6 * corner + lat[0], 6 * corner + lat[1], 6 * far + lat[0]]])
+    return np.sort(fixed), driven
+
+
+def nominal_stresses(data: LatticeData, nodal_forces, axis: int = 2):
+    """σ_A and σ_R (MPa): the axial force on the driven (axis = max) and on the held
+    (axis = 0) face's nodes, each over the specimen's cross-section; ``nodal_forces`` is
+    (p, 3) or (p, 6).  Both are positive in tension (σ_R is the reaction's reverse)."""
+    f = np.asarray(nodal_forces)[:, axis]
+    area = float(np.prod([data.shape.size[a] for a in range(3) if a != axis]))
+    return f[face_nodes(data, axis, "max")].sum() / area, -f[face_nodes(data, axis, "min")].sum() / area
+
+
+def gauge_strain(data: LatticeData, u, axis: int = 2, gauge: float = GAUGE_LENGTH_MM, slab: float = 5.0):
+    """Nominal strain over the central ``gauge`` (mm): the difference of the mean axial
+    displacement of the aggregate particles in two slabs ``slab`` mm thick centred at
+    L/2 ± gauge/2, over the distance between the slabs' mean positions."""
+    L = data.shape.size[axis]
+    if not 0 < gauge < L:
+        raise ValueError(f"gauge = {gauge!r} mm must lie in (0, {L})")
+    x = data.positions[: data.n_aggregate, axis]
+    u = np.asarray(u)[: data.n_aggregate, axis]
+    lo = np.abs(x - (0.5 * L - 0.5 * gauge)) <= 0.5 * slab
+    hi = np.abs(x - (0.5 * L + 0.5 * gauge)) <= 0.5 * slab
+    if not lo.any() or not hi.any():
+        raise ValueError(f"no particle within the {slab:g} mm gauge slabs; use a thicker slab")
+    return (u[hi].mean() - u[lo].mean()) / (x[hi].mean() - x[lo].mean())
+
+
+def load_displacement(data: LatticeData, nodal_forces, u, axis: int = 2):
+    """Notched specimen: load (N) on the driven face and the mean axial displacement (mm)
+    of the driven face's nodes relative to the held face's."""
+    hi, lo = face_nodes(data, axis, "max"), face_nodes(data, axis, "min")
+    u = np.asarray(u)[:, axis]
+    return float(np.asarray(nodal_forces)[hi, axis].sum()), float(u[hi].mean() - u[lo].mean())
