@@ -103,6 +103,7 @@ def test_strut_volume_equals_specimen_volume(dilger_prism, small):
         s = data.statistics()
         assert s["strut_volume_mm3"] == pytest.approx(s["volume_mm3"], rel=1e-12)
         assert data.mass.sum() == pytest.approx(data.mix.density_t_mm3 * s["volume_mm3"], rel=1e-12)
+        assert s["particles_per_size"] == s["target_particles_per_size"]  # every particle of the mix placed
         assert np.all(data.area > 0) and np.all(data.length >= 0.5 * data.diameters[data.ends].sum(axis=1) - 1e-9)
 
 

@@ -78,6 +78,7 @@ class LatticeData:
             "mix": self.mix.name,
             "particles": int(self.n_aggregate),
             "particles_per_size": {f"{d:g}": int(c) for d, c in zip(sizes[::-1], counts[::-1])},
+            "target_particles_per_size": {f"{d:g}": int(c) for d, c in self.mix.particle_counts(self.shape.volume).items()},
             "surface_nodes": int(self.n_particles - self.n_aggregate),
             "surface_node_spacing_mm": self.surface_spacing,
             "surface_node_diameter_mm": self.surface_diameter,
