@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 
 import equinox as eqx
 import jax
@@ -145,7 +146,7 @@ class StrutControl(Integrator):
         rows = {"strain": [np.zeros((1, 3))], "stress": [np.zeros((1, 3))],
                 "newton_iterations": [np.zeros(1, int)], "residual_MPa": [np.zeros(1)]}
         done = 0
-        show = n_chunks > 4 if progress is None else progress
+        show = (n_chunks > 4 and sys.stderr.isatty()) if progress is None else progress
         bar = tqdm(total=n, unit="step", disable=not show, leave=False)
 
         def partial():

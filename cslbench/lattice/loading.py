@@ -1,0 +1,79 @@
+"""Loading of a lattice specimen for the dynamic integrators: supports, prescribed
+velocities, lumped masses and the observed quantities."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .lattice import LatticeData
+from .specimens import GAUGE_LENGTH_MM, face_nodes, supports
+
+
+@dataclass(frozen=True)
+class LatticeLoading:
+    """What ``integrators.ExplicitDynamics`` reads.
+
+    Attributes:
+        mass: (p, 6) lumped masses (t) and the diagonal of the rotational inertia (t·mm²).
+        prescribed: (k, 2) (particle, dof) pairs whose velocity is prescribed.
+        prescribed_velocity: (k,) their velocities (mm/s), reached after ``ramp``.
+        duration: loading time (s); ramp: half-cosine start (s, 0 = sudden).
+        observations: name -> (force (j, 2), weights (j,), displacement (j, 2), weights (j,)):
+            each recorded value is Σ w f_int + Σ w q.
+        description: JSON-ready.
+    """
+
+    mass: np.ndarray
+    prescribed: np.ndarray
+    prescribed_velocity: np.ndarray
+    duration: float
+    ramp: float
+    observations: dict
+    description: dict = field(default_factory=dict)
+
+    def describe(self) -> dict:
+        return {**self.description, "duration_s": self.duration, "ramp_s": self.ramp}
+
+
+def lumped_mass(data: LatticeData) -> np.ndarray:
+    """(p, 6): cell mass on the translations, the cell inertia's diagonal on the rotations."""
+    return np.concatenate([np.repeat(data.mass[:, None], 3, axis=1), np.einsum("pii->pi", data.inertia)], axis=1)
+
+
+def uniaxial(data: LatticeData, strain_rate: float, duration: float, *, axis: int = 2, end: str = "free",
+             ramp: float = 0.0, gauge: float = GAUGE_LENGTH_MM, slab: float = 5.0) -> LatticeLoading:
+    """Face axis = 0 held, the opposite face moved at ``strain_rate``·L (1/s; negative =
+    compression), observing σ_A, σ_R (MPa, tension positive) and the gauge strain."""
+    if not np.isfinite(strain_rate) or strain_rate == 0:
+        raise ValueError(f"strain_rate = {strain_rate!r} 1/s must be finite and non-zero")
+    if not duration > 0:
+        raise ValueError(f"duration = {duration!r} s must be > 0")
+    if ramp < 0 or ramp > duration:
+        raise ValueError(f"ramp = {ramp!r} s must lie in [0, duration]")
+    L = data.shape.size[axis]
+    fixed, driven = supports(data, axis, end)
+    dofs = np.concatenate([fixed, driven])
+    prescribed = np.stack([dofs // 6, dofs % 6], axis=1)
+    vel = np.concatenate([np.zeros(len(fixed)), np.full(len(driven), strain_rate * L)])
+    area = float(np.prod([data.shape.size[a] for a in range(3) if a != axis]))
+    hi, lo = face_nodes(data, axis, "max"), face_nodes(data, axis, "min")
+    ax = lambda nodes: np.stack([nodes, np.full(len(nodes), axis)], axis=1)
+    x = data.positions[: data.n_aggregate, axis]
+    s_lo = np.flatnonzero(np.abs(x - (0.5 * L - 0.5 * gauge)) <= 0.5 * slab)
+    s_hi = np.flatnonzero(np.abs(x - (0.5 * L + 0.5 * gauge)) <= 0.5 * slab)
+    if not len(s_lo) or not len(s_hi):
+        raise ValueError(f"no particle in the gauge slabs of {gauge:g} mm; use a shorter gauge or a thicker slab")
+    span = x[s_hi].mean() - x[s_lo].mean()
+    none = (np.zeros((0, 2), int), np.zeros(0))
+    obs = {
+        "sigma_A_MPa": (ax(hi), np.full(len(hi), 1.0 / area), *none),
+        "sigma_R_MPa": (ax(lo), np.full(len(lo), -1.0 / area), *none),
+        "gauge_strain": (*none, np.concatenate([ax(s_hi), ax(s_lo)]),
+                         np.concatenate([np.full(len(s_hi), 1 / (len(s_hi) * span)),
+                                         np.full(len(s_lo), -1 / (len(s_lo) * span))])),
+    }
+    return LatticeLoading(lumped_mass(data), prescribed, vel, float(duration), float(ramp), obs,
+                          {"kind": "uniaxial", "axis": axis, "end": end, "strain_rate_per_s": strain_rate,
+                           "gauge_mm": gauge})

@@ -1,0 +1,202 @@
+"""Explicit central-difference dynamics of a particle lattice (with inertia)."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from tqdm.auto import tqdm
+
+from .base import Integrator
+from .errors import NonFiniteStateError
+from .strut import _all_finite, as_traced
+
+
+def internal_forces(specimen, material, state, q, t, dt):
+    """(p, 6) internal forces and moments from DOFs q (p, 6), with the law's new state and
+    the strut stresses."""
+    strain = specimen.strain(q[:, :3], q[:, 3:])
+    stress, state = material.update(state, strain, t, dt, specimen.struts)
+    f, m = specimen.forces(stress)
+    return jnp.concatenate([f, m], axis=1), state, strain, stress
+
+
+def stable_time_step(specimen, material, mass, iterations: int = 200, seed: int = 0) -> float:
+    """2/√λ_max of M⁻¹K with K the law's initial (elastic) stiffness, by power iteration
+    (s).  ``mass`` is (p, 6): translational masses and the diagonal rotational inertias."""
+    k = material.elastic_stiffness(specimen.struts)
+    inv_m = 1.0 / jnp.asarray(mass)
+
+    @jax.jit
+    def apply(v):
+        strain = specimen.strain(v[:, :3], v[:, 3:])
+        f, m = specimen.forces(k * strain)
+        return inv_m * jnp.concatenate([f, m], axis=1)
+
+    v = jnp.asarray(np.random.default_rng(seed).normal(size=mass.shape))
+    lam = 0.0
+    for _ in range(iterations):
+        w = apply(v)
+        lam = float(jnp.vdot(v, w) / jnp.vdot(v, v))
+        v = w / jnp.linalg.norm(w)
+    # the Rayleigh quotient approaches λ_max from below: 2 % margin on top of it
+    return 2.0 / math.sqrt(1.02 * lam)
+
+
+@eqx.filter_jit
+def _chunk(dt, damping, material, specimen, carry, mass, prescribed_idx, prescribed_v, t_ramp,
+           obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, active):
+    """Central-difference steps as one lax.scan over ``active`` (one flag per step; padded
+    steps of the last chunk are inactive); returns the new carry and the observations and
+    energies at the chunk's end."""
+
+    def velocity_of(t):
+        # prescribed velocity with a smooth (half-cosine) start over t_ramp
+        s = jnp.where(t_ramp > 0, jnp.clip(t / jnp.where(t_ramp > 0, t_ramp, 1.0), 0.0, 1.0), 1.0)
+        return prescribed_v * jnp.where(t_ramp > 0, 0.5 * (1 - jnp.cos(jnp.pi * s)), 1.0)
+
+    def step(c, on):
+        t, q, v_half, v_prev, state, f_int, w_ext, w_int, strain, stress = c
+        t1 = t + dt
+        a = -(f_int + damping * mass * v_half) / mass
+        v_new = v_half + dt * a
+        v_new = v_new.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t + 0.5 * dt))
+        q_new = q + dt * v_new
+        f_new, state_new, strain_new, stress_new = internal_forces(specimen, material, state, q_new, t1, dt)
+        # work of the supports: the reaction at a prescribed DOF is the internal force there
+        # (plus the DOF's inertia, m a)
+        react_old = f_int[prescribed_idx[:, 0], prescribed_idx[:, 1]]
+        react_new = f_new[prescribed_idx[:, 0], prescribed_idx[:, 1]]
+        dq_pres = dt * v_new[prescribed_idx[:, 0], prescribed_idx[:, 1]]
+        m_pres = mass[prescribed_idx[:, 0], prescribed_idx[:, 1]]
+        inertia = m_pres * (v_new - v_half)[prescribed_idx[:, 0], prescribed_idx[:, 1]] / dt
+        w_ext = w_ext + jnp.sum((0.5 * (react_old + react_new) + inertia) * dq_pres)
+        vol = specimen.struts.area * specimen.struts.l
+        w_int = w_int + jnp.sum(vol[:, None] * 0.5 * (stress + stress_new) * (strain_new - strain))
+        new = (t1, q_new, v_new, v_half, state_new, f_new, w_ext, w_int, strain_new, stress_new)
+        return jax.tree_util.tree_map(lambda x, y: jnp.where(on, x, y), new, c), None
+
+    carry, _ = jax.lax.scan(step, carry, active)
+    t, q, v, v_prev, state, f_int, w_ext, w_int, strain, stress = carry
+    obs = jnp.sum(f_int[obs_f_idx[..., 0], obs_f_idx[..., 1]] * obs_f_w, axis=-1) + jnp.sum(
+        q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1)
+    vol = specimen.struts.area * specimen.struts.l
+    e_el = 0.5 * jnp.sum(vol[:, None] * stress**2 / k_el)
+    # kinetic energy at the time of q (velocity-Verlet half kick): v_{n+1/2} alone would
+    # lag the elastic energy by dt/2
+    v_now = v + 0.5 * dt * (-(f_int + damping * mass * v) / mass)
+    v_now = v_now.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t))
+    e_kin = 0.5 * jnp.sum(mass * v_now**2)
+    energies = jnp.stack([w_ext, e_el, e_kin, w_int - e_el])
+    return carry, obs, energies, _all_finite((q, stress, state))
+
+
+class ExplicitDynamics(Integrator):
+    """Central-difference time stepping with lumped masses (translational mass and the
+    diagonal of each particle's rotational inertia), prescribed velocities on the driven
+    DOFs (zero on the held ones), optional mass-proportional damping.
+
+    The loop is one jit-compiled ``lax.scan`` per chunk of ``record_every`` steps; the
+    observations (linear functionals of internal forces and displacements) and the
+    energies are recorded once per chunk, and the state is checked for non-finite values.
+
+    Arguments:
+        dt: time step (s); None picks ``safety`` × the stable step (power iteration on M⁻¹K).
+            A dt above the stable step raises ``ValueError``.
+        safety: fraction of the stable step used when dt is None, in (0, 1].
+        damping: mass-proportional damping coefficient (1/s), default 0.
+        record_every: steps per chunk (one recorded row per chunk).
+    """
+
+    dt: float | None = None
+    safety: float = 0.8
+    damping: float = 0.0
+    record_every: int = 100
+
+    def __check_init__(self):
+        if not 0 < self.safety <= 1:
+            raise ValueError(f"safety = {self.safety!r} must lie in (0, 1]")
+        if self.damping < 0:
+            raise ValueError(f"damping = {self.damping!r} 1/s must be >= 0")
+        if not (isinstance(self.record_every, int) and self.record_every >= 1):
+            raise ValueError(f"record_every = {self.record_every!r} must be an integer >= 1")
+
+    def describe(self) -> dict:
+        return {"kind": "explicit-central-difference", "dt_s": self.dt, "safety": self.safety,
+                "damping_per_s": self.damping, "record_every": self.record_every}
+
+    def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
+        """``protocol`` provides: ``mass`` (p, 6); ``prescribed`` (k, 2) (particle, dof) pairs
+        and ``prescribed_velocity`` (k,) in mm/s (rad/s); ``duration`` (s); ``ramp`` (s);
+        ``observations``: name -> (force_idx (j, 2), force_w (j,), disp_idx (j, 2), disp_w (j,))."""
+        mass = np.asarray(protocol.mass, dtype=float)
+        state = material.init_state(specimen.struts)
+        dt_stable = stable_time_step(specimen, material, mass)
+        dt = self.safety * dt_stable if self.dt is None else float(self.dt)
+        if dt > dt_stable:
+            raise ValueError(f"dt = {dt!r} s is above the stable time step {dt_stable:.4g} s of this lattice")
+        n_total = max(1, math.ceil(protocol.duration / dt - 1e-9))
+        n_chunks = math.ceil(n_total / self.record_every)
+        names = list(protocol.observations)
+        pad = max(len(protocol.observations[k][0]) for k in names) if names else 1
+        padq = max(len(protocol.observations[k][2]) for k in names) if names else 1
+
+        def stack(k_idx, k_w, width):
+            idx = np.zeros((len(names), width, 2), int)
+            w = np.zeros((len(names), width))
+            for r, name in enumerate(names):
+                i, wt = protocol.observations[name][k_idx], protocol.observations[name][k_w]
+                idx[r, : len(i)] = i
+                w[r, : len(i)] = wt
+            return jnp.asarray(idx), jnp.asarray(w)
+
+        f_idx, f_w = stack(0, 1, pad)
+        q_idx, q_w = stack(2, 3, padq)
+        traced = as_traced(material)
+        p = mass.shape[0]
+        n_s = specimen.struts.n
+        q0 = jnp.zeros((p, 6))
+        f0, state, strain0, stress0 = internal_forces(specimen, traced, state, q0, 0.0, 0.0)
+        carry = (jnp.asarray(0.0), q0, jnp.zeros((p, 6)), jnp.zeros((p, 6)), state, f0, jnp.asarray(0.0), jnp.asarray(0.0),
+                 jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
+        k_el = material.elastic_stiffness(specimen.struts)
+        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "external_work_J": [0.0], "elastic_energy_J": [0.0],
+                "kinetic_energy_J": [0.0], "dissipated_energy_J": [0.0]}
+        presc = jnp.asarray(protocol.prescribed)
+        mass_j = jnp.asarray(mass)
+        v_p = jnp.asarray(protocol.prescribed_velocity, dtype=float)
+        show = (n_chunks > 10 and sys.stderr.isatty()) if progress is None else progress
+        bar = tqdm(total=n_total, unit="step", disable=not show, leave=False)
+        done = 0
+        try:
+            for c in range(n_chunks):
+                steps = min(self.record_every, n_total - done)
+                active = jnp.arange(self.record_every) < steps
+                carry, obs, en, finite = _chunk(dt, self.damping, traced, specimen, carry, mass_j, presc, v_p,
+                                                float(protocol.ramp), f_idx, f_w, q_idx, q_w, k_el, active)
+                if not bool(finite):
+                    raise NonFiniteStateError(f"non-finite lattice state in steps {done + 1}-{done + steps} "
+                                              f"(t <= {float(carry[0]):.6g} s)", {k: np.asarray(v) for k, v in rows.items()})
+                done += steps
+                rows["time_s"].append(float(carry[0]))
+                for r, k in enumerate(names):
+                    rows[k].append(float(obs[r]))
+                # mm·N = 1e-3 J
+                for k, e in zip(("external_work_J", "elastic_energy_J", "kinetic_energy_J", "dissipated_energy_J"),
+                                np.asarray(en)):
+                    rows[k].append(1e-3 * float(e))
+                bar.update(steps)
+        except KeyboardInterrupt:
+            rows["interrupted"] = True
+        finally:
+            bar.close()
+        out = {k: np.asarray(v) for k, v in rows.items() if k != "interrupted"}
+        out["dt_s"] = dt
+        out["dt_stable_s"] = dt_stable
+        out["final_q"] = np.asarray(carry[1])
+        out["final_state"] = carry[4]
+        return out

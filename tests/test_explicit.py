@@ -1,0 +1,65 @@
+"""Explicit dynamics of a lattice: wave arrival, energy balance, stable step."""
+
+import numpy as np
+import pytest
+
+import materials
+from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice, uniaxial_elastic
+from cslbench.lattice.loading import uniaxial
+from integrators import ExplicitDynamics
+
+L = 120.0
+
+
+@pytest.fixture(scope="module")
+def bar():
+    data = build_lattice(Shape((30.0, 30.0, L)), MixDesign.from_toml(), seed=1)
+    return data, LatticeSpecimen.from_data(data)
+
+
+def _balance(out):
+    W = out["external_work_J"]
+    return W, W - out["elastic_energy_J"] - out["kinetic_energy_J"] - out["dissipated_energy_J"]
+
+
+def test_elastic_wave_arrives_at_L_over_c(bar):
+    """A sudden end velocity v: the fixed-end reaction reaches half the plane-wave stress
+    ρ c v at t = L/c within 5 %, c = √(E/ρ) with the lattice's own static E."""
+    data, spec = bar
+    law = materials.Elastic(materials.load_parameters().csl)
+    E = uniaxial_elastic(data, np.asarray(law.elastic_stiffness(spec.struts)))["E_MPa"]
+    rho = data.mix.density_t_mm3
+    c = np.sqrt(E / rho)
+    v = 10.0 * L  # mm/s: nominal rate 10/s
+    out = ExplicitDynamics(record_every=1).integrate(spec, law, uniaxial(data, 10.0, 2 * L / c, gauge=60.0))
+    t, s_r = out["time_s"], out["sigma_R_MPa"]
+    arrival = t[np.argmax(s_r > 0.5 * rho * c * v)]
+    assert arrival == pytest.approx(L / c, rel=0.05)
+    assert np.all(np.abs(s_r[t < 0.8 * L / c]) < 0.05 * rho * c * v)  # nothing before the front
+    W, bal = _balance(out)
+    assert np.max(np.abs(bal)) < 1e-2 * W.max()
+    assert np.max(np.abs(out["dissipated_energy_J"])) < 1e-9 * W.max()  # elastic: nothing dissipated
+
+
+def test_energy_balance_through_fracture(bar):
+    """Tension to rupture with the rate-dependent CSL law: external work = elastic +
+    kinetic + dissipated.  Measured: within 0.5 % of the current external work once it
+    exceeds 0.1 % of its final value (2.3 % at the first row, 10 steps into the start)."""
+    data, spec = bar
+    law = materials.RateCSL(materials.load_parameters().csl)
+    out = ExplicitDynamics(record_every=10).integrate(spec, law, uniaxial(data, 2.0, 2e-4, gauge=60.0, ramp=2e-5))
+    W, bal = _balance(out)
+    late = W > 1e-3 * W.max()
+    assert np.max(np.abs(bal[late]) / W[late]) < 1e-2
+    assert np.max(np.abs(bal)) < 1e-3 * W.max()
+    assert out["dissipated_energy_J"][-1] > 0.5 * W[-1]  # it broke: most work dissipated
+    assert out["sigma_A_MPa"].max() > 2.0 and out["sigma_A_MPa"][-1] < 0.1 * out["sigma_A_MPa"].max()
+
+
+def test_time_step_above_stable_is_refused(bar):
+    data, spec = bar
+    law = materials.Elastic(materials.load_parameters().csl)
+    with pytest.raises(ValueError, match="above the stable time step"):
+        ExplicitDynamics(dt=1e-3).integrate(spec, law, uniaxial(data, 1.0, 1e-6, gauge=60.0))
+    with pytest.raises(ValueError, match="safety"):
+        ExplicitDynamics(safety=1.5)
