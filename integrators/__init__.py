@@ -5,7 +5,8 @@ import materials  # noqa: F401  (enables float64 before any array is made)
 from .base import Integrator
 from .errors import ConvergenceError, NonFiniteStateError
 from .explicit import ExplicitDynamics, stable_time_step
+from .quasistatic import QuasiStatic
 from .strut import StrutControl
 
-__all__ = ["ConvergenceError", "ExplicitDynamics", "Integrator", "NonFiniteStateError", "StrutControl",
+__all__ = ["ConvergenceError", "ExplicitDynamics", "Integrator", "NonFiniteStateError", "QuasiStatic", "StrutControl",
            "stable_time_step"]

@@ -63,3 +63,31 @@ def test_time_step_above_stable_is_refused(bar):
         ExplicitDynamics(dt=1e-3).integrate(spec, law, uniaxial(data, 1.0, 1e-6, gauge=60.0))
     with pytest.raises(ValueError, match="safety"):
         ExplicitDynamics(safety=1.5)
+
+
+def test_quasi_static_elastic_equals_direct_solve(bar):
+    """With the Elastic law the quasi-static integrator reproduces the direct sparse solve
+    of the same supports (σ_A = E ε at every step)."""
+    from integrators import QuasiStatic
+
+    data, spec = bar
+    law = materials.Elastic(materials.load_parameters().csl)
+    direct = uniaxial_elastic(data, np.asarray(law.elastic_stiffness(spec.struts)), strain=1e-4)
+    out = QuasiStatic(steps=5).integrate(spec, law, uniaxial(data, 1.0, 1e-4, gauge=60.0))
+    np.testing.assert_allclose(out["sigma_A_MPa"][1:], direct["E_MPa"] * out["time_s"][1:] * 1.0, rtol=1e-6)
+    np.testing.assert_allclose(out["sigma_R_MPa"][1:], out["sigma_A_MPa"][1:], rtol=1e-6)  # no inertia
+    assert out["iterations"].max() <= 2
+
+
+def test_quasi_static_rate_csl_pre_peak(bar):
+    """Rate-dependent CSL to just below the peak: equilibrium (σ_A = σ_R) at every step,
+    and the response softens (secant modulus falls) as struts crack."""
+    from integrators import QuasiStatic
+
+    data, spec = bar
+    law = materials.RateCSL(materials.load_parameters().csl)
+    out = QuasiStatic(steps=25).integrate(spec, law, uniaxial(data, 0.2, 5e-5 / 0.2, gauge=60.0))
+    s_a, s_r = out["sigma_A_MPa"][1:], out["sigma_R_MPa"][1:]
+    np.testing.assert_allclose(s_r, s_a, rtol=1e-5)
+    secant = s_a / out["time_s"][1:]
+    assert secant[-1] < 0.99 * secant[0]

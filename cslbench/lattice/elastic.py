@@ -31,12 +31,17 @@ def strain_operator(data: LatticeData):
 
 
 def stiffness_matrix(data: LatticeData, strut_stiffness) -> sp.csr_matrix:
-    """Global stiffness (6p x 6p, N/mm and N·mm/rad), K = Σ A l Bᵀ diag(k) B, for the
-    diagonal strut stiffness ``strut_stiffness`` (s, 3) in MPa (a law's ``elastic_stiffness``)."""
+    """Global stiffness (6p x 6p, N/mm and N·mm/rad), K = Σ A l Bᵀ D B, for the strut
+    stiffness ``strut_stiffness`` in MPa: (s, 3) diagonal D (a law's ``elastic_stiffness``)
+    or a full (s, 3, 3) tangent."""
     B1, B2 = strain_operator(data)
     B = np.concatenate([B1, B2], axis=2)  # (s, 3, 12)
-    w = (data.area * data.length)[:, None] * np.asarray(strut_stiffness)
-    Ke = np.einsum("sai,sa,saj->sij", B, w, B)
+    k = np.asarray(strut_stiffness)
+    vol = data.area * data.length
+    if k.ndim == 3:  # full (s, 3, 3) tangent
+        Ke = np.einsum("sai,sab,sbj->sij", B, vol[:, None, None] * k, B)
+    else:
+        Ke = np.einsum("sai,sa,saj->sij", B, vol[:, None] * k, B)
     dofs = np.concatenate([6 * data.ends[:, :1] + np.arange(6), 6 * data.ends[:, 1:] + np.arange(6)], axis=1)
     rows = np.repeat(dofs, 12, axis=1)
     cols = np.tile(dofs, (1, 12))

@@ -183,6 +183,12 @@ class LatticeSpecimen(Specimen):
         return strut_forces(stress, self.struts.area, self.ends, self.positions, self.centres, self.frames,
                             self.positions.shape[0])
 
+    def stiffness_matrix(self, strut_stiffness):
+        """Sparse global stiffness (6p x 6p) of the diagonal strut stiffness (n, 3), MPa."""
+        from .elastic import stiffness_matrix
+
+        return stiffness_matrix(self.data, strut_stiffness)
+
     def describe(self) -> dict:
         s = self.data.statistics()
         return {"kind": "lattice", **{k: s[k] for k in ("specimen_size_mm", "notches_mm", "seed", "particles",
