@@ -28,13 +28,18 @@ LAW_HELP = ("elastic | csl (rate-independent) | csl-rate (rate-dependent cohesio
 
 
 def _strut_options(s, defaults):
-    """Strut geometry and parameter options shared by strut, compare and creep."""
+    """Strut geometry and output options shared by strut and compare."""
     s.add_argument("--strut-length", type=float, default=defaults.DEFAULT_LENGTH_MM, metavar="MM",
                    help=f"centre distance l, mm (default: {defaults.DEFAULT_LENGTH_MM:g})")
     s.add_argument("--diameters", type=float, nargs=2,
                    default=(defaults.DEFAULT_DIAMETER_MM, defaults.DEFAULT_DIAMETER_MM),
                    metavar=("D1", "D2"), help=f"particle diameters, mm (default: {defaults.DEFAULT_DIAMETER_MM:g} "
                    f"{defaults.DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2")
+    _output_options(s)
+
+
+def _output_options(s):
+    """Parameter file, output directory and figure switch, common to the run commands."""
     s.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     s.add_argument("--out", required=True, metavar="DIR", help="output directory")
     s.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
@@ -126,9 +131,7 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("--per-decade", type=int, default=20, help="steps per decade of time (default: 20)")
     k.add_argument("--l-a", type=float, default=6.0, metavar="MM", help="aggregate length l_a, mm (default: 6)")
     k.add_argument("--l-c", type=float, default=4.0, metavar="MM", help="mortar length l_c, mm (default: 4)")
-    k.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
-    k.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    k.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+    _output_options(k)
 
     lat = sub.add_parser("lattice", help="3D particle lattices: build, inspect, elastic check")
     lsub = lat.add_subparsers(dest="lattice_command", required=True)
