@@ -199,4 +199,6 @@ class ExplicitDynamics(Integrator):
         out["dt_stable_s"] = dt_stable
         out["final_q"] = np.asarray(carry[1])
         out["final_state"] = carry[4]
+        out["final_strain"] = np.asarray(carry[8])
+        out["final_stress"] = np.asarray(carry[9])
         return out

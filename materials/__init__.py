@@ -19,6 +19,7 @@ from .compliance import (  # noqa: E402
 )
 from .csl import CSL, CSLState, RateCSL  # noqa: E402
 from .creep_solvers import DiffraxCreep, Environment, ExponentialCreep  # noqa: E402
+from .effective import crack_opening  # noqa: E402
 from .elastic import Elastic  # noqa: E402
 from .maxwell import Maxwell  # noqa: E402
 from .ms import MS, MSState  # noqa: E402
@@ -59,6 +60,7 @@ __all__ = [
     "b3_compliance",
     "b3_compliance_rate",
     "boundary",
+    "crack_opening",
     "elastic_modulus",
     "load_parameters",
     "maxwell_equivalent",

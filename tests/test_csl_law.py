@@ -199,3 +199,20 @@ def test_elastic_law(paper):
     stress, _ = law.update((), jnp.array([[1e-4, 2e-4, -3e-4]]), 0.0, 1.0, _geometry())
     np.testing.assert_allclose(np.asarray(stress[0]), [E0 * 1e-4, p.alpha * E0 * 2e-4, -p.alpha * E0 * 3e-4],
                                rtol=1e-13)
+
+
+def test_crack_opening_carries_the_fracture_energy(paper):
+    """w = l(ε_N - σ_N/E0) in pure tension; the cohesive law σ(w) encloses G_t:
+    ∫σ dw = l∫σ dε - l∫σ dσ/E0 = G_t, since σ returns to zero."""
+    p = paper.csl
+    end, step = _fracture_energy_case(p, "tension", 10.0, 6.0)
+    law = materials.CSL(p)
+    df = run_strut(law, protocols.monotonic("tension", 1e-3, max_strain=end, alpha=p.alpha, strain_step=step))
+    struts = _geometry()
+    k = np.asarray(law.elastic_stiffness(struts))
+    strain = df[["strain_N", "strain_M", "strain_L"]].to_numpy()
+    stress = df[["stress_N_MPa", "stress_M_MPa", "stress_L_MPa"]].to_numpy()
+    w = np.asarray(materials.crack_opening(strain, stress, k, 10.0))
+    assert np.max(w[df["effective_strain"] <= p.sigma_t / k[0, 0]]) < 1e-12  # no opening before the peak
+    assert np.all(np.diff(w) >= -1e-15)  # monotone opening
+    assert trapezoid(df["stress_N_MPa"], w) == pytest.approx(p.G_t, rel=1e-3)

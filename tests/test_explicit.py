@@ -41,7 +41,7 @@ def test_elastic_wave_arrives_at_L_over_c(bar):
     assert np.max(np.abs(out["dissipated_energy_J"])) < 1e-9 * W.max()  # elastic: nothing dissipated
 
 
-def test_energy_balance_through_fracture(bar):
+def test_energy_balance_through_fracture(bar, tmp_path):
     """Tension to rupture with the rate-dependent CSL law: external work = elastic +
     kinetic + dissipated.  Measured: within 0.5 % of the current external work once it
     exceeds 0.1 % of its final value (2.3 % at the first row, 10 steps into the start)."""
@@ -54,6 +54,15 @@ def test_energy_balance_through_fracture(bar):
     assert np.max(np.abs(bal)) < 1e-3 * W.max()
     assert out["dissipated_energy_J"][-1] > 0.5 * W[-1]  # it broke: most work dissipated
     assert out["sigma_A_MPa"].max() > 2.0 and out["sigma_A_MPa"][-1] < 0.1 * out["sigma_A_MPa"].max()
+    # crack openings of the broken bar, as a VTK snapshot: a band of open struts
+    k = np.asarray(law.elastic_stiffness(spec.struts))
+    w = np.asarray(materials.crack_opening(out["final_strain"], out["final_stress"], k, np.asarray(spec.struts.l)))
+    assert w.max() > 10 * np.median(w) and w.max() > 1e-3  # localised, and open by more than a micron
+    import meshio
+    from cslbench.lattice import write_vtk
+
+    m = meshio.read(write_vtk(data, tmp_path / "cracks.vtu", strut_fields={"crack_opening_mm": w}))
+    np.testing.assert_allclose(m.cell_data["crack_opening_mm"][1], w)
 
 
 def test_time_step_above_stable_is_refused(bar):
