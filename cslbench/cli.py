@@ -156,6 +156,28 @@ def _parser() -> argparse.ArgumentParser:
         q.add_argument("--mix", default=None, metavar="FILE", help="mix-design TOML (default: the Dilger mix)")
         q.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
         q.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    rn = lsub.add_parser(
+        "run",
+        help="uniaxial lattice run with any law, with inertia (explicit) or without (quasi-static)",
+        description="Held face z = 0, driven face z = L at a nominal strain rate (negative = compression). Writes "
+        "DIR/results.csv (time_s, nominal_strain, sigma_A_MPa, sigma_R_MPa, gauge_strain, energies), "
+        "DIR/meta.json, DIR/stress_strain.png and, for explicit runs, DIR/cracks.vtu (crack openings).",
+    )
+    rn.add_argument("--specimen", default="prism", choices=["prism", "notched"], help="specimen (default: prism)")
+    rn.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help=LAW_HELP)
+    rn.add_argument("--rate", type=float, default=-0.2, metavar="PER_S",
+                    help="nominal strain rate, 1/s; negative = compression (default: -0.2)")
+    rn.add_argument("--max-strain", type=float, default=3e-3, metavar="X", help="nominal end strain (default: 3e-3)")
+    rn.add_argument("--integrator", default="explicit", choices=["explicit", "quasi-static"],
+                    help="explicit (inertia) or quasi-static (equilibrium each step) (default: explicit)")
+    rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
+    rn.add_argument("--ramp-fraction", type=float, default=0.1,
+                    help="fraction of the run over which the end velocity starts smoothly (default: 0.1)")
+    rn.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
+    rn.add_argument("--record-every", type=int, default=50, help="explicit steps per recorded row (default: 50)")
+    rn.add_argument("--steps", type=int, default=200, help="quasi-static load steps (default: 200)")
+    rn.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
     e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
     e.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     return p
@@ -301,6 +323,18 @@ def _lattice(args) -> int:
     from . import lattice as L
     from .results import _json_default
 
+    if args.lattice_command == "run":
+        from .lattice.run import lattice_run
+
+        res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, max_strain=args.max_strain,
+                          integrator=args.integrator, seed=args.seed, params=args.params, end=args.end,
+                          record_every=args.record_every, steps=args.steps, ramp_fraction=args.ramp_fraction,
+                          out=args.out)
+        d = res["data"]
+        k = int(np.argmax(np.abs(d["sigma_A_MPa"])))
+        print(f"peak |sigma_A| = {abs(d['sigma_A_MPa'].iloc[k]):.3f} MPa at gauge strain {d['gauge_strain'].iloc[k]:.4g}; "
+              f"wrote {args.out}/results.csv")
+        return 0
     mix = L.MixDesign.from_toml(args.mix)
     data = getattr(L, args.specimen)(args.seed, mix=mix)
     out = Path(args.out)

@@ -100,3 +100,23 @@ def test_quasi_static_rate_csl_pre_peak(bar):
     np.testing.assert_allclose(s_r, s_a, rtol=1e-5)
     secant = s_a / out["time_s"][1:]
     assert secant[-1] < 0.99 * secant[0]
+
+
+def test_lattice_run_command(tmp_path):
+    import json
+
+    import pandas as pd
+
+    from cslbench.cli import main
+
+    out = tmp_path / "run"
+    assert main(["lattice", "run", "--specimen", "notched", "--rate", "5", "--max-strain", "1e-4",
+                 "--record-every", "10", "--out", str(out)]) == 0
+    df = pd.read_csv(out / "results.csv")
+    assert {"time_s", "nominal_strain", "sigma_A_MPa", "sigma_R_MPa", "gauge_strain", "external_work_J"} <= set(df)
+    assert df["nominal_strain"].iloc[-1] == pytest.approx(1e-4, rel=0.05)
+    assert df["sigma_A_MPa"].max() > 0  # tension
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["integrator"]["kind"] == "explicit-central-difference" and meta["dt_s"] > 0
+    assert (out / "cracks.vtu").stat().st_size > 0 and (out / "stress_strain.png").stat().st_size > 0
+    assert main(["lattice", "run", "--rate", "1", "--max-strain", "-1", "--out", str(out)]) == 2
