@@ -173,6 +173,8 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
     rn.add_argument("--ramp-fraction", type=float, default=0.1,
                     help="fraction of the run over which the end velocity starts smoothly (default: 0.1)")
+    rn.add_argument("--stop-fraction", type=float, default=None, metavar="F",
+                    help="stop on the descending branch when |sigma_A| < F x peak (e.g. 0.5); default: run to --max-strain")
     rn.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
     rn.add_argument("--record-every", type=int, default=50, help="explicit steps per recorded row (default: 50)")
     rn.add_argument("--steps", type=int, default=200, help="quasi-static load steps (default: 200)")
@@ -329,6 +331,7 @@ def _lattice(args) -> int:
         res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, max_strain=args.max_strain,
                           integrator=args.integrator, seed=args.seed, params=args.params, end=args.end,
                           record_every=args.record_every, steps=args.steps, ramp_fraction=args.ramp_fraction,
+                          stop_fraction=args.stop_fraction,
                           out=args.out)
         d = res["data"]
         k = int(np.argmax(np.abs(d["sigma_A_MPa"])))

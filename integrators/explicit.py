@@ -132,7 +132,8 @@ class ExplicitDynamics(Integrator):
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         """``protocol`` provides: ``mass`` (p, 6); ``prescribed`` (k, 2) (particle, dof) pairs
         and ``prescribed_velocity`` (k,) in mm/s (rad/s); ``duration`` (s); ``ramp`` (s);
-        ``observations``: name -> (force_idx (j, 2), force_w (j,), disp_idx (j, 2), disp_w (j,))."""
+        ``observations``: name -> (force_idx (j, 2), force_w (j,), disp_idx (j, 2), disp_w (j,));
+        optionally ``stop(rows) -> bool``, checked after every recorded chunk."""
         mass = np.asarray(protocol.mass, dtype=float)
         state = material.init_state(specimen.struts)
         dt_stable = stable_time_step(specimen, material, mass)
@@ -190,6 +191,9 @@ class ExplicitDynamics(Integrator):
                                 np.asarray(en)):
                     rows[k].append(1e-3 * float(e))
                 bar.update(steps)
+                stop = getattr(protocol, "stop", None)
+                if stop is not None and stop(rows):
+                    break
         except KeyboardInterrupt:
             rows["interrupted"] = True
         finally:

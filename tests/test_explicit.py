@@ -120,3 +120,15 @@ def test_lattice_run_command(tmp_path):
     assert meta["integrator"]["kind"] == "explicit-central-difference" and meta["dt_s"] > 0
     assert (out / "cracks.vtu").stat().st_size > 0 and (out / "stress_strain.png").stat().st_size > 0
     assert main(["lattice", "run", "--rate", "1", "--max-strain", "-1", "--out", str(out)]) == 2
+
+
+def test_post_peak_stop_criterion():
+    from cslbench.lattice.loading import post_peak_stop
+
+    stop = post_peak_stop(0.5)
+    assert not stop({"sigma_A_MPa": [0.0, 1.0, 2.0]})  # still rising
+    assert not stop({"sigma_A_MPa": [0.0, 2.0, 1.2]})  # past the peak, above half of it
+    assert stop({"sigma_A_MPa": [0.0, 2.0, 0.9]})
+    assert stop({"sigma_A_MPa": [0.0, -2.0, -0.9]})  # compression: magnitudes
+    with pytest.raises(ValueError, match="fraction"):
+        post_peak_stop(1.5)

@@ -32,9 +32,25 @@ class LatticeLoading:
     ramp: float
     observations: dict
     description: dict = field(default_factory=dict)
+    stop: object = None
+    """Optional callable on the recorded rows (dict of lists) that ends the run early."""
 
     def describe(self) -> dict:
         return {**self.description, "duration_s": self.duration, "ramp_s": self.ramp}
+
+
+def post_peak_stop(fraction: float, key: str = "sigma_A_MPa"):
+    """A stop criterion: end the run once |rows[key]| has fallen below ``fraction`` of its
+    peak on the descending branch (e.g. 0.5: at 50 % of the peak)."""
+    if not 0 < fraction < 1:
+        raise ValueError(f"fraction = {fraction!r} must lie in (0, 1)")
+
+    def stop(rows) -> bool:
+        v = np.abs(np.asarray(rows[key]))
+        k = int(np.argmax(v))
+        return k < len(v) - 1 and v[-1] < fraction * v[k]
+
+    return stop
 
 
 def lumped_mass(data: LatticeData) -> np.ndarray:
@@ -43,9 +59,11 @@ def lumped_mass(data: LatticeData) -> np.ndarray:
 
 
 def uniaxial(data: LatticeData, strain_rate: float, duration: float, *, axis: int = 2, end: str = "free",
-             ramp: float = 0.0, gauge: float = GAUGE_LENGTH_MM, slab: float = 5.0) -> LatticeLoading:
+             ramp: float = 0.0, gauge: float = GAUGE_LENGTH_MM, slab: float = 5.0,
+             stop_fraction: float | None = None) -> LatticeLoading:
     """Face axis = 0 held, the opposite face moved at ``strain_rate``·L (1/s; negative =
-    compression), observing σ_A, σ_R (MPa, tension positive) and the gauge strain."""
+    compression), observing σ_A, σ_R (MPa, tension positive) and the gauge strain; with
+    ``stop_fraction`` the run ends at that fraction of the peak σ_A on the descending branch."""
     if not np.isfinite(strain_rate) or strain_rate == 0:
         raise ValueError(f"strain_rate = {strain_rate!r} 1/s must be finite and non-zero")
     if not duration > 0:
@@ -76,4 +94,5 @@ def uniaxial(data: LatticeData, strain_rate: float, duration: float, *, axis: in
     }
     return LatticeLoading(lumped_mass(data), prescribed, vel, float(duration), float(ramp), obs,
                           {"kind": "uniaxial", "axis": axis, "end": end, "strain_rate_per_s": strain_rate,
-                           "gauge_mm": gauge})
+                           "gauge_mm": gauge, "stop_fraction": stop_fraction},
+                          None if stop_fraction is None else post_peak_stop(stop_fraction))

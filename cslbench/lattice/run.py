@@ -25,7 +25,8 @@ INTEGRATORS = {"explicit": ExplicitDynamics, "quasi-static": QuasiStatic}
 
 
 def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, max_strain=3e-3, integrator="explicit", seed=0,
-                params=None, end="free", record_every=50, steps=200, ramp_fraction=0.1, out=None) -> dict:
+                params=None, end="free", record_every=50, steps=200, ramp_fraction=0.1, stop_fraction=None,
+                out=None) -> dict:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s, negative =
     compression) up to the nominal end strain ``max_strain`` (-), the end velocity reached with a
     half-cosine start over ``ramp_fraction`` of the run (a sudden start sends a stress wave ρcv
@@ -46,7 +47,8 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, max_strain=3e-3,
     gauge = 160.0 if specimen == "prism" else 0.5 * data.shape.size[2]
     if not 0 <= ramp_fraction <= 1:
         raise ValueError(f"ramp_fraction = {ramp_fraction!r} must lie in [0, 1]")
-    loading = uniaxial(data, rate, duration, end=end, gauge=gauge, ramp=ramp_fraction * duration)
+    loading = uniaxial(data, rate, duration, end=end, gauge=gauge, ramp=ramp_fraction * duration,
+                       stop_fraction=stop_fraction)
     # the loading duration sets the Maxwell parameters and the MS chain range
     material = build_law(law, ps, monotonic("compression", abs(rate), max_strain=max_strain, alpha=ps.csl.alpha))
     integ = ExplicitDynamics(record_every=record_every) if integrator == "explicit" else QuasiStatic(steps=steps)
