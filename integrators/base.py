@@ -7,6 +7,12 @@ import abc
 import equinox as eqx
 
 
+def check_count(name: str, value, minimum: int = 1) -> None:
+    """Raise ``ValueError`` unless ``value`` is an integer >= ``minimum`` (settings checks)."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{name} = {value!r} must be an integer >= {minimum}")
+
+
 class Integrator(eqx.Module):
     """Advances a specimen with a material along a loading protocol.
 

@@ -11,9 +11,9 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
-from .base import Integrator
+from .base import Integrator, check_count
 from .errors import NonFiniteStateError
-from .strut import _all_finite, as_traced
+from .strut import _all_finite, as_traced, tree_select
 
 
 def internal_forces(specimen, material, state, q, t, dt):
@@ -60,7 +60,7 @@ def _chunk(dt, damping, material, specimen, carry, mass, prescribed_idx, prescri
         return prescribed_v * jnp.where(t_ramp > 0, 0.5 * (1 - jnp.cos(jnp.pi * s)), 1.0)
 
     def step(c, on):
-        t, q, v_half, v_prev, state, f_int, w_ext, w_int, strain, stress = c
+        t, q, v_half, state, f_int, w_ext, w_int, strain, stress = c
         t1 = t + dt
         a = -(f_int + damping * mass * v_half) / mass
         v_new = v_half + dt * a
@@ -77,11 +77,11 @@ def _chunk(dt, damping, material, specimen, carry, mass, prescribed_idx, prescri
         w_ext = w_ext + jnp.sum((0.5 * (react_old + react_new) + inertia) * dq_pres)
         vol = specimen.struts.area * specimen.struts.l
         w_int = w_int + jnp.sum(vol[:, None] * 0.5 * (stress + stress_new) * (strain_new - strain))
-        new = (t1, q_new, v_new, v_half, state_new, f_new, w_ext, w_int, strain_new, stress_new)
-        return jax.tree_util.tree_map(lambda x, y: jnp.where(on, x, y), new, c), None
+        new = (t1, q_new, v_new, state_new, f_new, w_ext, w_int, strain_new, stress_new)
+        return tree_select(on, new, c), None
 
     carry, _ = jax.lax.scan(step, carry, active)
-    t, q, v, v_prev, state, f_int, w_ext, w_int, strain, stress = carry
+    t, q, v, state, f_int, w_ext, w_int, strain, stress = carry
     obs = jnp.sum(f_int[obs_f_idx[..., 0], obs_f_idx[..., 1]] * obs_f_w, axis=-1) + jnp.sum(
         q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1)
     vol = specimen.struts.area * specimen.struts.l
@@ -122,8 +122,7 @@ class ExplicitDynamics(Integrator):
             raise ValueError(f"safety = {self.safety!r} must lie in (0, 1]")
         if self.damping < 0:
             raise ValueError(f"damping = {self.damping!r} 1/s must be >= 0")
-        if not (isinstance(self.record_every, int) and self.record_every >= 1):
-            raise ValueError(f"record_every = {self.record_every!r} must be an integer >= 1")
+        check_count("record_every", self.record_every)
 
     def describe(self) -> dict:
         return {"kind": "explicit-central-difference", "dt_s": self.dt, "safety": self.safety,
@@ -162,7 +161,7 @@ class ExplicitDynamics(Integrator):
         n_s = specimen.struts.n
         q0 = jnp.zeros((p, 6))
         f0, state, strain0, stress0 = internal_forces(specimen, traced, state, q0, 0.0, 0.0)
-        carry = (jnp.asarray(0.0), q0, jnp.zeros((p, 6)), jnp.zeros((p, 6)), state, f0, jnp.asarray(0.0), jnp.asarray(0.0),
+        carry = (jnp.asarray(0.0), q0, jnp.zeros((p, 6)), state, f0, jnp.asarray(0.0), jnp.asarray(0.0),
                  jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
         k_el = material.elastic_stiffness(specimen.struts)
         rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "external_work_J": [0.0], "elastic_energy_J": [0.0],
@@ -202,7 +201,7 @@ class ExplicitDynamics(Integrator):
         out["dt_s"] = dt
         out["dt_stable_s"] = dt_stable
         out["final_q"] = np.asarray(carry[1])
-        out["final_state"] = carry[4]
-        out["final_strain"] = np.asarray(carry[8])
-        out["final_stress"] = np.asarray(carry[9])
+        out["final_state"] = carry[3]
+        out["final_strain"] = np.asarray(carry[7])
+        out["final_stress"] = np.asarray(carry[8])
         return out

@@ -12,7 +12,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 from tqdm.auto import tqdm
 
-from .base import Integrator
+from .base import Integrator, check_count
 from .errors import ConvergenceError, NonFiniteStateError
 from .explicit import internal_forces
 from .strut import _all_finite, as_traced
@@ -60,12 +60,10 @@ class QuasiStatic(Integrator):
     max_cuts: int = 6
 
     def __check_init__(self):
-        for name in ("steps", "max_iter"):
-            v = getattr(self, name)
-            if not (isinstance(v, int) and v >= 1):
-                raise ValueError(f"{name} = {v!r} must be an integer >= 1")
-        if not (isinstance(self.max_cuts, int) and self.max_cuts >= 0):
-            raise ValueError(f"max_cuts = {self.max_cuts!r} must be an integer >= 0")
+        check_count("steps", self.steps)
+        check_count("max_iter", self.max_iter)
+        check_count("switch_after", self.switch_after)
+        check_count("max_cuts", self.max_cuts, minimum=0)
         if not self.rtol > 0:
             raise ValueError(f"rtol = {self.rtol!r} must be > 0")
 

@@ -12,7 +12,7 @@ import jax.tree_util as jtu
 import numpy as np
 from tqdm.auto import tqdm
 
-from .base import Integrator
+from .base import Integrator, check_count
 from .errors import ConvergenceError, NonFiniteStateError
 
 
@@ -113,10 +113,8 @@ class StrutControl(Integrator):
         for name in ("rtol", "atol"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be >= 0")
-        if not (isinstance(self.max_iter, int) and self.max_iter >= 1):
-            raise ValueError(f"max_iter = {self.max_iter!r} must be an integer >= 1")
-        if not (isinstance(self.chunk, int) and self.chunk >= 1):
-            raise ValueError(f"chunk = {self.chunk!r} must be an integer >= 1")
+        check_count("max_iter", self.max_iter)
+        check_count("chunk", self.chunk)
 
     def describe(self) -> dict:
         return {"kind": "strut-control", "rtol": self.rtol, "atol_MPa": self.atol,

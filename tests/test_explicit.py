@@ -132,3 +132,13 @@ def test_post_peak_stop_criterion():
     assert stop({"sigma_A_MPa": [0.0, -2.0, -0.9]})  # compression: magnitudes
     with pytest.raises(ValueError, match="fraction"):
         post_peak_stop(1.5)
+
+
+def test_integrator_settings_are_validated():
+    from integrators import QuasiStatic, StrutControl
+
+    for build, name in [(lambda: QuasiStatic(max_cuts=-1), "max_cuts"), (lambda: QuasiStatic(steps=0), "steps"),
+                        (lambda: StrutControl(chunk=0), "chunk"), (lambda: ExplicitDynamics(record_every=2.5),
+                                                                   "record_every")]:
+        with pytest.raises(ValueError, match=f"{name} = .* must be an integer"):
+            build()
