@@ -158,26 +158,40 @@ def _parser() -> argparse.ArgumentParser:
         q.add_argument("--out", required=True, metavar="DIR", help="output directory")
     rn = lsub.add_parser(
         "run",
-        help="uniaxial lattice run with any law, with inertia (explicit) or without (quasi-static)",
-        description="Held face z = 0, driven face z = L at a nominal strain rate (negative = compression). Writes "
-        "DIR/results.csv (time_s, nominal_strain, sigma_A_MPa, sigma_R_MPa, gauge_strain, energies), "
-        "DIR/meta.json, DIR/stress_strain.png and, for explicit runs, DIR/cracks.vtu (crack openings).",
+        help="uniaxial lattice run with any law, with inertia (explicit) or without (quasistatic)",
+        description="Held face z = 0, driven face z = L at a nominal strain rate. Writes DIR/results.csv "
+        "(time_s, nominal_strain, gauge_strain, sigma_A_MPa, sigma_R_MPa, external_work_Nmm, elastic_energy_Nmm, "
+        "kinetic_energy_Nmm, dissipated_energy_Nmm, damping_energy_Nmm; notched: displacement_mm, load_N), "
+        "DIR/meta.json, DIR/stress_strain.png and DIR/vtk/cracks_NNN.vtu (crack openings, ParaView). A strut "
+        "that turns non-finite stops the run with its single-strut reproducer in DIR/failure/.",
     )
     rn.add_argument("--specimen", default="prism", choices=["prism", "notched"], help="specimen (default: prism)")
+    rn.add_argument("--mode", default=None, choices=["compression", "tension"],
+                    help="loading mode; with it --rate is a magnitude (default: the sign of --rate)")
     rn.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help=LAW_HELP)
     rn.add_argument("--rate", type=float, default=-0.2, metavar="PER_S",
-                    help="nominal strain rate, 1/s; negative = compression (default: -0.2)")
-    rn.add_argument("--max-strain", type=float, default=3e-3, metavar="X", help="nominal end strain (default: 3e-3)")
-    rn.add_argument("--integrator", default="explicit", choices=["explicit", "quasi-static"],
-                    help="explicit (inertia) or quasi-static (equilibrium each step) (default: explicit)")
+                    help="nominal strain rate, 1/s; without --mode negative = compression (default: -0.2)")
+    rn.add_argument("--max-strain", type=float, default=None, metavar="X",
+                    help="nominal end strain (default: 5e-3 compression, 1e-3 tension)")
+    rn.add_argument("--integrator", default="explicit", choices=["explicit", "quasistatic", "quasi-static", "newton"],
+                    help="explicit (inertia) | quasistatic (no inertia: dynamic relaxation, the law at the physical "
+                    "rate, follows the descending branch) | newton (no inertia, Newton per load step; fails where "
+                    "the descending branch snaps back) (default: explicit)")
     rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
     rn.add_argument("--ramp-fraction", type=float, default=0.1,
                     help="fraction of the run over which the end velocity starts smoothly (default: 0.1)")
-    rn.add_argument("--stop-fraction", type=float, default=None, metavar="F",
-                    help="stop on the descending branch when |sigma_A| < F x peak (e.g. 0.5); default: run to --max-strain")
+    rn.add_argument("--stop-post-peak", "--stop-fraction", dest="stop_fraction", type=float, default=None,
+                    metavar="F", help="stop on the descending branch when |sigma_A| < F x peak (e.g. 0.5); "
+                    "default: run to --max-strain")
+    rn.add_argument("--particles-scale", type=float, default=1.0, metavar="X",
+                    help="scale the specimen (and gauge) dimensions by X^(1/3): about X times the particles "
+                    "(default: 1, the paper's specimen)")
     rn.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
     rn.add_argument("--record-every", type=int, default=50, help="explicit steps per recorded row (default: 50)")
-    rn.add_argument("--steps", type=int, default=200, help="quasi-static load steps (default: 200)")
+    rn.add_argument("--periods", type=float, default=50.0,
+                    help="quasistatic: drive time in loading-mode periods (default: 50)")
+    rn.add_argument("--steps", type=int, default=200, help="newton: load steps (default: 200)")
+    rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     rn.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
     e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
@@ -328,11 +342,11 @@ def _lattice(args) -> int:
     if args.lattice_command == "run":
         from .lattice.run import lattice_run
 
-        res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, max_strain=args.max_strain,
-                          integrator=args.integrator, seed=args.seed, params=args.params, end=args.end,
-                          record_every=args.record_every, steps=args.steps, ramp_fraction=args.ramp_fraction,
-                          stop_fraction=args.stop_fraction,
-                          out=args.out)
+        res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, mode=args.mode,
+                          max_strain=args.max_strain, integrator=args.integrator, seed=args.seed, params=args.params,
+                          end=args.end, record_every=args.record_every, steps=args.steps, periods=args.periods,
+                          ramp_fraction=args.ramp_fraction, stop_fraction=args.stop_fraction,
+                          particles_scale=args.particles_scale, snapshots=args.snapshots, out=args.out)
         d = res["data"]
         k = int(np.argmax(np.abs(d["sigma_A_MPa"])))
         print(f"peak |sigma_A| = {abs(d['sigma_A_MPa'].iloc[k]):.3f} MPa at gauge strain {d['gauge_strain'].iloc[k]:.4g}; "
@@ -367,6 +381,8 @@ def _lattice(args) -> int:
 
 
 def main(argv=None) -> int:
+    from integrators.errors import IntegrationError
+
     args = _parser().parse_args(argv)
     try:
         return {"demo": _demo, "strut": _strut, "compare": _compare, "creep": _creep,
@@ -374,6 +390,10 @@ def main(argv=None) -> int:
     except ValueError as err:
         print(f"cslbench {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except IntegrationError as err:
+        # the run started but could not go on: say where (step, time, strut), keep rc apart
+        print(f"cslbench {args.command}: run stopped: {err}", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import materials
 from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice
 from cslbench.lattice.loading import uniaxial
 from integrators import ExplicitDynamics
+from integrators.explicit import ENERGIES
 
 
 def main(argv=None):
@@ -37,7 +38,8 @@ def main(argv=None):
     print(f"{data.n_aggregate} particles, {len(data.ends)} struts, dt = {out['dt_s']:.3g} s; peak sigma_A = "
           f"{out['sigma_A_MPa'][k]:.3f} MPa at gauge strain {out['gauge_strain'][k]:.3g}; stopped at "
           f"{out['sigma_A_MPa'][-1]:.3f} MPa")
-    W = out["external_work_J"]
+    W = out["external_work_Nmm"]
+    stored = sum(out[k] for k in ENERGIES[1:])
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     ax.plot(out["gauge_strain"] * 1e3, out["sigma_A_MPa"], label="σ_A (driven end)")
     ax.plot(out["gauge_strain"] * 1e3, out["sigma_R_MPa"], "--", label="σ_R (fixed end)")
@@ -45,17 +47,16 @@ def main(argv=None):
     ax.set_ylabel("nominal stress (MPa)")
     ax.legend()
     t = out["time_s"] * 1e6
-    for key in ("external_work_J", "elastic_energy_J", "kinetic_energy_J", "dissipated_energy_J"):
-        ax2.plot(t, out[key], label=key.replace("_J", "").replace("_", " "))
-    ax2.plot(t, out["elastic_energy_J"] + out["kinetic_energy_J"] + out["dissipated_energy_J"], ":", color="k",
-             label="elastic + kinetic + dissipated")
+    for key in ENERGIES[:4]:
+        ax2.plot(t, out[key], label=key.replace("_Nmm", "").replace("_", " "))
+    ax2.plot(t, stored, ":", color="k", label="elastic + kinetic + dissipated")
     ax2.set_xlabel("time (µs)")
-    ax2.set_ylabel("energy (J)")
+    ax2.set_ylabel("energy (N·mm)")
     ax2.legend(fontsize=8)
     for a in (ax, ax2):
         a.grid(alpha=0.3)
     fig.savefig(args.out, dpi=120)
-    print(f"energy balance error at the end: {abs(W[-1] - out['elastic_energy_J'][-1] - out['kinetic_energy_J'][-1] - out['dissipated_energy_J'][-1]) / W[-1]:.2e} of the external work; wrote {args.out}")
+    print(f"energy balance error at the end: {abs(W[-1] - stored[-1]) / W[-1]:.2e} of the external work; wrote {args.out}")
 
 
 if __name__ == "__main__":

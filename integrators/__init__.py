@@ -6,7 +6,8 @@ from .base import Integrator
 from .errors import ConvergenceError, NonFiniteStateError
 from .explicit import ExplicitDynamics, stable_time_step
 from .quasistatic import QuasiStatic
+from .relaxation import DynamicRelaxation, loading_frequency
 from .strut import StrutControl
 
-__all__ = ["ConvergenceError", "ExplicitDynamics", "Integrator", "NonFiniteStateError", "QuasiStatic", "StrutControl",
-           "stable_time_step"]
+__all__ = ["ConvergenceError", "DynamicRelaxation", "ExplicitDynamics", "Integrator", "NonFiniteStateError", "QuasiStatic", "StrutControl",
+           "loading_frequency", "stable_time_step"]

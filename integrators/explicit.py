@@ -47,26 +47,39 @@ def stable_time_step(specimen, material, mass, iterations: int = 200, seed: int 
     return 2.0 / math.sqrt(1.02 * lam)
 
 
+def _strut_bad(n, stress, state):
+    """(n,) True where a strut's stress or any per-strut state entry is non-finite."""
+    bad = ~jnp.all(jnp.isfinite(stress), axis=1)
+    for leaf in jax.tree_util.tree_leaves(state):
+        if leaf.ndim and leaf.shape[0] == n and jnp.issubdtype(leaf.dtype, jnp.floating):
+            bad = bad | ~jnp.all(jnp.isfinite(leaf.reshape(n, -1)), axis=1)
+    return bad
+
+
 @eqx.filter_jit
-def _chunk(dt, damping, material, specimen, carry, mass, prescribed_idx, prescribed_v, t_ramp,
-           obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, active):
+def _chunk(dt, damping, time_scale, material, specimen, carry, mass, prescribed_idx, prescribed_v, t_ramp,
+           obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, active, watch=None):
     """Central-difference steps as one lax.scan over ``active`` (one flag per step; padded
     steps of the last chunk are inactive); returns the new carry and the observations and
-    energies at the chunk's end."""
+    energies at the chunk's end.  The law sees time and steps × ``time_scale``.
 
+    ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
+    non-finite and the first such strut; k >= 0 records strut k's time, strain, stress and
+    state per step."""
     def velocity_of(t):
         # prescribed velocity with a smooth (half-cosine) start over t_ramp
         s = jnp.where(t_ramp > 0, jnp.clip(t / jnp.where(t_ramp > 0, t_ramp, 1.0), 0.0, 1.0), 1.0)
         return prescribed_v * jnp.where(t_ramp > 0, 0.5 * (1 - jnp.cos(jnp.pi * s)), 1.0)
 
     def step(c, on):
-        t, q, v_half, state, f_int, w_ext, w_int, strain, stress = c
+        t, q, v_half, state, f_int, w_ext, w_int, w_damp, strain, stress = c
         t1 = t + dt
         a = -(f_int + damping * mass * v_half) / mass
         v_new = v_half + dt * a
         v_new = v_new.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t + 0.5 * dt))
         q_new = q + dt * v_new
-        f_new, state_new, strain_new, stress_new = internal_forces(specimen, material, state, q_new, t1, dt)
+        f_new, state_new, strain_new, stress_new = internal_forces(specimen, material, state, q_new,
+                                                                   t1 * time_scale, dt * time_scale)
         # work of the supports: the reaction at a prescribed DOF is the internal force there
         # (plus the DOF's inertia, m a)
         react_old = f_int[prescribed_idx[:, 0], prescribed_idx[:, 1]]
@@ -77,11 +90,26 @@ def _chunk(dt, damping, material, specimen, carry, mass, prescribed_idx, prescri
         w_ext = w_ext + jnp.sum((0.5 * (react_old + react_new) + inertia) * dq_pres)
         vol = specimen.struts.area * specimen.struts.l
         w_int = w_int + jnp.sum(vol[:, None] * 0.5 * (stress + stress_new) * (strain_new - strain))
-        new = (t1, q_new, v_new, state_new, f_new, w_ext, w_int, strain_new, stress_new)
-        return tree_select(on, new, c), None
+        # work of the damping forces c m v on the free DOFs (the prescribed ones are driven)
+        # (force c m v_{n-1/2} over the step's mean velocity, the kick that removes it)
+        drag = (damping * mass * v_half).at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(0.0)
+        w_damp = w_damp + dt * jnp.sum(drag * 0.5 * (v_half + v_new))
+        new = (t1, q_new, v_new, state_new, f_new, w_ext, w_int, w_damp, strain_new, stress_new)
+        if watch is None:
+            ys = None
+        elif watch < 0:
+            bad = _strut_bad(stress_new.shape[0], stress_new, state_new) & on
+            ys = (jnp.any(bad), jnp.argmax(bad))
+        else:
+            ys = (t1 * time_scale, strain_new[watch], stress_new[watch],
+                  jax.tree_util.tree_map(lambda x: x[watch] if x.ndim and x.shape[0] == stress_new.shape[0] else x,
+                                         state_new))
+        return tree_select(on, new, c), ys
 
-    carry, _ = jax.lax.scan(step, carry, active)
-    t, q, v, state, f_int, w_ext, w_int, strain, stress = carry
+    carry, ys = jax.lax.scan(step, carry, active)
+    if watch is not None:
+        return carry, ys
+    t, q, v, state, f_int, w_ext, w_int, w_damp, strain, stress = carry
     obs = jnp.sum(f_int[obs_f_idx[..., 0], obs_f_idx[..., 1]] * obs_f_w, axis=-1) + jnp.sum(
         q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1)
     vol = specimen.struts.area * specimen.struts.l
@@ -91,8 +119,15 @@ def _chunk(dt, damping, material, specimen, carry, mass, prescribed_idx, prescri
     v_now = v + 0.5 * dt * (-(f_int + damping * mass * v) / mass)
     v_now = v_now.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t))
     e_kin = 0.5 * jnp.sum(mass * v_now**2)
-    energies = jnp.stack([w_ext, e_el, e_kin, w_int - e_el])
+    energies = jnp.stack([w_ext, e_el, e_kin, w_int - e_el, w_damp])
     return carry, obs, energies, _all_finite((q, stress, state))
+
+
+ENERGIES = ("external_work_Nmm", "elastic_energy_Nmm", "kinetic_energy_Nmm", "dissipated_energy_Nmm",
+            "damping_energy_Nmm")
+"""Energy rows of a lattice run (N·mm = mJ): work of the supports, stored elastic energy
+(Σ V σ²/2k), kinetic energy, energy dissipated by the law (internal work − elastic), and
+work of the mass-proportional damping.  Balance: external = the other four."""
 
 
 class ExplicitDynamics(Integrator):
@@ -103,30 +138,47 @@ class ExplicitDynamics(Integrator):
     The loop is one jit-compiled ``lax.scan`` per chunk of ``record_every`` steps; the
     observations (linear functionals of internal forces and displacements) and the
     energies are recorded once per chunk, and the state is checked for non-finite values.
+    When it is not, the failing chunk is replayed to find the first strut that broke, its
+    strain history is written as a single-strut reproducer (``integrators.failure``) and
+    ``NonFiniteStateError`` names the strut, time, strain and state.
 
     Arguments:
-        dt: time step (s); None picks ``safety`` × the stable step (power iteration on M⁻¹K).
-            A dt above the stable step raises ``ValueError``.
+        dt: time step (s of integration time); None picks ``safety`` × the stable step
+            (power iteration on M⁻¹K).  A dt above the stable step raises ``ValueError``.
         safety: fraction of the stable step used when dt is None, in (0, 1].
-        damping: mass-proportional damping coefficient (1/s), default 0.
+        damping: mass-proportional damping coefficient (1/s of integration time), default 0.
         record_every: steps per chunk (one recorded row per chunk).
+        time_scale: physical (law) time per unit of integration time, default 1 (true
+            dynamics).  With time_scale != 1 the lattice is driven through the protocol in
+            duration/time_scale of integration time while the law sees the protocol's own
+            times and rates: the building block of ``DynamicRelaxation``.  Recorded
+            ``time_s`` is physical time.
+        failure_dir: where a failure reproducer is written (default: a new temporary dir).
+        snapshot_times: physical times (s) at which the strut strains and stresses are kept
+            (at the first recorded row at or after each), returned with the final ones as
+            ``snapshots`` [(time_s, strain, stress)].
     """
 
     dt: float | None = None
     safety: float = 0.8
     damping: float = 0.0
     record_every: int = 100
+    time_scale: float = 1.0
+    failure_dir: str | None = None
+    snapshot_times: tuple = ()
 
     def __check_init__(self):
         if not 0 < self.safety <= 1:
             raise ValueError(f"safety = {self.safety!r} must lie in (0, 1]")
-        if self.damping < 0:
-            raise ValueError(f"damping = {self.damping!r} 1/s must be >= 0")
+        if not (np.isfinite(self.damping) and self.damping >= 0):
+            raise ValueError(f"damping = {self.damping!r} 1/s must be finite and >= 0")
+        if not (np.isfinite(self.time_scale) and self.time_scale > 0):
+            raise ValueError(f"time_scale = {self.time_scale!r} must be finite and > 0")
         check_count("record_every", self.record_every)
 
     def describe(self) -> dict:
         return {"kind": "explicit-central-difference", "dt_s": self.dt, "safety": self.safety,
-                "damping_per_s": self.damping, "record_every": self.record_every}
+                "damping_per_s": self.damping, "record_every": self.record_every, "time_scale": self.time_scale}
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         """``protocol`` provides: ``mass`` (p, 6); ``prescribed`` (k, 2) (particle, dof) pairs
@@ -134,12 +186,15 @@ class ExplicitDynamics(Integrator):
         ``observations``: name -> (force_idx (j, 2), force_w (j,), disp_idx (j, 2), disp_w (j,));
         optionally ``stop(rows) -> bool``, checked after every recorded chunk."""
         mass = np.asarray(protocol.mass, dtype=float)
+        s = float(self.time_scale)
         state = material.init_state(specimen.struts)
         dt_stable = stable_time_step(specimen, material, mass)
         dt = self.safety * dt_stable if self.dt is None else float(self.dt)
         if dt > dt_stable:
             raise ValueError(f"dt = {dt!r} s is above the stable time step {dt_stable:.4g} s of this lattice")
-        n_total = max(1, math.ceil(protocol.duration / dt - 1e-9))
+        if self.damping * dt >= 1.0:
+            raise ValueError(f"damping = {self.damping!r} 1/s times dt = {dt:.4g} s must be < 1 (explicit drag)")
+        n_total = max(1, math.ceil(protocol.duration / s / dt - 1e-9))
         n_chunks = math.ceil(n_total / self.record_every)
         names = list(protocol.observations)
         pad = max(len(protocol.observations[k][0]) for k in names) if names else 1
@@ -161,34 +216,41 @@ class ExplicitDynamics(Integrator):
         n_s = specimen.struts.n
         q0 = jnp.zeros((p, 6))
         f0, state, strain0, stress0 = internal_forces(specimen, traced, state, q0, 0.0, 0.0)
-        carry = (jnp.asarray(0.0), q0, jnp.zeros((p, 6)), state, f0, jnp.asarray(0.0), jnp.asarray(0.0),
-                 jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
+        zero = jnp.asarray(0.0)
+        carry = (zero, q0, jnp.zeros((p, 6)), state, f0, zero, zero, zero, jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
         k_el = material.elastic_stiffness(specimen.struts)
-        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "external_work_J": [0.0], "elastic_energy_J": [0.0],
-                "kinetic_energy_J": [0.0], "dissipated_energy_J": [0.0]}
+        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, **{k: [0.0] for k in ENERGIES}}
         presc = jnp.asarray(protocol.prescribed)
         mass_j = jnp.asarray(mass)
-        v_p = jnp.asarray(protocol.prescribed_velocity, dtype=float)
+        # the supports move through the protocol's displacements in 1/s of the time
+        v_p = jnp.asarray(protocol.prescribed_velocity, dtype=float) * s
+        args = (jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
+        run_chunk = lambda c, active, watch=None: _chunk(dt, self.damping, s, traced, specimen, c, mass_j, presc,
+                                                         v_p, *args, active, watch)
         show = (n_chunks > 10 and sys.stderr.isatty()) if progress is None else progress
         bar = tqdm(total=n_total, unit="step", disable=not show, leave=False)
         done = 0
+        first = carry
+        snapshots = []
         try:
             for c in range(n_chunks):
                 steps = min(self.record_every, n_total - done)
                 active = jnp.arange(self.record_every) < steps
-                carry, obs, en, finite = _chunk(dt, self.damping, traced, specimen, carry, mass_j, presc, v_p,
-                                                float(protocol.ramp), f_idx, f_w, q_idx, q_w, k_el, active)
+                prev = carry
+                carry, obs, en, finite = run_chunk(carry, active)
                 if not bool(finite):
-                    raise NonFiniteStateError(f"non-finite lattice state in steps {done + 1}-{done + steps} "
-                                              f"(t <= {float(carry[0]):.6g} s)", {k: np.asarray(v) for k, v in rows.items()})
+                    from .failure import replay_failure
+
+                    raise replay_failure(run_chunk, first, prev, c, self.record_every, done, steps, specimen,
+                                         material, {k: np.asarray(v) for k, v in rows.items()}, self.failure_dir)
                 done += steps
-                rows["time_s"].append(float(carry[0]))
+                rows["time_s"].append(float(carry[0]) * s)
                 for r, k in enumerate(names):
                     rows[k].append(float(obs[r]))
-                # mm·N = 1e-3 J
-                for k, e in zip(("external_work_J", "elastic_energy_J", "kinetic_energy_J", "dissipated_energy_J"),
-                                np.asarray(en)):
-                    rows[k].append(1e-3 * float(e))
+                for k, e in zip(ENERGIES, np.asarray(en)):
+                    rows[k].append(float(e))
+                if len(snapshots) < len(self.snapshot_times) and rows["time_s"][-1] >= self.snapshot_times[len(snapshots)]:
+                    snapshots.append((rows["time_s"][-1], np.asarray(carry[8]), np.asarray(carry[9])))
                 bar.update(steps)
                 stop = getattr(protocol, "stop", None)
                 if stop is not None and stop(rows):
@@ -200,8 +262,10 @@ class ExplicitDynamics(Integrator):
         out = {k: np.asarray(v) for k, v in rows.items() if k != "interrupted"}
         out["dt_s"] = dt
         out["dt_stable_s"] = dt_stable
+        out["steps"] = done
         out["final_q"] = np.asarray(carry[1])
         out["final_state"] = carry[3]
-        out["final_strain"] = np.asarray(carry[7])
-        out["final_stress"] = np.asarray(carry[8])
+        out["final_strain"] = np.asarray(carry[8])
+        out["final_stress"] = np.asarray(carry[9])
+        out["snapshots"] = snapshots + [(out["time_s"][-1], out["final_strain"], out["final_stress"])]
         return out

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sys
+import warnings
 
 import equinox as eqx
 import jax
@@ -99,13 +100,15 @@ class QuasiStatic(Integrator):
                     # start from the previous increment's shape (elastic predictor on the free DOFs)
                     f, *_ = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
                     trial[free] -= solve(np.asarray(f).ravel()[free])
-                    ok = False
+                    ok = nonfinite = False
+                    r = scale = math.nan
                     for it in range(1, self.max_iter + 1):
                         f, new_state, stress, finite = _residual(traced, specimen, state,
                                                                  jnp.asarray(trial.reshape(p, 6)), t1, dt)
                         if not bool(finite):
-                            raise NonFiniteStateError(f"non-finite lattice state at t = {t1:.6g} s (step {k_step + 1})",
-                                                      {k: np.asarray(v) for k, v in rows.items()})
+                            # a wild iterate, not a state: cut the step (an error after max_cuts)
+                            nonfinite = True
+                            break
                         f = np.asarray(f).ravel()
                         r = np.abs(f[free]).max()
                         scale = max(np.abs(f[pdof]).max(), 1e-300)
@@ -117,12 +120,24 @@ class QuasiStatic(Integrator):
                         else:
                             kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)),
                                                            t1, dt))
-                            Kt = specimen.stiffness_matrix(kt).tocsc()[free][:, free]
-                            trial[free] -= spla.spsolve(Kt, f[free])
+                            # 1e-9 of the elastic K keeps struts at their peak (zero tangent) from making Kt singular
+                            Kt = (specimen.stiffness_matrix(kt) + 1e-9 * K).tocsc()[free][:, free]
+                            try:
+                                with warnings.catch_warnings():
+                                    warnings.simplefilter("ignore", spla.MatrixRankWarning)
+                                    dx = spla.spsolve(Kt, f[free])
+                            except RuntimeError:  # SuperLU: singular beyond repair
+                                dx = np.full(free.size, np.nan)
+                            # struts at the peak of their boundary have no tangent: a singular
+                            # Kt falls back to the elastic (modified Newton) correction
+                            trial[free] -= dx if np.all(np.isfinite(dx)) else solve(f[free])
                     if ok:
                         break
                     dt *= 0.5
                 else:
+                    if nonfinite:
+                        raise NonFiniteStateError(f"non-finite lattice state at t = {t + dt:.6g} s (step {k_step + 1}) "
+                                                  f"after {self.max_cuts} cut-backs", {k: np.asarray(v) for k, v in rows.items()})
                     raise ConvergenceError(
                         f"quasi-static step {k_step + 1} did not converge at t = {t + dt:.6g} s after {self.max_cuts} "
                         f"cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N", {k: np.asarray(v) for k, v in rows.items()})

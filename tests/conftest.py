@@ -19,3 +19,13 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 def paper():
     """The paper's parameter set."""
     return materials.load_parameters()
+
+
+@pytest.fixture(scope="session")
+def bar():
+    """A 30 x 30 x 120 mm bar of the Dilger mix (≈ 300 particles): the lattice-dynamics
+    tests' specimen.  Returns (LatticeData, LatticeSpecimen)."""
+    from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice
+
+    data = build_lattice(Shape((30.0, 30.0, 120.0)), MixDesign.from_toml(), seed=1)
+    return data, LatticeSpecimen.from_data(data)

@@ -4,22 +4,17 @@ import numpy as np
 import pytest
 
 import materials
-from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice, uniaxial_elastic
+from cslbench.lattice import uniaxial_elastic
 from cslbench.lattice.loading import uniaxial
 from integrators import ExplicitDynamics
+from integrators.explicit import ENERGIES
 
 L = 120.0
 
 
-@pytest.fixture(scope="module")
-def bar():
-    data = build_lattice(Shape((30.0, 30.0, L)), MixDesign.from_toml(), seed=1)
-    return data, LatticeSpecimen.from_data(data)
-
-
 def _balance(out):
-    W = out["external_work_J"]
-    return W, W - out["elastic_energy_J"] - out["kinetic_energy_J"] - out["dissipated_energy_J"]
+    W = out["external_work_Nmm"]
+    return W, W - sum(out[k] for k in ENERGIES[1:])
 
 
 def test_elastic_wave_arrives_at_L_over_c(bar):
@@ -38,7 +33,7 @@ def test_elastic_wave_arrives_at_L_over_c(bar):
     assert np.all(np.abs(s_r[t < 0.8 * L / c]) < 0.05 * rho * c * v)  # nothing before the front
     W, bal = _balance(out)
     assert np.max(np.abs(bal)) < 1e-2 * W.max()
-    assert np.max(np.abs(out["dissipated_energy_J"])) < 1e-9 * W.max()  # elastic: nothing dissipated
+    assert np.max(np.abs(out["dissipated_energy_Nmm"])) < 1e-9 * W.max()  # elastic: nothing dissipated
 
 
 def test_energy_balance_through_fracture(bar, tmp_path):
@@ -52,7 +47,7 @@ def test_energy_balance_through_fracture(bar, tmp_path):
     late = W > 1e-3 * W.max()
     assert np.max(np.abs(bal[late]) / W[late]) < 1e-2
     assert np.max(np.abs(bal)) < 1e-3 * W.max()
-    assert out["dissipated_energy_J"][-1] > 0.5 * W[-1]  # it broke: most work dissipated
+    assert out["dissipated_energy_Nmm"][-1] > 0.5 * W[-1]  # it broke: most work dissipated
     assert out["sigma_A_MPa"].max() > 2.0 and out["sigma_A_MPa"][-1] < 0.1 * out["sigma_A_MPa"].max()
     # crack openings of the broken bar, as a VTK snapshot: a band of open struts
     k = np.asarray(law.elastic_stiffness(spec.struts))
@@ -102,7 +97,12 @@ def test_quasi_static_rate_csl_pre_peak(bar):
     assert secant[-1] < 0.99 * secant[0]
 
 
+CONTRACT_COLUMNS = {"time_s", "gauge_strain", "sigma_A_MPa", "sigma_R_MPa", "external_work_Nmm", "elastic_energy_Nmm",
+                    "kinetic_energy_Nmm", "dissipated_energy_Nmm"}
+
+
 def test_lattice_run_command(tmp_path):
+    """The README contract of ``cslbench lattice run``: columns, meta, figure, VTK snapshots."""
     import json
 
     import pandas as pd
@@ -110,16 +110,35 @@ def test_lattice_run_command(tmp_path):
     from cslbench.cli import main
 
     out = tmp_path / "run"
-    assert main(["lattice", "run", "--specimen", "notched", "--rate", "5", "--max-strain", "1e-4",
-                 "--record-every", "10", "--out", str(out)]) == 0
+    assert main(["lattice", "run", "--specimen", "notched", "--mode", "tension", "--rate", "5", "--max-strain", "1e-4",
+                 "--record-every", "10", "--snapshots", "3", "--out", str(out)]) == 0
     df = pd.read_csv(out / "results.csv")
-    assert {"time_s", "nominal_strain", "sigma_A_MPa", "sigma_R_MPa", "gauge_strain", "external_work_J"} <= set(df)
+    assert CONTRACT_COLUMNS | {"nominal_strain", "displacement_mm", "load_N"} <= set(df)
     assert df["nominal_strain"].iloc[-1] == pytest.approx(1e-4, rel=0.05)
     assert df["sigma_A_MPa"].max() > 0  # tension
+    np.testing.assert_allclose(df["load_N"], df["sigma_A_MPa"] * 100.0 * 40.0)  # gross section of the notched
     meta = json.loads((out / "meta.json").read_text())
     assert meta["integrator"]["kind"] == "explicit-central-difference" and meta["dt_s"] > 0
-    assert (out / "cracks.vtu").stat().st_size > 0 and (out / "stress_strain.png").stat().st_size > 0
+    vtk = sorted((out / "vtk").glob("cracks_*.vtu"))
+    assert len(vtk) == 3 and all(f.stat().st_size > 0 for f in vtk)
+    assert (out / "stress_strain.png").stat().st_size > 0
     assert main(["lattice", "run", "--rate", "1", "--max-strain", "-1", "--out", str(out)]) == 2
+
+
+def test_lattice_run_quasistatic_small_prism(tmp_path):
+    """A scaled-down prism (--particles-scale) in compression without inertia, past the
+    peak: the stop criterion ends it on the descending branch, σ_A = σ_R before the peak."""
+    from cslbench.lattice.run import lattice_run
+
+    res = lattice_run(specimen="prism", mode="compression", rate=1e-3, integrator="quasistatic", particles_scale=0.15,
+                      periods=60, max_strain=6e-3, stop_fraction=0.8, snapshots=0, out=tmp_path / "qs")
+    d = res["data"]
+    assert CONTRACT_COLUMNS <= set(d)
+    a = -d["sigma_A_MPa"].to_numpy()
+    k = int(np.argmax(a))
+    assert 0 < k < len(a) - 1 and a[-1] < 0.8 * a[k]
+    assert np.max(np.abs(d["sigma_A_MPa"] - d["sigma_R_MPa"])[: k + 1]) < 0.03 * a[k]
+    assert res["meta"]["time_scale"] > 1  # the drive is faster than the physical 1e-3/s
 
 
 def test_post_peak_stop_criterion():

@@ -10,81 +10,139 @@ import numpy as np
 import pandas as pd
 
 import materials
-from integrators import ExplicitDynamics, QuasiStatic
+from integrators import DynamicRelaxation, ExplicitDynamics, QuasiStatic
 
 from ..compare import build_law
 from ..driver import describe_material, versions
 from ..protocols import monotonic
 from ..results import _json_default
-from . import notched, prism
+from .specimens import GAUGE_LENGTH_MM, NOTCHED_SIZE_MM, PRISM_SIZE_MM, notched, prism
 from .lattice import LatticeSpecimen
 from .loading import uniaxial
 from .vtk import write_vtk
 
-INTEGRATORS = {"explicit": ExplicitDynamics, "quasi-static": QuasiStatic}
+INTEGRATORS = {"explicit": ExplicitDynamics, "quasistatic": DynamicRelaxation, "newton": QuasiStatic}
+"""explicit: with inertia; quasistatic: without (dynamic relaxation, robust after the
+peak); newton: without, Newton equilibrium per load step (stops where the descending
+branch snaps back)."""
+ALIASES = {"quasi-static": "quasistatic", "dynamic-relaxation": "quasistatic"}
+MODES = {"compression": -1.0, "tension": 1.0}
 
 
-def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, max_strain=3e-3, integrator="explicit", seed=0,
-                params=None, end="free", record_every=50, steps=200, ramp_fraction=0.1, stop_fraction=None,
-                out=None) -> dict:
-    """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s, negative =
-    compression) up to the nominal end strain ``max_strain`` (-), the end velocity reached with a
-    half-cosine start over ``ramp_fraction`` of the run (a sudden start sends a stress wave ρcv
-    that can break the ends at high rates).  Returns (and with ``out``
-    writes) ``results.csv`` (time, σ_A, σ_R, gauge strain, energies), ``meta.json``,
-    ``stress_strain.png`` and ``cracks.vtu`` (per-strut crack openings at the end)."""
+def _integrator(name, *, record_every, steps, periods, failure_dir, snapshot_times):
+    if name == "explicit":
+        return ExplicitDynamics(record_every=record_every, failure_dir=failure_dir, snapshot_times=snapshot_times)
+    if name == "quasistatic":
+        return DynamicRelaxation(periods=periods, record_every=record_every, failure_dir=failure_dir,
+                                 snapshot_times=snapshot_times)
+    return QuasiStatic(steps=steps)
+
+
+def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_strain=None, integrator="explicit",
+                seed=0, params=None, end="free", record_every=50, steps=200, periods=50.0, ramp_fraction=0.1,
+                stop_fraction=None, particles_scale=1.0, snapshots=10, out=None) -> dict:
+    """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
+    compression, or give ``mode`` "compression"/"tension" and the magnitude) up to the nominal end
+    strain ``max_strain`` (default 5e-3 in compression, 1e-3 in tension), the end velocity reached
+    with a half-cosine start over ``ramp_fraction`` of the run (a sudden start sends a stress wave
+    ρcv that can break the ends at high rates).
+
+    ``integrator``: "explicit" (inertia), "quasistatic" (dynamic relaxation over ``periods``
+    loading-mode periods, the law at the physical rate) or "newton".  ``particles_scale`` X
+    scales every specimen dimension (and the gauge) by X^(1/3): about X times the particles of
+    the same mix.  ``stop_fraction`` F ends the run at F × peak on the descending branch.
+
+    Returns (and with ``out`` writes) ``results.csv`` (time_s, nominal_strain, gauge_strain,
+    sigma_A_MPa, sigma_R_MPa, the energies in N·mm; notched: also displacement_mm over the
+    gauge and load_N), ``meta.json``, ``stress_strain.png`` and VTK snapshots of the
+    per-strut crack openings under ``vtk/``.  A non-finite strut state stops the run with the
+    strut's single-strut reproducer written to ``out/failure/``."""
+    integrator = ALIASES.get(integrator, integrator)
     if specimen not in ("prism", "notched"):
         raise ValueError(f"specimen = {specimen!r} must be 'prism' or 'notched'")
     if integrator not in INTEGRATORS:
         raise ValueError(f"integrator = {integrator!r} must be one of {sorted(INTEGRATORS)}")
+    if mode is not None:
+        if mode not in MODES:
+            raise ValueError(f"mode = {mode!r} must be one of {sorted(MODES)}")
+        rate = MODES[mode] * abs(rate)
+    if not (np.isfinite(rate) and rate != 0):
+        raise ValueError(f"rate = {rate!r} 1/s must be finite and non-zero")
+    if max_strain is None:
+        max_strain = 5e-3 if rate < 0 else 1e-3
     if not (np.isfinite(max_strain) and max_strain > 0):
         raise ValueError(f"max_strain = {max_strain!r} must be > 0")
-    start = time.perf_counter()
-    ps = materials.load_parameters(params)
-    data = (prism if specimen == "prism" else notched)(seed)
-    spec = LatticeSpecimen.from_data(data)
-    duration = max_strain / abs(rate)
-    gauge = 160.0 if specimen == "prism" else 0.5 * data.shape.size[2]
+    if not (np.isfinite(particles_scale) and 1e-3 <= particles_scale <= 1e3):
+        raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
     if not 0 <= ramp_fraction <= 1:
         raise ValueError(f"ramp_fraction = {ramp_fraction!r} must lie in [0, 1]")
+    start = time.perf_counter()
+    ps = materials.load_parameters(params)
+    build = prism if specimen == "prism" else notched
+    size = np.array(PRISM_SIZE_MM if specimen == "prism" else NOTCHED_SIZE_MM) * particles_scale ** (1 / 3)
+    data = build(seed, size=tuple(size))
+    spec = LatticeSpecimen.from_data(data)
+    duration = max_strain / abs(rate)
+    gauge = (GAUGE_LENGTH_MM if specimen == "prism" else 0.5 * NOTCHED_SIZE_MM[2]) * particles_scale ** (1 / 3)
     loading = uniaxial(data, rate, duration, end=end, gauge=gauge, ramp=ramp_fraction * duration,
                        stop_fraction=stop_fraction)
     # the loading duration sets the Maxwell parameters and the MS chain range
     material = build_law(law, ps, monotonic("compression", abs(rate), max_strain=max_strain, alpha=ps.csl.alpha))
-    integ = ExplicitDynamics(record_every=record_every) if integrator == "explicit" else QuasiStatic(steps=steps)
+    failure_dir = None if out is None else str(Path(out) / "failure")
+    if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
+        raise ValueError(f"snapshots = {snapshots!r} must be an integer >= 0")
+    times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
+    integ = _integrator(integrator, record_every=record_every, steps=steps, periods=periods,
+                        failure_dir=failure_dir, snapshot_times=times)
     raw = integ.integrate(spec, material, loading)
     rows = {k: v for k, v in raw.items() if isinstance(v, np.ndarray) and v.ndim == 1 and len(v) == len(raw["time_s"])}
     df = pd.DataFrame(rows)
     df.insert(1, "nominal_strain", df["time_s"] * rate)
+    if specimen == "notched":
+        area = float(np.prod(size[:2]))
+        df["displacement_mm"] = df["gauge_strain"] * gauge
+        df["load_N"] = df["sigma_A_MPa"] * area
     result = {"data": df, "meta": {
         "job": "lattice run", "specimen": spec.describe(), "law": describe_material(material),
         "loading": loading.describe(), "integrator": integ.describe(), "seed": seed,
-        "dt_s": raw.get("dt_s"), "versions": versions(), "wall_time_s": time.perf_counter() - start}}
-    if "final_strain" in raw:
-        k = np.asarray(material.elastic_stiffness(spec.struts))
-        result["crack_opening_mm"] = np.asarray(materials.crack_opening(raw["final_strain"], raw["final_stress"], k,
-                                                                        np.asarray(spec.struts.l)))
+        "particles_scale": particles_scale, "gauge_mm": gauge,
+        "dt_s": raw.get("dt_s"), "time_scale": raw.get("time_scale", 1.0), "versions": versions(),
+        "wall_time_s": time.perf_counter() - start}}
+    k = np.asarray(material.elastic_stiffness(spec.struts))
+    l = np.asarray(spec.struts.l)
+    result["snapshots"] = [(t, np.asarray(materials.crack_opening(e, s, k, l)))
+                           for t, e, s in raw.get("snapshots", [])]
+    if result["snapshots"]:
+        result["crack_opening_mm"] = result["snapshots"][-1][1]
     if out is not None:
-        out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        df.to_csv(out / "results.csv", index=False, float_format="%.10g")
-        (out / "meta.json").write_text(json.dumps(result["meta"], indent=2, default=_json_default) + "\n")
-        if "crack_opening_mm" in result:
-            write_vtk(data, out / "cracks.vtu", strut_fields={"crack_opening_mm": result["crack_opening_mm"]})
-        import matplotlib
-
-        matplotlib.use("Agg", force=False)
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
-        sign = -1.0 if rate < 0 else 1.0
-        ax.plot(sign * df["gauge_strain"] * 1e3, sign * df["sigma_A_MPa"], label="σ_A (driven end)")
-        ax.plot(sign * df["gauge_strain"] * 1e3, sign * df["sigma_R_MPa"], "--", label="σ_R (fixed end)")
-        ax.set_xlabel(("−" if rate < 0 else "") + "gauge strain (‰)")
-        ax.set_ylabel(("−" if rate < 0 else "") + "nominal stress (MPa)")
-        ax.set_title(f"{specimen}, {law}, {rate:g}/s, {integrator}, seed {seed}")
-        ax.grid(alpha=0.3)
-        ax.legend()
-        fig.savefig(out / "stress_strain.png", dpi=120)
-        plt.close(fig)
+        _write(result, data, Path(out), specimen, law, rate, integrator, seed)
     return result
+
+
+def _write(result, data, out, specimen, law, rate, integrator, seed):
+    df = result["data"]
+    out.mkdir(parents=True, exist_ok=True)
+    df.to_csv(out / "results.csv", index=False, float_format="%.10g")
+    (out / "meta.json").write_text(json.dumps(result["meta"], indent=2, default=_json_default) + "\n")
+    if result["snapshots"]:
+        (out / "vtk").mkdir(exist_ok=True)
+        for i, (t, w) in enumerate(result["snapshots"]):
+            write_vtk(data, out / "vtk" / f"cracks_{i:03d}.vtu", strut_fields={"crack_opening_mm": w})
+        (out / "vtk" / "times.csv").write_text("file,time_s\n" + "".join(
+            f"cracks_{i:03d}.vtu,{t:.10g}\n" for i, (t, _) in enumerate(result["snapshots"])))
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    sign = -1.0 if rate < 0 else 1.0
+    ax.plot(sign * df["gauge_strain"] * 1e3, sign * df["sigma_A_MPa"], label="σ_A (driven end)")
+    ax.plot(sign * df["gauge_strain"] * 1e3, sign * df["sigma_R_MPa"], "--", label="σ_R (fixed end)")
+    ax.set_xlabel(("−" if rate < 0 else "") + "gauge strain (‰)")
+    ax.set_ylabel(("−" if rate < 0 else "") + "nominal stress (MPa)")
+    ax.set_title(f"{specimen}, {law}, {rate:g}/s, {integrator}, seed {seed}")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.savefig(out / "stress_strain.png", dpi=120)
+    plt.close(fig)

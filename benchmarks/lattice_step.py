@@ -1,0 +1,152 @@
+"""Explicit-step throughput of a lattice with the rate-dependent CSL law, JAX against
+plain NumPy in the same run, and the quasi-static solvers' time per load step.
+
+    python benchmarks/lattice_step.py [--particles 2000 20000 100000] [--json FILE]
+
+For each size a cube of the Dilger mix is built and pulled at 1/s (tension, free ends).
+JAX: ``integrators.ExplicitDynamics`` itself; the time per step is the difference of two
+runs of N and 2N steps divided by N (compilation, the stable-step power iteration and
+the set-up cancel).  NumPy: the same central-difference step (sparse strain operator B,
+forces Bᵀ(Vσ), the NumPy CSL-rate law of ``numpy_laws``, the two energy sums) timed over
+N steps.  Quasi-static: ``DynamicRelaxation`` costs the explicit step times its steps;
+``QuasiStatic`` (Newton) is timed per load step on the elastic branch (sizes up to
+``--newton-max``).  Records: particles, struts, strut_updates_per_s,
+baseline_strut_updates_per_s, device, plus the per-step times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+import scipy.sparse as sp
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy_laws  # noqa: E402
+
+import materials  # noqa: E402
+from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice  # noqa: E402
+from cslbench.lattice.elastic import strain_operator  # noqa: E402
+from cslbench.lattice.loading import uniaxial  # noqa: E402
+from integrators import ExplicitDynamics, QuasiStatic  # noqa: E402
+
+RATE = 1.0  # 1/s, tension
+
+
+def numpy_step_time(data, loading, params, dt, steps):
+    """Seconds per central-difference step in plain NumPy/SciPy (same algorithm)."""
+    B1, B2 = strain_operator(data)
+    n, p = len(data.ends), data.n_particles
+    rows = np.repeat(np.arange(3 * n).reshape(n, 3), 6, axis=1)
+    blocks = []
+    for k, Bk in enumerate((B1, B2)):
+        cols = np.repeat((6 * data.ends[:, k])[:, None] + np.arange(6)[None], 3, axis=0).reshape(n, 3, 6)
+        blocks.append(sp.csr_matrix((Bk.ravel(), (rows.reshape(n, 3, 6).ravel(), cols.ravel())), shape=(3 * n, 6 * p)))
+    B = (blocks[0] + blocks[1]).tocsr()
+    Bt = B.T.tocsr()
+    vol = data.area * data.length
+    l = data.length
+    l_a = 0.5 * (data.diameters[data.ends[:, 0]] + data.diameters[data.ends[:, 1]])
+    l_c = np.maximum(l - l_a, 0.0)
+    mass = np.asarray(loading.mass).ravel()
+    presc = 6 * loading.prescribed[:, 0] + loading.prescribed[:, 1]
+    v_p = loading.prescribed_velocity
+    q, v = np.zeros(6 * p), np.zeros(6 * p)
+    strain_old, sigma_old, stress_old = np.zeros((n, 3)), np.zeros(n), np.zeros((n, 3))
+    f = np.zeros(6 * p)
+    w_ext = w_int = 0.0
+
+    def step():
+        nonlocal q, v, strain_old, sigma_old, stress_old, f, w_ext, w_int
+        v = v - dt * f / mass
+        v[presc] = v_p
+        q = q + dt * v
+        strain = (B @ q).reshape(n, 3)
+        stress, sigma = numpy_laws.csl(strain, strain_old, sigma_old, dt, l, l_a, l_c, params, True)
+        f_new = Bt @ (vol[:, None] * stress).ravel()
+        w_ext += 0.5 * np.dot(f[presc] + f_new[presc], dt * v[presc])
+        w_int += np.sum(vol[:, None] * 0.5 * (stress + stress_old) * (strain - strain_old))
+        f, strain_old, sigma_old, stress_old = f_new, strain, sigma, stress
+
+    step()
+    start = time.perf_counter()
+    for _ in range(steps):
+        step()
+    return (time.perf_counter() - start) / steps
+
+
+def jax_step_time(spec, law, data, dt, steps):
+    """Seconds per step of ExplicitDynamics (difference of 2N- and N-step runs)."""
+    integ = ExplicitDynamics(dt=dt, record_every=steps)
+    times = []
+    for k in (1, 2):
+        load = uniaxial(data, RATE, k * steps * dt * (1 - 1e-9), gauge=0.5 * data.shape.size[2])
+        integ.integrate(spec, law, load, progress=False)  # compile / warm
+        t = time.perf_counter()
+        integ.integrate(spec, law, load, progress=False)
+        times.append(time.perf_counter() - t)
+    return (times[1] - times[0]) / steps
+
+
+def newton_step_time(spec, law, data, steps=4):
+    load = uniaxial(data, RATE, 2e-5, gauge=0.5 * data.shape.size[2])  # elastic branch
+    QuasiStatic(steps=1).integrate(spec, law, uniaxial(data, RATE, 1e-6, gauge=0.5 * data.shape.size[2]),
+                                   progress=False)  # compile
+    t = time.perf_counter()
+    QuasiStatic(steps=steps).integrate(spec, law, load, progress=False)
+    return (time.perf_counter() - t) / steps
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--particles", type=int, nargs="+", default=[2_000, 20_000, 100_000])
+    ap.add_argument("--steps", type=int, default=200, help="steps per timing (default: 200)")
+    ap.add_argument("--newton-max", type=int, default=20_000, help="largest size for the Newton timing")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    ps = materials.load_parameters()
+    law = materials.RateCSL(ps.csl)
+    mix = MixDesign.from_toml()
+    per_mm3 = sum(mix.particle_counts(1e6).values()) / 1e6
+    device = f"{jax.devices()[0].platform}: {jax.devices()[0].device_kind}"
+    records = []
+    print(f"{'particles':>10}{'struts':>10}{'JAX s/step':>12}{'NumPy s/step':>14}{'JAX upd/s':>12}"
+          f"{'NumPy upd/s':>13}{'ratio':>7}{'Newton s/step':>15}")
+    for n in args.particles:
+        side = (n / per_mm3) ** (1 / 3)
+        data = build_lattice(Shape((side, side, side)), mix, seed=args.seed)
+        spec = LatticeSpecimen.from_data(data)
+        load = uniaxial(data, RATE, 1.0, gauge=0.5 * side)
+        from integrators import stable_time_step
+
+        dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
+        t_jax = jax_step_time(spec, law, data, dt, args.steps)
+        t_np = numpy_step_time(data, load, ps.csl, dt, args.steps)
+        t_newton = newton_step_time(spec, law, data) if data.n_aggregate <= args.newton_max else None
+        s = len(data.ends)
+        rec = {"particles": int(data.n_aggregate), "nodes": int(data.n_particles), "struts": int(s),
+               "strut_updates_per_s": s / t_jax, "baseline_strut_updates_per_s": s / t_np, "device": device,
+               "jax_seconds_per_step": t_jax, "numpy_seconds_per_step": t_np, "speedup": t_np / t_jax,
+               "newton_seconds_per_load_step": t_newton, "dt_s": dt}
+        records.append(rec)
+        print(f"{rec['particles']:>10}{s:>10}{t_jax:>12.3e}{t_np:>14.3e}{s / t_jax:>12.3e}{s / t_np:>13.3e}"
+              f"{t_np / t_jax:>7.2f}{'' if t_newton is None else f'{t_newton:.3g}':>15}")
+    if len(records) > 1:
+        for key in ("jax_seconds_per_step", "numpy_seconds_per_step"):
+            k = float(np.polyfit(np.log([r["struts"] for r in records]), np.log([r[key] for r in records]), 1)[0])
+            print(f"growth exponent of {key} vs struts: {k:.2f}")
+            for r in records:
+                r[f"exponent_{key}"] = k
+    if args.json:
+        Path(args.json).write_text(json.dumps(records, indent=2) + "\n")
+    return records
+
+
+if __name__ == "__main__":
+    main()
