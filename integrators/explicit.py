@@ -13,7 +13,7 @@ from tqdm.auto import tqdm
 
 from .base import Integrator, check_count
 from .errors import NonFiniteStateError
-from .strut import _all_finite, as_traced, tree_select
+from .strut import _all_finite, as_traced
 
 
 def internal_forces(specimen, material, state, q, t, dt):
@@ -58,9 +58,9 @@ def _strut_bad(n, stress, state):
 
 @eqx.filter_jit
 def _chunk(dt, damping, time_scale, material, specimen, carry, mass, prescribed_idx, prescribed_v, t_ramp,
-           obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, active, watch=None):
-    """Central-difference steps as one lax.scan over ``active`` (one flag per step; padded
-    steps of the last chunk are inactive); returns the new carry and the observations and
+           obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, steps: int, watch=None):
+    """``steps`` (static) central-difference steps as one lax.scan (a chunk; the last,
+    shorter chunk of a run compiles once more); returns the new carry and the observations and
     energies at the chunk's end.  The law sees time and steps × ``time_scale``.
 
     ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
@@ -71,7 +71,7 @@ def _chunk(dt, damping, time_scale, material, specimen, carry, mass, prescribed_
         s = jnp.where(t_ramp > 0, jnp.clip(t / jnp.where(t_ramp > 0, t_ramp, 1.0), 0.0, 1.0), 1.0)
         return prescribed_v * jnp.where(t_ramp > 0, 0.5 * (1 - jnp.cos(jnp.pi * s)), 1.0)
 
-    def step(c, on):
+    def step(c, _):
         t, q, v_half, state, f_int, w_ext, w_int, w_damp, strain, stress = c
         t1 = t + dt
         a = -(f_int + damping * mass * v_half) / mass
@@ -98,15 +98,15 @@ def _chunk(dt, damping, time_scale, material, specimen, carry, mass, prescribed_
         if watch is None:
             ys = None
         elif watch < 0:
-            bad = _strut_bad(stress_new.shape[0], stress_new, state_new) & on
+            bad = _strut_bad(stress_new.shape[0], stress_new, state_new)
             ys = (jnp.any(bad), jnp.argmax(bad))
         else:
             ys = (t1 * time_scale, strain_new[watch], stress_new[watch],
                   jax.tree_util.tree_map(lambda x: x[watch] if x.ndim and x.shape[0] == stress_new.shape[0] else x,
                                          state_new))
-        return tree_select(on, new, c), ys
+        return new, ys
 
-    carry, ys = jax.lax.scan(step, carry, active)
+    carry, ys = jax.lax.scan(step, carry, None, length=steps)
     if watch is not None:
         return carry, ys
     t, q, v, state, f_int, w_ext, w_int, w_damp, strain, stress = carry
@@ -225,8 +225,8 @@ class ExplicitDynamics(Integrator):
         # the supports move through the protocol's displacements in 1/s of the time
         v_p = jnp.asarray(protocol.prescribed_velocity, dtype=float) * s
         args = (jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
-        run_chunk = lambda c, active, watch=None: _chunk(dt, self.damping, s, traced, specimen, c, mass_j, presc,
-                                                         v_p, *args, active, watch)
+        run_chunk = lambda c, steps, watch=None: _chunk(dt, self.damping, s, traced, specimen, c, mass_j, presc,
+                                                        v_p, *args, steps, watch)
         show = (n_chunks > 10 and sys.stderr.isatty()) if progress is None else progress
         bar = tqdm(total=n_total, unit="step", disable=not show, leave=False)
         done = 0
@@ -235,9 +235,8 @@ class ExplicitDynamics(Integrator):
         try:
             for c in range(n_chunks):
                 steps = min(self.record_every, n_total - done)
-                active = jnp.arange(self.record_every) < steps
                 prev = carry
-                carry, obs, en, finite = run_chunk(carry, active)
+                carry, obs, en, finite = run_chunk(carry, steps)
                 if not bool(finite):
                     from .failure import replay_failure
 
