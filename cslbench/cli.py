@@ -194,6 +194,26 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     rn.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    st = sub.add_parser("study", help="the paper's studies: DIF vs strain rate (with and without inertia)")
+    ssub = st.add_subparsers(dest="study_command", required=True)
+    df = ssub.add_parser(
+        "dif",
+        help="dynamic increase factor of the Dilger prism vs strain rate, with and without inertia",
+        description="Log-spaced rates over the paper's range (compression 1e-6..10/s, tension 1e-9..10/s), each "
+        "run without inertia (quasistatic) and, where the explicit run is affordable, with inertia; on Dask "
+        "(local cluster or --scheduler), cached under DIR/cache. Writes DIR/dif.csv, DIR/dif.png, "
+        "DIR/stress_strain.png and DIR/report.md.",
+    )
+    df.add_argument("--mode", required=True, choices=["compression", "tension"])
+    df.add_argument("--rates", type=int, default=5, metavar="N", help="number of rates (default: 5)")
+    df.add_argument("--seeds", type=int, default=1, metavar="K", help="placement seeds per rate (default: 1)")
+    df.add_argument("--size", default="small", choices=["small", "paper"],
+                    help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)")
+    df.add_argument("--law", default="maxwell", choices=LAW_NAMES,
+                    help="strut law (default: maxwell, the paper's section 6 combination)")
+    df.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
+    df.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
+    df.add_argument("--out", required=True, metavar="DIR", help="output directory")
     e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
     e.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     return p
@@ -380,13 +400,24 @@ def _lattice(args) -> int:
     return 0
 
 
+def _study(args) -> int:
+    from .studies import dif_study
+
+    res = dif_study(mode=args.mode, n_rates=args.rates, seeds=args.seeds, size=args.size, law=args.law,
+                    scheduler=args.scheduler, workers=args.workers, out=args.out)
+    print(res["table"][["rate_per_s", "seed", "dif_inertia", "dif_no_inertia"]].to_string(index=False))
+    print(f"{res['computed']} runs computed, {len(res['records']) - res['computed'] - len(res['failed'])} cached, "
+          f"{len(res['failed'])} failed; wrote {args.out}/dif.csv, dif.png, report.md")
+    return 0 if not res["failed"] else 3
+
+
 def main(argv=None) -> int:
     from integrators.errors import IntegrationError
 
     args = _parser().parse_args(argv)
     try:
         return {"demo": _demo, "strut": _strut, "compare": _compare, "creep": _creep,
-                "lattice": _lattice}[args.command](args)
+                "lattice": _lattice, "study": _study}[args.command](args)
     except ValueError as err:
         print(f"cslbench {args.command}: error: {err}", file=sys.stderr)
         return 2

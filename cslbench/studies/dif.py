@@ -1,0 +1,197 @@
+"""The dynamic-increase-factor (DIF) study of the paper's §6–7: the Dilger prism at
+log-spaced strain rates, with inertia (explicit dynamics) and without (quasi-static
+dynamic relaxation, the paper's σ*), against the code reference curves.
+
+Built only from the public pieces (``lattice_run`` = specimen + law + integrator +
+uniaxial loading) and ``cslbench.sweep`` (Dask, cache).  Copy it and change a piece.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .. import references
+from ..driver import versions
+from ..sweep import cache_size, run_sweep
+
+RANGES = {"compression": (1e-6, 10.0), "tension": (1e-9, 10.0)}
+"""The paper's rate ranges, 1/s."""
+SIZES = {"small": 0.15, "paper": 1.0}
+"""particles_scale per size: small ≈ 300 particles (tests, a quick look), paper = the
+60 x 60 x 240 mm prism (≈ 2 000 particles)."""
+MAX_STRAIN = {"compression": 6e-3, "tension": 5e-4}
+MAX_EXPLICIT_STEPS = 200_000
+"""Above this many explicit steps (at dt ≈ 3e-7 s: rates below ~1e-1/s in compression) the
+with-inertia value is the inertia-free run's: inertia was measured negligible there
+(-2.3 % / +0.5 % at 0.2/s on the paper's prism, README).  The CSV says which ran."""
+PAPER = {"compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s",
+         "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)"}
+"""What the paper reports (EQUATIONS.md §8)."""
+
+
+def rates(mode: str, n: int) -> np.ndarray:
+    """``n`` log-spaced rates over the paper's range for ``mode`` (1/s)."""
+    if mode not in RANGES:
+        raise ValueError(f"mode = {mode!r} must be one of {sorted(RANGES)}")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ValueError(f"rates = {n!r} must be an integer >= 2")
+    lo, hi = RANGES[mode]
+    return np.logspace(math.log10(lo), math.log10(hi), n)
+
+
+def _explicit_steps(rate, mode, scale):
+    # stable dt of the Dilger mix lattices ≈ 4e-7 s x 0.8 (measured), about size-independent
+    return MAX_STRAIN[mode] / rate / 3.2e-7
+
+
+def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxwell", scheduler=None, workers=1,
+              processes=True, rate_list=None, out) -> dict:
+    """Run the DIF study into ``out``: ``dif.csv`` (rate_per_s, seed, peaks, dif_inertia,
+    dif_no_inertia), ``dif.png``, ``stress_strain.png``, ``report.md``; the runs are cached
+    under ``out/cache``.  The law is the paper's §6 combination by default (``maxwell``:
+    rate-dependent cohesion with the Maxwell creep simplification, E*_c and η*_c from each
+    rate's own loading duration).  The DIF denominator is the inertia-free strength at the
+    slowest rate, per seed."""
+    start = time.perf_counter()
+    if size not in SIZES:
+        raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
+    rs = rates(mode, n_rates) if rate_list is None else np.asarray(rate_list, dtype=float)
+    scale = SIZES[size]
+    out = Path(out)
+    base = {"specimen": "prism", "mode": mode, "law": law, "particles_scale": scale, "max_strain": MAX_STRAIN[mode],
+            "stop_fraction": 0.5, "snapshots": 2}
+    runs, plan = [], []
+    for seed in range(seeds):
+        for r in rs:
+            qs = {**base, "rate": float(r), "seed": seed, "integrator": "quasistatic"}
+            runs.append(qs)
+            explicit = _explicit_steps(r, mode, scale) <= MAX_EXPLICIT_STEPS
+            if explicit:
+                runs.append({**qs, "integrator": "explicit"})
+            plan.append((seed, float(r), explicit))
+    records = run_sweep("cslbench.lattice.run.lattice_run", runs, out / "cache", scheduler=scheduler,
+                        workers=workers, processes=processes)
+    by_inputs = {json.dumps(rec["inputs"], sort_keys=True): rec for rec in records}
+
+    def peak(inputs):
+        rec = by_inputs[json.dumps(inputs, sort_keys=True)]
+        if rec["status"] == "failed":
+            return math.nan, None, rec
+        d = pd.read_csv(Path(rec["directory"]) / "results.csv")
+        sign = -1.0 if mode == "compression" else 1.0
+        return float((sign * d["sigma_A_MPa"]).max()), d, rec
+
+    rows, curves = [], []
+    for seed, r, explicit in plan:
+        qs = {**base, "rate": r, "seed": seed, "integrator": "quasistatic"}
+        p_qs, d_qs, rec_qs = peak(qs)
+        p_ex, d_ex, rec_ex = peak({**qs, "integrator": "explicit"}) if explicit else (p_qs, d_qs, rec_qs)
+        rows.append({"rate_per_s": r, "seed": seed, "peak_inertia_MPa": p_ex, "peak_no_inertia_MPa": p_qs,
+                     "inertia_integrator": "explicit" if explicit else "quasistatic (inertia negligible)",
+                     "failed": ";".join(x["error"] for x in (rec_qs, rec_ex) if x.get("status") == "failed")})
+        curves.append((seed, r, d_ex if explicit else None, d_qs))
+    table = pd.DataFrame(rows)
+    ref = table[table["rate_per_s"] == table["rate_per_s"].min()].set_index("seed")["peak_no_inertia_MPa"]
+    table["dif_inertia"] = table["peak_inertia_MPa"] / table["seed"].map(ref)
+    table["dif_no_inertia"] = table["peak_no_inertia_MPa"] / table["seed"].map(ref)
+    out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out / "dif.csv", index=False, float_format="%.6g")
+    _figures(table, curves, mode, out)
+    failed = [rec for rec in records if rec["status"] == "failed"]
+    result = {"table": table, "records": records, "failed": failed, "wall_time_s": time.perf_counter() - start,
+              "cache_bytes": cache_size(out / "cache"),
+              "computed": sum(rec["status"] == "done" for rec in records)}
+    _report(result, mode, size, law, seeds, out)
+    return result
+
+
+def _figures(table, curves, mode, out):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
+    g = table.groupby("rate_per_s")
+    x = np.log10(np.array(list(g.groups)))
+    for col, label, style in (("dif_inertia", "bench, with inertia (σ_A)", "o-"),
+                              ("dif_no_inertia", "bench, without inertia (σ*)", "s--")):
+        mean, lo, hi = g[col].mean(), g[col].min(), g[col].max()
+        ax.plot(x, mean.to_numpy(), style, label=label)
+        if table["seed"].nunique() > 1:
+            ax.fill_between(x, lo.to_numpy(), hi.to_numpy(), alpha=0.2)
+    fine = np.logspace(*np.log10(RANGES[mode]), 200)
+    for name, f in (references.COMPRESSION if mode == "compression" else references.TENSION).items():
+        ax.plot(np.log10(fine), f(fine), ":", label=name)
+    ax.set_xlabel("log10 nominal strain rate (1/s)")
+    ax.set_ylabel("DIF")
+    ax.set_title(f"Dilger prism, {mode}: dynamic increase factor")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(out / "dif.png", dpi=120)
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
+    sign = -1.0 if mode == "compression" else 1.0
+    for seed, r, d_ex, d_qs in curves:
+        if seed:
+            continue
+        if d_ex is not None:
+            line, = ax.plot(sign * d_ex["gauge_strain"] * 1e3, sign * d_ex["sigma_A_MPa"], label=f"σ_A {r:.1e}/s")
+            ax.plot(sign * d_ex["gauge_strain"] * 1e3, sign * d_ex["sigma_R_MPa"], ":", color=line.get_color())
+            ax.plot(sign * d_qs["gauge_strain"] * 1e3, sign * d_qs["sigma_A_MPa"], "--", color=line.get_color())
+        elif d_qs is not None:
+            ax.plot(sign * d_qs["gauge_strain"] * 1e3, sign * d_qs["sigma_A_MPa"], "--", label=f"σ* {r:.1e}/s")
+    ax.set_xlabel("|gauge strain| (‰)")
+    ax.set_ylabel("|nominal stress| (MPa)")
+    ax.set_title("σ_A (solid), σ_R (dotted), σ* without inertia (dashed)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.savefig(out / "stress_strain.png", dpi=120)
+    plt.close(fig)
+
+
+def _report(result, mode, size, law, seeds, out):
+    t = result["table"]
+    g = t.groupby("rate_per_s")[["dif_inertia", "dif_no_inertia"]].mean()
+    lines = [
+        f"# DIF study: Dilger prism in {mode}",
+        "",
+        f"![DIF vs strain rate](dif.png)",
+        "",
+        f"*DIF of the {mode} strength vs nominal strain rate, with inertia (explicit dynamics, σ_A at the "
+        f"driven end) and without (dynamic relaxation with the law at the physical rate, σ*), "
+        f"{seeds} seed(s){' (band: min-max over seeds)' if seeds > 1 else ''}, law `{law}`, size `{size}` "
+        f"(particles_scale {SIZES[size]}); dotted: code reference curves.  The DIF denominator is the "
+        f"inertia-free strength at the slowest rate ({t['rate_per_s'].min():.2g}/s), per seed.*",
+        "",
+        "![stress-strain](stress_strain.png)",
+        "",
+        "| rate (1/s) | DIF with inertia | DIF without inertia |",
+        "|---:|---:|---:|",
+        *[f"| {r:.3g} | {row.dif_inertia:.3f} | {row.dif_no_inertia:.3f} |" for r, row in g.iterrows()],
+        "",
+        f"**Paper (EQUATIONS.md §8):** {PAPER[mode]}.",
+        f"**Bench:** with inertia {np.nanmin(g['dif_inertia']):.2f}-{np.nanmax(g['dif_inertia']):.2f}, without "
+        f"{np.nanmin(g['dif_no_inertia']):.2f}-{np.nanmax(g['dif_no_inertia']):.2f} over "
+        f"{t['rate_per_s'].min():.2g}-{t['rate_per_s'].max():.2g}/s.",
+        "",
+        f"Rates where the explicit run would exceed {MAX_EXPLICIT_STEPS} steps take the inertia-free value for "
+        "the with-inertia curve (column `inertia_integrator` of dif.csv).",
+        "",
+        f"Runs: {len(result['records'])} ({result['computed']} computed now, the rest from the cache, "
+        f"{len(result['failed'])} failed); cache {result['cache_bytes'] / 1e6:.1f} MB; wall time "
+        f"{result['wall_time_s']:.0f} s.",
+        *[f"- failed: `{json.dumps(rec['inputs'])}`: {rec['error']}" for rec in result["failed"]],
+        "",
+        f"Versions: `{json.dumps(versions())}`",
+        "",
+    ]
+    (out / "report.md").write_text("\n".join(lines))

@@ -1,0 +1,64 @@
+"""Studies: the DIF sweep on Dask with its cache, and failures that do not stop a sweep."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cslbench.studies import dif
+from cslbench.sweep import cache_key, run_sweep
+
+
+@pytest.fixture(scope="module")
+def small_dif(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dif")
+    res = dif.dif_study(mode="compression", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, out=out)
+    return out, res
+
+
+def test_dif_small_is_physical(small_dif):
+    """DIF = 1 at the slowest rate by definition, > 1 and larger with inertia at 10/s (the
+    explicit run there sees the specimen's inertia)."""
+    out, res = small_dif
+    t = pd.read_csv(out / "dif.csv")
+    assert {"rate_per_s", "seed", "dif_inertia", "dif_no_inertia"} <= set(t)
+    slow, fast = t.iloc[0], t.iloc[-1]
+    assert slow["dif_no_inertia"] == pytest.approx(1.0)
+    assert fast["dif_no_inertia"] > 1.05 and fast["dif_inertia"] > 1.05
+    assert fast["dif_inertia"] >= fast["dif_no_inertia"]
+    assert fast["inertia_integrator"] == "explicit"
+    assert not res["failed"]
+    report = (out / "report.md").read_text()
+    assert "Paper (EQUATIONS.md §8)" in report and "dif.png" in report
+    assert (out / "dif.png").stat().st_size > 0 and (out / "stress_strain.png").stat().st_size > 0
+
+
+def test_rerun_comes_from_the_cache(small_dif):
+    out, first = small_dif
+    again = dif.dif_study(mode="compression", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, out=out)
+    assert first["computed"] == 3 and again["computed"] == 0
+    assert all(r["status"] == "cached" for r in again["records"])
+    pd.testing.assert_frame_equal(first["table"], again["table"])
+
+
+def test_a_failed_run_is_reported_and_the_sweep_goes_on(tmp_path):
+    good = {"specimen": "prism", "mode": "tension", "rate": 5.0, "particles_scale": 0.15, "max_strain": 5e-5,
+            "snapshots": 0}
+    bad = {**good, "rate": 0.0}
+    recs = run_sweep("cslbench.lattice.run.lattice_run", [bad, good], tmp_path / "cache", processes=False)
+    assert recs[0]["status"] == "failed" and "rate" in recs[0]["error"] and recs[0]["inputs"] == bad
+    assert recs[1]["status"] == "done"
+    assert json.loads((tmp_path / "cache" / recs[1]["key"] / "inputs.json").read_text())["inputs"] == good
+    assert not (tmp_path / "cache" / recs[0]["key"]).exists()  # nothing cached for a failure
+
+
+def test_cache_key_and_rates():
+    a = cache_key("f", {"x": 1, "y": 2.0})
+    assert a == cache_key("f", {"y": 2.0, "x": 1}) and a != cache_key("f", {"x": 1, "y": 2.5})
+    r = dif.rates("tension", 4)
+    np.testing.assert_allclose(r[[0, -1]], [1e-9, 10.0])
+    with pytest.raises(ValueError, match="rates"):
+        dif.rates("compression", 1)
+    with pytest.raises(ValueError, match="mode"):
+        dif.rates("shear", 3)
