@@ -211,9 +211,21 @@ def _parser() -> argparse.ArgumentParser:
                     help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)")
     df.add_argument("--law", default="maxwell", choices=LAW_NAMES,
                     help="strut law (default: maxwell, the paper's section 6 combination)")
-    df.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
-    df.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
-    df.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    nt = ssub.add_parser(
+        "notched",
+        help="notched direct tension: two rates 1000x apart and the two rate jumps on the descending branch",
+        description="The notched specimen (100 x 40 x 100 mm, or scaled for --size small) at 1e-4 and 1e-1 mm/s, "
+        "and the 1000x rate increase / decrease once the load fell to 0.9 of its peak, without inertia "
+        "(quasistatic). Writes DIR/notched.csv (case, peak_load_N, fracture_energy_N_per_m), DIR/notched.png and "
+        "DIR/report.md; runs cached under DIR/cache.",
+    )
+    nt.add_argument("--size", default="small", choices=["small", "paper"],
+                    help="small: ~300 particles; paper: the full specimen (default: small)")
+    nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
+    for q in (df, nt):
+        q.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
+        q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
+        q.add_argument("--out", required=True, metavar="DIR", help="output directory")
     e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
     e.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     return p
@@ -401,8 +413,13 @@ def _lattice(args) -> int:
 
 
 def _study(args) -> int:
-    from .studies import dif_study
+    from .studies import dif_study, notched_study
 
+    if args.study_command == "notched":
+        res = notched_study(size=args.size, law=args.law, scheduler=args.scheduler, workers=args.workers, out=args.out)
+        print(res["table"][["case", "peak_load_N", "fracture_energy_N_per_m"]].to_string(index=False))
+        print(f"wrote {args.out}/notched.csv, notched.png, report.md")
+        return 0 if res["table"]["failed"].fillna("").eq("").all() else 3
     res = dif_study(mode=args.mode, n_rates=args.rates, seeds=args.seeds, size=args.size, law=args.law,
                     scheduler=args.scheduler, workers=args.workers, out=args.out)
     print(res["table"][["rate_per_s", "seed", "dif_inertia", "dif_no_inertia"]].to_string(index=False))

@@ -54,7 +54,7 @@ def main(argv=None):
         runs += [(m, 3.3e-3, "quasistatic", 1) for m in ("compression", "tension")]
     else:
         scale = 0.15
-        runs = [("tension", 3.3e-3, "quasistatic", 0), ("tension", 3.3e-3, "quasistatic", 1)]
+        runs = [("tension", 3.3e-3, "quasistatic", 0)]
     if args.modes:
         runs = [r for r in runs if r[0] in args.modes]
     rows, curves = [], []

@@ -57,11 +57,12 @@ def _strut_bad(n, stress, state):
 
 
 @eqx.filter_jit
-def _chunk(dt, damping, time_scale, material, specimen, carry, mass, prescribed_idx, prescribed_v, t_ramp,
+def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, prescribed_idx, prescribed_v, t_ramp,
            obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, steps: int, watch=None):
     """``steps`` (static) central-difference steps as one lax.scan (a chunk; the last,
     shorter chunk of a run compiles once more); returns the new carry and the observations and
-    energies at the chunk's end.  The law sees time and steps × ``time_scale``.
+    energies at the chunk's end.  The law sees steps × ``time_scale`` and times
+    t × ``time_scale`` + ``t_off``.
 
     ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
     non-finite and the first such strut; k >= 0 records strut k's time, strain, stress and
@@ -79,7 +80,7 @@ def _chunk(dt, damping, time_scale, material, specimen, carry, mass, prescribed_
         v_new = v_new.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t + 0.5 * dt))
         q_new = q + dt * v_new
         f_new, state_new, strain_new, stress_new = internal_forces(specimen, material, state, q_new,
-                                                                   t1 * time_scale, dt * time_scale)
+                                                                   t1 * time_scale + t_off, dt * time_scale)
         # work of the supports: the reaction at a prescribed DOF is the internal force there
         # (plus the DOF's inertia, m a)
         react_old = f_int[prescribed_idx[:, 0], prescribed_idx[:, 1]]
@@ -101,7 +102,7 @@ def _chunk(dt, damping, time_scale, material, specimen, carry, mass, prescribed_
             bad = _strut_bad(stress_new.shape[0], stress_new, state_new)
             ys = (jnp.any(bad), jnp.argmax(bad))
         else:
-            ys = (t1 * time_scale, strain_new[watch], stress_new[watch],
+            ys = (t1 * time_scale + t_off, strain_new[watch], stress_new[watch],
                   jax.tree_util.tree_map(lambda x: x[watch] if x.ndim and x.shape[0] == stress_new.shape[0] else x,
                                          state_new))
         return new, ys
@@ -154,6 +155,11 @@ class ExplicitDynamics(Integrator):
             times and rates: the building block of ``DynamicRelaxation``.  Recorded
             ``time_s`` is physical time.
         failure_dir: where a failure reproducer is written (default: a new temporary dir).
+        retime: how a protocol's rate jump (``protocol.jump(rows) -> factor | None``, checked
+            after every chunk, fires once) is applied: False (default) refuses jumps — with
+            inertia the driven end would need a velocity step; True divides ``time_scale`` by
+            the factor, so the same drive maps to a factor-times faster physical loading (the
+            quasi-static ``DynamicRelaxation``).
         snapshot_times: physical times (s) at which the strut strains and stresses are kept
             (at the first recorded row at or after each), returned with the final ones as
             ``snapshots`` [(time_s, strain, stress)].
@@ -166,6 +172,7 @@ class ExplicitDynamics(Integrator):
     time_scale: float = 1.0
     failure_dir: str | None = None
     snapshot_times: tuple = ()
+    retime: bool = False
 
     def __check_init__(self):
         if not 0 < self.safety <= 1:
@@ -187,6 +194,12 @@ class ExplicitDynamics(Integrator):
         optionally ``stop(rows) -> bool``, checked after every recorded chunk."""
         mass = np.asarray(protocol.mass, dtype=float)
         s = float(self.time_scale)
+        jump = getattr(protocol, "jump", None)
+        if jump is not None and not self.retime:
+            raise ValueError("a rate jump needs the quasi-static integrator (DynamicRelaxation): with inertia the "
+                             "driven end would need a velocity step")
+        # (first chunk, time scale, time offset): the law's time is t·scale + offset
+        schedule = [(0, s, 0.0)]
         state = material.init_state(specimen.struts)
         dt_stable = stable_time_step(specimen, material, mass)
         dt = self.safety * dt_stable if self.dt is None else float(self.dt)
@@ -225,8 +238,12 @@ class ExplicitDynamics(Integrator):
         # the supports move through the protocol's displacements in 1/s of the time
         v_p = jnp.asarray(protocol.prescribed_velocity, dtype=float) * s
         args = (jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
-        run_chunk = lambda c, steps, watch=None: _chunk(dt, self.damping, s, traced, specimen, c, mass_j, presc,
-                                                        v_p, *args, steps, watch)
+
+        def run_chunk(index, c, steps, watch=None):
+            _, scale, off = [e for e in schedule if e[0] <= index][-1]
+            return _chunk(dt, self.damping, scale, jnp.asarray(off), traced, specimen, c, mass_j, presc, v_p, *args,
+                          steps, watch)
+
         show = (n_chunks > 10 and sys.stderr.isatty()) if progress is None else progress
         bar = tqdm(total=n_total, unit="step", disable=not show, leave=False)
         done = 0
@@ -236,14 +253,15 @@ class ExplicitDynamics(Integrator):
             for c in range(n_chunks):
                 steps = min(self.record_every, n_total - done)
                 prev = carry
-                carry, obs, en, finite = run_chunk(carry, steps)
+                carry, obs, en, finite = run_chunk(c, carry, steps)
                 if not bool(finite):
                     from .failure import replay_failure
 
                     raise replay_failure(run_chunk, first, prev, c, self.record_every, done, steps, specimen,
                                          material, {k: np.asarray(v) for k, v in rows.items()}, self.failure_dir)
                 done += steps
-                rows["time_s"].append(float(carry[0]) * s)
+                _, scale, off = schedule[-1]
+                rows["time_s"].append(float(carry[0]) * scale + off)
                 for r, k in enumerate(names):
                     rows[k].append(float(obs[r]))
                 for k, e in zip(ENERGIES, np.asarray(en)):
@@ -251,6 +269,10 @@ class ExplicitDynamics(Integrator):
                 if len(snapshots) < len(self.snapshot_times) and rows["time_s"][-1] >= self.snapshot_times[len(snapshots)]:
                     snapshots.append((rows["time_s"][-1], np.asarray(carry[8]), np.asarray(carry[9])))
                 bar.update(steps)
+                factor = jump(rows) if jump is not None and len(schedule) == 1 else None
+                if factor is not None:
+                    t_p = float(carry[0])
+                    schedule.append((c + 1, scale / factor, t_p * scale + off - t_p * scale / factor))
                 stop = getattr(protocol, "stop", None)
                 if stop is not None and stop(rows):
                     break
@@ -262,6 +284,7 @@ class ExplicitDynamics(Integrator):
         out["dt_s"] = dt
         out["dt_stable_s"] = dt_stable
         out["steps"] = done
+        out["time_scales"] = [(e[1], e[2]) for e in schedule]
         out["final_q"] = np.asarray(carry[1])
         out["final_state"] = carry[3]
         out["final_strain"] = np.asarray(carry[8])

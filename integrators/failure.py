@@ -44,7 +44,7 @@ def strut_history(run_chunk, first, chunks: int, per_chunk: int, last_steps: int
         n = per_chunk if c < chunks else last_steps
         if n == 0:
             break
-        carry, ys = run_chunk(carry, n, strut)
+        carry, ys = run_chunk(c, carry, n, strut)
         parts.append(jax.tree_util.tree_map(lambda x: np.asarray(x)[:n], ys))
     return jax.tree_util.tree_map(lambda *xs: np.concatenate(xs), *parts)
 
@@ -53,7 +53,7 @@ def replay_failure(run_chunk, first, prev, chunk: int, per_chunk: int, done: int
                    partial: dict, failure_dir=None) -> NonFiniteStateError:
     """Locate the first non-finite strut in the failing chunk, write its reproducer and
     return the error to raise (message: strut id, step, time, strain, state, files)."""
-    _, (any_bad, first_bad) = run_chunk(prev, steps, -1)
+    _, (any_bad, first_bad) = run_chunk(chunk, prev, steps, -1)
     any_bad = np.asarray(any_bad)
     if not any_bad.any():
         # a non-finite displacement or force without a non-finite strut (e.g. a blown-up

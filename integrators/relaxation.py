@@ -77,7 +77,7 @@ class DynamicRelaxation(Integrator):
         drive = self.periods * 2.0 * math.pi / omega
         return ExplicitDynamics(safety=self.safety, damping=2.0 * self.zeta * omega, record_every=self.record_every,
                                 time_scale=float(protocol.duration) / drive, failure_dir=self.failure_dir,
-                                snapshot_times=self.snapshot_times)
+                                snapshot_times=self.snapshot_times, retime=True)
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         explicit = self.settings(specimen, material, protocol)

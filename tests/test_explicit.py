@@ -114,7 +114,7 @@ def test_lattice_run_command(tmp_path):
                  "--record-every", "10", "--snapshots", "3", "--out", str(out)]) == 0
     df = pd.read_csv(out / "results.csv")
     assert CONTRACT_COLUMNS | {"nominal_strain", "displacement_mm", "load_N"} <= set(df)
-    assert df["nominal_strain"].iloc[-1] == pytest.approx(1e-4, rel=0.05)
+    assert df["nominal_strain"].iloc[-1] == pytest.approx(0.95e-4, rel=0.02)  # v (T - ramp/2)
     assert df["sigma_A_MPa"].max() > 0  # tension
     np.testing.assert_allclose(df["load_N"], df["sigma_A_MPa"] * 100.0 * 40.0)  # gross section of the notched
     meta = json.loads((out / "meta.json").read_text())

@@ -62,3 +62,24 @@ def test_cache_key_and_rates():
         dif.rates("compression", 1)
     with pytest.raises(ValueError, match="mode"):
         dif.rates("shear", 3)
+
+
+def test_notched_study_command(tmp_path):
+    """The notched study through the CLI: faster loading raises the peak load and the work
+    of fracture; after the 1000x increase the load rises again (a second peak), after the
+    1000x decrease it falls below the fast curve at once."""
+    from cslbench.cli import main
+
+    out = tmp_path / "notched"
+    assert main(["study", "notched", "--size", "small", "--out", str(out)]) == 0
+    t = pd.read_csv(out / "notched.csv").set_index("case")
+    assert {"peak_load_N", "fracture_energy_N_per_m"} <= set(t) and set(t.index) == {"slow", "fast", "jump_up",
+                                                                                     "jump_down"}
+    assert t.loc["fast", "peak_load_N"] > t.loc["slow", "peak_load_N"]
+    assert t.loc["fast", "fracture_energy_N_per_m"] > t.loc["slow", "fracture_energy_N_per_m"]
+    up, down = t.loc["jump_up"], t.loc["jump_down"]
+    assert up["max_load_after_jump_N"] > up["load_at_jump_N"]  # softening reversed
+    assert up["peak_load_N"] >= t.loc["slow", "peak_load_N"]
+    # same loading as "fast" until the jump: the same peak
+    assert down["peak_load_N"] == pytest.approx(t.loc["fast", "peak_load_N"], rel=1e-9)
+    assert (out / "notched.png").stat().st_size > 0 and "Paper (EQUATIONS.md §8)" in (out / "report.md").read_text()

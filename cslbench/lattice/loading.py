@@ -34,6 +34,8 @@ class LatticeLoading:
     description: dict = field(default_factory=dict)
     stop: object = None
     """Optional callable on the recorded rows (dict of lists) that ends the run early."""
+    jump: object = None
+    """Optional callable on the recorded rows returning a rate factor once (a rate jump)."""
 
     def describe(self) -> dict:
         return {**self.description, "duration_s": self.duration, "ramp_s": self.ramp}
@@ -53,6 +55,15 @@ def post_peak_stop(fraction: float, key: str = "sigma_A_MPa"):
     return stop
 
 
+def rate_jump(fraction: float, factor: float, key: str = "sigma_A_MPa"):
+    """A rate jump on the descending branch: once |rows[key]| has fallen below ``fraction``
+    of its peak, the loading rate is multiplied by ``factor`` (e.g. 1000 or 1e-3)."""
+    if not (np.isfinite(factor) and factor > 0):
+        raise ValueError(f"factor = {factor!r} must be finite and > 0")
+    past = post_peak_stop(fraction, key)
+    return lambda rows: float(factor) if past(rows) else None
+
+
 def lumped_mass(data: LatticeData) -> np.ndarray:
     """(p, 6): cell mass on the translations, the cell inertia's diagonal on the rotations."""
     return np.concatenate([np.repeat(data.mass[:, None], 3, axis=1), np.einsum("pii->pi", data.inertia)], axis=1)
@@ -60,10 +71,13 @@ def lumped_mass(data: LatticeData) -> np.ndarray:
 
 def uniaxial(data: LatticeData, strain_rate: float, duration: float, *, axis: int = 2, end: str = "free",
              ramp: float = 0.0, gauge: float = GAUGE_LENGTH_MM, slab: float = 5.0,
-             stop_fraction: float | None = None) -> LatticeLoading:
+             stop_fraction: float | None = None, jump: tuple | None = None) -> LatticeLoading:
     """Face axis = 0 held, the opposite face moved at ``strain_rate``·L (1/s; negative =
     compression), observing σ_A, σ_R (MPa, tension positive) and the gauge strain; with
-    ``stop_fraction`` the run ends at that fraction of the peak σ_A on the descending branch."""
+    ``stop_fraction`` the run ends at that fraction of the peak σ_A on the descending branch;
+    ``jump = (fraction, factor)`` multiplies the rate by factor once σ_A has fallen to that
+    fraction of its peak (quasi-static integrator only).  Also observed: the driven end's
+    displacement ``end_displacement_mm`` (the nominal strain is it over L, rate jumps or not)."""
     if not np.isfinite(strain_rate) or strain_rate == 0:
         raise ValueError(f"strain_rate = {strain_rate!r} 1/s must be finite and non-zero")
     if not duration > 0:
@@ -88,11 +102,14 @@ def uniaxial(data: LatticeData, strain_rate: float, duration: float, *, axis: in
     obs = {
         "sigma_A_MPa": (ax(hi), np.full(len(hi), 1.0 / area), *none),
         "sigma_R_MPa": (ax(lo), np.full(len(lo), -1.0 / area), *none),
+        "end_displacement_mm": (*none, ax(hi[:1]), np.ones(1)),
         "gauge_strain": (*none, np.concatenate([ax(s_hi), ax(s_lo)]),
                          np.concatenate([np.full(len(s_hi), 1 / (len(s_hi) * span)),
                                          np.full(len(s_lo), -1 / (len(s_lo) * span))])),
     }
     return LatticeLoading(lumped_mass(data), prescribed, vel, float(duration), float(ramp), obs,
                           {"kind": "uniaxial", "axis": axis, "end": end, "strain_rate_per_s": strain_rate,
-                           "gauge_mm": gauge, "stop_fraction": stop_fraction},
-                          None if stop_fraction is None else post_peak_stop(stop_fraction))
+                           "gauge_mm": gauge, "stop_fraction": stop_fraction,
+                           "jump": None if jump is None else {"fraction": jump[0], "factor": jump[1]}},
+                          None if stop_fraction is None else post_peak_stop(stop_fraction),
+                          None if jump is None else rate_jump(*jump))

@@ -40,7 +40,7 @@ def _integrator(name, *, record_every, steps, periods, failure_dir, snapshot_tim
 
 def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_strain=None, integrator="explicit",
                 seed=0, params=None, end="free", record_every=50, steps=200, periods=50.0, ramp_fraction=0.1,
-                stop_fraction=None, particles_scale=1.0, snapshots=10, out=None) -> dict:
+                stop_fraction=None, particles_scale=1.0, snapshots=10, jump=None, out=None) -> dict:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
     compression, or give ``mode`` "compression"/"tension" and the magnitude) up to the nominal end
     strain ``max_strain`` (default 5e-3 in compression, 1e-3 in tension), the end velocity reached
@@ -50,7 +50,9 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     ``integrator``: "explicit" (inertia), "quasistatic" (dynamic relaxation over ``periods``
     loading-mode periods, the law at the physical rate) or "newton".  ``particles_scale`` X
     scales every specimen dimension (and the gauge) by X^(1/3): about X times the particles of
-    the same mix.  ``stop_fraction`` F ends the run at F × peak on the descending branch.
+    the same mix.  ``stop_fraction`` F ends the run at F × peak on the descending branch;
+    ``jump = (fraction, factor)`` multiplies the loading rate by factor once σ_A has fallen to
+    fraction × peak (quasistatic only: the paper's rate-jump tests).
 
     Returns (and with ``out`` writes) ``results.csv`` (time_s, nominal_strain, gauge_strain,
     sigma_A_MPa, sigma_R_MPa, the energies in N·mm; notched: also displacement_mm over the
@@ -85,7 +87,7 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     duration = max_strain / abs(rate)
     gauge = (GAUGE_LENGTH_MM if specimen == "prism" else 0.5 * NOTCHED_SIZE_MM[2]) * particles_scale ** (1 / 3)
     loading = uniaxial(data, rate, duration, end=end, gauge=gauge, ramp=ramp_fraction * duration,
-                       stop_fraction=stop_fraction)
+                       stop_fraction=stop_fraction, jump=None if jump is None else tuple(jump))
     # the loading duration sets the Maxwell parameters and the MS chain range
     material = build_law(law, ps, monotonic("compression", abs(rate), max_strain=max_strain, alpha=ps.csl.alpha))
     failure_dir = None if out is None else str(Path(out) / "failure")
@@ -97,7 +99,7 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     raw = integ.integrate(spec, material, loading)
     rows = {k: v for k, v in raw.items() if isinstance(v, np.ndarray) and v.ndim == 1 and len(v) == len(raw["time_s"])}
     df = pd.DataFrame(rows)
-    df.insert(1, "nominal_strain", df["time_s"] * rate)
+    df.insert(1, "nominal_strain", df.pop("end_displacement_mm") / data.shape.size[2])
     if specimen == "notched":
         area = float(np.prod(size[:2]))
         df["displacement_mm"] = df["gauge_strain"] * gauge

@@ -1,0 +1,162 @@
+"""The notched direct-tension study of the paper's §7: two loading rates 1000× apart,
+and the two rate jumps (1000× up, 1000× down) on the descending branch.
+
+Built from ``lattice_run`` (notched specimen, quasistatic integrator, rate-dependent law)
+and ``cslbench.sweep``.  Work of fracture = ∫ P dδ / ligament area, δ the opening over the
+50 mm gauge across the notches, integrated to the end of each run (20 % of the peak).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..driver import versions
+from ..sweep import cache_size, run_sweep
+from ..lattice.specimens import NOTCH_DEPTH_MM, NOTCHED_SIZE_MM
+
+SIZES = {"small": 0.3, "paper": 1.0}
+"""particles_scale per size: small ≈ 300 particles; paper = 100 x 40 x 100 mm (≈ 1 000)."""
+RATES_MM_PER_S = (1e-4, 1e-1)
+"""The paper's slow and fast displacement rates, mm/s (over the specimen height)."""
+JUMP_AT = 0.9
+"""The jumps happen once the load has fallen to this fraction of its peak."""
+END_FRACTION = 0.2
+MAX_STRAIN = 3e-3
+PAPER = {"peak_load_N": (5088.0, 5728.0), "fracture_energy_N_per_m": (47.46, 52.05)}
+"""Slow and fast values the paper reports (EQUATIONS.md §8)."""
+
+
+def _cases(scale, law):
+    h = NOTCHED_SIZE_MM[2] * scale ** (1 / 3)
+    slow, fast = (v / h for v in RATES_MM_PER_S)
+    base = {"specimen": "notched", "mode": "tension", "law": law, "integrator": "quasistatic",
+            "particles_scale": scale, "max_strain": MAX_STRAIN, "stop_fraction": END_FRACTION, "snapshots": 2,
+            "record_every": 10}
+    return {"slow": {**base, "rate": slow}, "fast": {**base, "rate": fast},
+            "jump_up": {**base, "rate": slow, "jump": [JUMP_AT, 1000.0]},
+            "jump_down": {**base, "rate": fast, "jump": [JUMP_AT, 1e-3]}}
+
+
+def ligament_area_mm2(scale: float) -> float:
+    """(width − 2 notch depths) × thickness of the scaled notched specimen, mm²."""
+    w, t, _ = (a * scale ** (1 / 3) for a in NOTCHED_SIZE_MM)
+    return (w - 2 * NOTCH_DEPTH_MM) * t
+
+
+def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, processes=True, out) -> dict:
+    """Run the four cases into ``out``: ``notched.csv`` (case, peak_load_N,
+    fracture_energy_N_per_m, ...), ``notched.png`` and ``report.md``; runs cached under
+    ``out/cache``."""
+    start = time.perf_counter()
+    if size not in SIZES:
+        raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
+    scale = SIZES[size]
+    cases = _cases(scale, law)
+    out = Path(out)
+    records = run_sweep("cslbench.lattice.run.lattice_run", list(cases.values()), out / "cache",
+                        scheduler=scheduler, workers=workers, processes=processes)
+    area = ligament_area_mm2(scale)
+    rows, curves = [], {}
+    for (name, inputs), rec in zip(cases.items(), records):
+        if rec["status"] == "failed":
+            rows.append({"case": name, "peak_load_N": np.nan, "fracture_energy_N_per_m": np.nan,
+                         "failed": rec["error"]})
+            continue
+        d = pd.read_csv(Path(rec["directory"]) / "results.csv")
+        meta = json.loads((Path(rec["directory"]) / "meta.json").read_text())
+        P, u = d["load_N"].to_numpy(), d["displacement_mm"].to_numpy()
+        k = int(np.argmax(P))
+        row = {"case": name, "peak_load_N": P[k], "displacement_at_peak_mm": u[k],
+               "fracture_energy_N_per_m": 1e3 * float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(u))) / area,
+               "ligament_mm2": area, "rate_mm_per_s": inputs["rate"] * NOTCHED_SIZE_MM[2] * scale ** (1 / 3),
+               "end_fraction_of_peak": P[-1] / P[k], "failed": ""}
+        if "jump" in inputs:
+            # the row where the time scale changed: the first after the jump's time
+            t_jump = _jump_time(d, meta)
+            j = int(np.searchsorted(d["time_s"].to_numpy(), t_jump))
+            row.update({"jump_row": j, "load_at_jump_N": P[j],
+                        "max_load_after_jump_N": P[j + 1:].max() if j + 1 < len(P) else np.nan})
+        rows.append(row)
+        curves[name] = (u, P)
+    table = pd.DataFrame(rows)
+    if "slow" in curves and "jump_down" in curves:
+        # how far the slowed-down curve ends from the slow one at the same opening
+        (u_s, P_s), (u_d, P_d) = curves["slow"], curves["jump_down"]
+        gap = P_d[-1] / np.interp(u_d[-1], u_s, P_s) - 1.0 if u_d[-1] <= u_s[-1] else np.nan
+        table.loc[table["case"] == "jump_down", "end_gap_to_slow"] = gap
+    out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out / "notched.csv", index=False, float_format="%.6g")
+    _figure(curves, out)
+    result = {"table": table, "records": records, "wall_time_s": time.perf_counter() - start,
+              "cache_bytes": cache_size(out / "cache"), "computed": sum(r["status"] == "done" for r in records)}
+    _report(result, size, law, out)
+    return result
+
+
+def _jump_time(d, meta):
+    """Physical time of the jump: where the recorded time step changes by the factor."""
+    dt = np.diff(d["time_s"].to_numpy())
+    ratio = dt[1:] / dt[:-1]
+    k = int(np.argmax(np.abs(np.log(ratio))))
+    return float(d["time_s"].iloc[k + 1])
+
+
+def _figure(curves, out):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
+    styles = {"slow": "-", "fast": "-", "jump_up": "--", "jump_down": "--"}
+    for name, (u, P) in curves.items():
+        ax.plot(u * 1e3, P, styles[name], label=name.replace("_", " "))
+    ax.set_xlabel("opening over the 50 mm gauge (µm)")
+    ax.set_ylabel("load (N)")
+    ax.set_title("notched tension: slow, fast (1000×) and rate jumps")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.savefig(out / "notched.png", dpi=120)
+    plt.close(fig)
+
+
+def _report(result, size, law, out):
+    t = result["table"].set_index("case")
+    ratio = lambda col: t.loc["fast", col] / t.loc["slow", col] - 1.0
+    up = t.loc["jump_up"] if "jump_up" in t.index else None
+    down = t.loc["jump_down"] if "jump_down" in t.index else None
+    lines = [
+        "# Notched direct tension: rate effect and rate jumps",
+        "",
+        "![load-displacement](notched.png)",
+        "",
+        f"*Load vs opening across the notches of the notched tension specimen (size `{size}`, law `{law}`, "
+        f"quasistatic), slow {RATES_MM_PER_S[0]:g} mm/s and fast {RATES_MM_PER_S[1]:g} mm/s; dashed: the "
+        f"rate multiplied by 1000 (jump up, from slow) or divided by 1000 (jump down, from fast) once the "
+        f"load fell to {JUMP_AT:g} of its peak.  Work of fracture to {END_FRACTION:g} of the peak.*",
+        "",
+        "| case | peak load (N) | work of fracture (N/m) |",
+        "|---|---:|---:|",
+        *[f"| {c} | {r.peak_load_N:.1f} | {r.fracture_energy_N_per_m:.2f} |" for c, r in t.iterrows()],
+        "",
+        f"**Paper (EQUATIONS.md §8):** peak 5088 → 5728 N (+12.6 %), work of fracture 47.46 → 52.05 N/m (+9.7 %); "
+        "after a 1000× increase softening reverses into hardening with a second peak; after a 1000× decrease "
+        "the branch steepens until it rejoins the slow response.",
+        f"**Bench:** peak {ratio('peak_load_N'):+.1%}, work of fracture {ratio('fracture_energy_N_per_m'):+.1%} "
+        "(fast vs slow).",
+    ]
+    if up is not None and np.isfinite(up.get("max_load_after_jump_N", np.nan)):
+        lines.append(f"Jump up: load {up.load_at_jump_N:.0f} N at the jump, {up.max_load_after_jump_N:.0f} N at most "
+                     f"after it ({'rises again' if up.max_load_after_jump_N > up.load_at_jump_N else 'no second rise'}).")
+    if down is not None and np.isfinite(down.get("load_at_jump_N", np.nan)):
+        lines.append(f"Jump down: load {down.load_at_jump_N:.0f} N at the jump; at its end the load is "
+                     f"{down.get('end_gap_to_slow', np.nan):+.1%} from the slow curve at the same opening.")
+    lines += ["", f"Runs: {len(result['records'])} ({result['computed']} computed now); cache "
+              f"{result['cache_bytes'] / 1e6:.1f} MB; wall time {result['wall_time_s']:.0f} s.", "",
+              f"Versions: `{json.dumps(versions())}`", ""]
+    (out / "report.md").write_text("\n".join(lines))
