@@ -120,8 +120,16 @@ def main(argv=None):
           f"{'NumPy upd/s':>13}{'ratio':>7}{'Newton s/step':>15}")
     for n in args.particles:
         side = (n / per_mm3) ** (1 / 3)
-        data = build_lattice(Shape((side, side, side)), mix, seed=args.seed)
-        spec = LatticeSpecimen.from_data(data)
+        for seed in range(args.seed, args.seed + 10):
+            # the CSL law refuses struts longer than l_t, l_s (snap-back): in a large cube a
+            # rare surface strut can be; take the next seed (reported)
+            data = build_lattice(Shape((side, side, side)), mix, seed=seed)
+            spec = LatticeSpecimen.from_data(data)
+            try:
+                law.init_state(spec.struts)
+                break
+            except ValueError as err:
+                print(f"seed {seed}: {err}; trying seed {seed + 1}")
         load = uniaxial(data, RATE, 1.0, gauge=0.5 * side)
         from integrators import stable_time_step
 
@@ -133,7 +141,7 @@ def main(argv=None):
         rec = {"particles": int(data.n_aggregate), "nodes": int(data.n_particles), "struts": int(s),
                "strut_updates_per_s": s / t_jax, "baseline_strut_updates_per_s": s / t_np, "device": device,
                "jax_seconds_per_step": t_jax, "numpy_seconds_per_step": t_np, "speedup": t_np / t_jax,
-               "newton_seconds_per_load_step": t_newton, "dt_s": dt}
+               "newton_seconds_per_load_step": t_newton, "dt_s": dt, "seed": seed}
         records.append(rec)
         print(f"{rec['particles']:>10}{s:>10}{t_jax:>12.3e}{t_np:>14.3e}{s / t_jax:>12.3e}{s / t_np:>13.3e}"
               f"{t_np / t_jax:>7.2f}{'' if t_newton is None else f'{t_newton:.3g}':>15}")

@@ -48,7 +48,10 @@ def test_energy_balance_through_fracture(bar, tmp_path):
     assert np.max(np.abs(bal[late]) / W[late]) < 1e-2
     assert np.max(np.abs(bal)) < 1e-3 * W.max()
     assert out["dissipated_energy_Nmm"][-1] > 0.5 * W[-1]  # it broke: most work dissipated
-    assert out["sigma_A_MPa"].max() > 2.0 and out["sigma_A_MPa"][-1] < 0.1 * out["sigma_A_MPa"].max()
+    # broken: the separated pieces ring about zero stress (±30 % of the peak, undamped), so
+    # the mean over the last quarter of the rows, not the last value, is what falls
+    a = out["sigma_A_MPa"]
+    assert a.max() > 2.0 and abs(a[-len(a) // 4:].mean()) < 0.2 * a.max()
     # crack openings of the broken bar, as a VTK snapshot: a band of open struts
     k = np.asarray(law.elastic_stiffness(spec.struts))
     w = np.asarray(materials.crack_opening(out["final_strain"], out["final_stress"], k, np.asarray(spec.struts.l)))
