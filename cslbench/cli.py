@@ -187,7 +187,8 @@ def _parser() -> argparse.ArgumentParser:
                     help="scale the specimen (and gauge) dimensions by X^(1/3): about X times the particles "
                     "(default: 1, the paper's specimen)")
     rn.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
-    rn.add_argument("--record-every", type=int, default=50, help="explicit steps per recorded row (default: 50)")
+    rn.add_argument("--record-every", type=int, default=None,
+                    help="explicit steps per recorded row (default: about 400 rows over the run)")
     rn.add_argument("--periods", type=float, default=50.0,
                     help="quasistatic: drive time in loading-mode periods (default: 50)")
     rn.add_argument("--steps", type=int, default=200, help="newton: load steps (default: 200)")

@@ -18,7 +18,7 @@ import shutil
 import traceback
 from pathlib import Path
 
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 """Bumped when a change of the code makes old cache entries wrong."""
 
 

@@ -148,7 +148,9 @@ class ExplicitDynamics(Integrator):
             (power iteration on M⁻¹K).  A dt above the stable step raises ``ValueError``.
         safety: fraction of the stable step used when dt is None, in (0, 1].
         damping: mass-proportional damping coefficient (1/s of integration time), default 0.
-        record_every: steps per chunk (one recorded row per chunk).
+        record_every: steps per chunk (one recorded row per chunk); None: about ``rows``
+            rows over the protocol (short high-rate runs then still resolve their peak).
+        rows: recorded rows aimed at when record_every is None (default 400).
         time_scale: physical (law) time per unit of integration time, default 1 (true
             dynamics).  With time_scale != 1 the lattice is driven through the protocol in
             duration/time_scale of integration time while the law sees the protocol's own
@@ -168,7 +170,8 @@ class ExplicitDynamics(Integrator):
     dt: float | None = None
     safety: float = 0.8
     damping: float = 0.0
-    record_every: int = 100
+    record_every: int | None = 100
+    rows: int = 400
     time_scale: float = 1.0
     failure_dir: str | None = None
     snapshot_times: tuple = ()
@@ -181,7 +184,9 @@ class ExplicitDynamics(Integrator):
             raise ValueError(f"damping = {self.damping!r} 1/s must be finite and >= 0")
         if not (np.isfinite(self.time_scale) and self.time_scale > 0):
             raise ValueError(f"time_scale = {self.time_scale!r} must be finite and > 0")
-        check_count("record_every", self.record_every)
+        if self.record_every is not None:
+            check_count("record_every", self.record_every)
+        check_count("rows", self.rows)
 
     def describe(self) -> dict:
         return {"kind": "explicit-central-difference", "dt_s": self.dt, "safety": self.safety,
@@ -208,7 +213,8 @@ class ExplicitDynamics(Integrator):
         if self.damping * dt >= 1.0:
             raise ValueError(f"damping = {self.damping!r} 1/s times dt = {dt:.4g} s must be < 1 (explicit drag)")
         n_total = max(1, math.ceil(protocol.duration / s / dt - 1e-9))
-        n_chunks = math.ceil(n_total / self.record_every)
+        per_chunk = self.record_every or max(1, math.ceil(n_total / self.rows))
+        n_chunks = math.ceil(n_total / per_chunk)
         names = list(protocol.observations)
         pad = max(len(protocol.observations[k][0]) for k in names) if names else 1
         padq = max(len(protocol.observations[k][2]) for k in names) if names else 1
@@ -251,13 +257,13 @@ class ExplicitDynamics(Integrator):
         snapshots = []
         try:
             for c in range(n_chunks):
-                steps = min(self.record_every, n_total - done)
+                steps = min(per_chunk, n_total - done)
                 prev = carry
                 carry, obs, en, finite = run_chunk(c, carry, steps)
                 if not bool(finite):
                     from .failure import replay_failure
 
-                    raise replay_failure(run_chunk, first, prev, c, self.record_every, done, steps, specimen,
+                    raise replay_failure(run_chunk, first, prev, c, per_chunk, done, steps, specimen,
                                          material, {k: np.asarray(v) for k, v in rows.items()}, self.failure_dir)
                 done += steps
                 _, scale, off = schedule[-1]

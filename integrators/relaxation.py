@@ -55,7 +55,7 @@ class DynamicRelaxation(Integrator):
 
     periods: float = 50.0
     zeta: float = 0.2
-    record_every: int = 100
+    record_every: int | None = 100
     safety: float = 0.8
     failure_dir: str | None = None
     snapshot_times: tuple = ()
@@ -65,7 +65,8 @@ class DynamicRelaxation(Integrator):
             raise ValueError(f"periods = {self.periods!r} must be finite and > 0")
         if not (np.isfinite(self.zeta) and self.zeta > 0):
             raise ValueError(f"zeta = {self.zeta!r} must be finite and > 0")
-        check_count("record_every", self.record_every)
+        if self.record_every is not None:
+            check_count("record_every", self.record_every)
 
     def describe(self) -> dict:
         return {"kind": "quasi-static-dynamic-relaxation", "periods": self.periods, "zeta": self.zeta,

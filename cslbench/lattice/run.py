@@ -39,7 +39,7 @@ def _integrator(name, *, record_every, steps, periods, failure_dir, snapshot_tim
 
 
 def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_strain=None, integrator="explicit",
-                seed=0, params=None, end="free", record_every=50, steps=200, periods=50.0, ramp_fraction=0.1,
+                seed=0, params=None, end="free", record_every=None, steps=200, periods=50.0, ramp_fraction=0.1,
                 stop_fraction=None, particles_scale=1.0, snapshots=10, jump=None, out=None) -> dict:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
     compression, or give ``mode`` "compression"/"tension" and the magnitude) up to the nominal end
@@ -52,7 +52,8 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     scales every specimen dimension (and the gauge) by X^(1/3): about X times the particles of
     the same mix.  ``stop_fraction`` F ends the run at F × peak on the descending branch;
     ``jump = (fraction, factor)`` multiplies the loading rate by factor once σ_A has fallen to
-    fraction × peak (quasistatic only: the paper's rate-jump tests).
+    fraction × peak (quasistatic only: the paper's rate-jump tests).  ``record_every`` steps per
+    recorded row; None (default): about 400 rows over the run.
 
     Returns (and with ``out`` writes) ``results.csv`` (time_s, nominal_strain, gauge_strain,
     sigma_A_MPa, sigma_R_MPa, the energies in N·mm; notched: also displacement_mm over the

@@ -35,8 +35,7 @@ def _cases(scale, law):
     h = NOTCHED_SIZE_MM[2] * scale ** (1 / 3)
     slow, fast = (v / h for v in RATES_MM_PER_S)
     base = {"specimen": "notched", "mode": "tension", "law": law, "integrator": "quasistatic",
-            "particles_scale": scale, "max_strain": MAX_STRAIN, "stop_fraction": END_FRACTION, "snapshots": 2,
-            "record_every": 10}
+            "particles_scale": scale, "max_strain": MAX_STRAIN, "stop_fraction": END_FRACTION, "snapshots": 2}
     return {"slow": {**base, "rate": slow}, "fast": {**base, "rate": fast},
             "jump_up": {**base, "rate": slow, "jump": [JUMP_AT, 1000.0]},
             "jump_down": {**base, "rate": fast, "jump": [JUMP_AT, 1e-3]}}
