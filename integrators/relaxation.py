@@ -45,12 +45,14 @@ class DynamicRelaxation(Integrator):
     fraction.  The strain rate the law sees is Δε/Δt with the physical Δt.
 
     Arguments:
-        periods: driving time of the whole protocol in loading-mode periods (default 50:
-            see the README's convergence table).
+        periods: driving time of the whole protocol in loading-mode periods (default 50;
+            measured on a bar, README "Lattice dynamics": the rate-independent peak tends to
+            the Newton value as periods grow, the rate-dependent one drifts down slowly).
         zeta: damping ratio at ω (default 0.2: oscillations decay within a period, while
             the drag of the damping on the quasi-static velocity field, which makes
             σ_A − σ_R ∝ zeta/periods, stays at about 1 % of the stress).
-        record_every, safety, failure_dir, snapshot_times: as for ``ExplicitDynamics``.
+        record_every, safety, failure_dir, snapshot_times: as for ``ExplicitDynamics``
+            (record_every None: about 400 rows).
     """
 
     periods: float = 50.0
