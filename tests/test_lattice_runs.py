@@ -111,3 +111,17 @@ def test_failure_names_the_strut_and_its_reproducer_replays(bar, tmp_path):
     before = outcome.partial["stress"][-1]
     np.testing.assert_allclose(before, rep["stress_before_MPa"], rtol=1e-9, atol=1e-12)
     assert len(outcome.partial["time_s"]) == rep["step"]  # virgin row + the good steps
+
+
+def test_lattice_step_benchmark_json_contract(tmp_path):
+    """benchmarks/lattice_step.py writes the issue's record fields for each size."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import lattice_step
+
+    lattice_step.main(["--particles", "300", "--steps", "5", "--newton-max", "0", "--json", str(tmp_path / "s.json")])
+    (rec,) = json.loads((tmp_path / "s.json").read_text())
+    assert {"particles", "struts", "strut_updates_per_s", "baseline_strut_updates_per_s", "device"} <= set(rec)
+    assert rec["strut_updates_per_s"] > 0 and rec["baseline_strut_updates_per_s"] > 0 and rec["struts"] > rec["particles"]
