@@ -33,7 +33,7 @@ import materials  # noqa: E402
 from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice  # noqa: E402
 from cslbench.lattice.elastic import strain_operator  # noqa: E402
 from cslbench.lattice.loading import uniaxial  # noqa: E402
-from integrators import ExplicitDynamics, QuasiStatic  # noqa: E402
+from integrators import ExplicitDynamics, QuasiStatic, stable_time_step  # noqa: E402
 
 RATE = 1.0  # 1/s, tension
 
@@ -131,8 +131,6 @@ def main(argv=None):
             except ValueError as err:
                 print(f"seed {seed}: {err}; trying seed {seed + 1}")
         load = uniaxial(data, RATE, 1.0, gauge=0.5 * side)
-        from integrators import stable_time_step
-
         dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
         t_jax = jax_step_time(spec, law, data, dt, args.steps)
         t_np = numpy_step_time(data, load, ps.csl, dt, args.steps)

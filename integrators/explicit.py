@@ -12,7 +12,6 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .base import Integrator, check_count
-from .errors import NonFiniteStateError
 from .strut import _all_finite, as_traced
 
 
@@ -234,7 +233,7 @@ class ExplicitDynamics(Integrator):
         p = mass.shape[0]
         n_s = specimen.struts.n
         q0 = jnp.zeros((p, 6))
-        f0, state, strain0, stress0 = internal_forces(specimen, traced, state, q0, 0.0, 0.0)
+        f0, state, _, _ = internal_forces(specimen, traced, state, q0, 0.0, 0.0)
         zero = jnp.asarray(0.0)
         carry = (zero, q0, jnp.zeros((p, 6)), state, f0, zero, zero, zero, jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
         k_el = material.elastic_stiffness(specimen.struts)

@@ -45,7 +45,7 @@ def rates(mode: str, n: int) -> np.ndarray:
     return np.logspace(math.log10(lo), math.log10(hi), n)
 
 
-def _explicit_steps(rate, mode, scale):
+def _explicit_steps(rate, mode):
     # stable dt of the Dilger mix lattices ≈ 4e-7 s x 0.8 (measured), about size-independent
     return MAX_STRAIN[mode] / rate / 3.2e-7
 
@@ -73,7 +73,7 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
         for r in rs:
             qs = {**base, "rate": float(r), "seed": seed, "integrator": "quasistatic"}
             runs.append(qs)
-            explicit = _explicit_steps(r, mode, scale) <= MAX_EXPLICIT_STEPS
+            explicit = _explicit_steps(r, mode) <= MAX_EXPLICIT_STEPS
             if explicit:
                 runs.append({**qs, "integrator": "explicit"})
             plan.append((seed, float(r), explicit))
@@ -164,7 +164,7 @@ def _report(result, mode, size, law, seeds, out):
     lines = [
         f"# DIF study: Dilger prism in {mode}",
         "",
-        f"![DIF vs strain rate](dif.png)",
+        "![DIF vs strain rate](dif.png)",
         "",
         f"*DIF of the {mode} strength vs nominal strain rate, with inertia (explicit dynamics, σ_A at the "
         f"driven end) and without (dynamic relaxation with the law at the physical rate, σ*), "

@@ -67,7 +67,6 @@ def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, pr
                          "failed": rec["error"]})
             continue
         d = pd.read_csv(Path(rec["directory"]) / "results.csv")
-        meta = json.loads((Path(rec["directory"]) / "meta.json").read_text())
         P, u = d["load_N"].to_numpy(), d["displacement_mm"].to_numpy()
         k = int(np.argmax(P))
         row = {"case": name, "peak_load_N": P[k], "displacement_at_peak_mm": u[k],
@@ -76,7 +75,7 @@ def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, pr
                "end_fraction_of_peak": P[-1] / P[k], "failed": ""}
         if "jump" in inputs:
             # the row where the time scale changed: the first after the jump's time
-            t_jump = _jump_time(d, meta)
+            t_jump = _jump_time(d)
             j = int(np.searchsorted(d["time_s"].to_numpy(), t_jump))
             row.update({"jump_row": j, "load_at_jump_N": P[j],
                         "max_load_after_jump_N": P[j + 1:].max() if j + 1 < len(P) else np.nan})
@@ -97,7 +96,7 @@ def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, pr
     return result
 
 
-def _jump_time(d, meta):
+def _jump_time(d):
     """Physical time of the jump: where the recorded time step changes by the factor."""
     dt = np.diff(d["time_s"].to_numpy())
     ratio = dt[1:] / dt[:-1]
@@ -129,6 +128,7 @@ def _report(result, size, law, out):
     ratio = lambda col: t.loc["fast", col] / t.loc["slow", col] - 1.0
     up = t.loc["jump_up"] if "jump_up" in t.index else None
     down = t.loc["jump_down"] if "jump_down" in t.index else None
+    (P_lo, P_hi), (G_lo, G_hi) = PAPER["peak_load_N"], PAPER["fracture_energy_N_per_m"]
     lines = [
         "# Notched direct tension: rate effect and rate jumps",
         "",
@@ -143,7 +143,8 @@ def _report(result, size, law, out):
         "|---|---:|---:|",
         *[f"| {c} | {r.peak_load_N:.1f} | {r.fracture_energy_N_per_m:.2f} |" for c, r in t.iterrows()],
         "",
-        f"**Paper (EQUATIONS.md §8):** peak 5088 → 5728 N (+12.6 %), work of fracture 47.46 → 52.05 N/m (+9.7 %); "
+        f"**Paper (EQUATIONS.md §8):** peak {P_lo:g} → {P_hi:g} N ({P_hi / P_lo - 1:+.1%}), work of fracture "
+        f"{G_lo:g} → {G_hi:g} N/m ({G_hi / G_lo - 1:+.1%}); "
         "after a 1000× increase softening reverses into hardening with a second peak; after a 1000× decrease "
         "the branch steepens until it rejoins the slow response.",
         f"**Bench:** peak {ratio('peak_load_N'):+.1%}, work of fracture {ratio('fracture_energy_N_per_m'):+.1%} "
