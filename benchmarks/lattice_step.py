@@ -80,17 +80,27 @@ def numpy_step_time(data, loading, params, dt, steps):
     return (time.perf_counter() - start) / steps
 
 
-def jax_step_time(spec, law, data, dt, steps):
-    """Seconds per step of ExplicitDynamics (difference of 2N- and N-step runs)."""
+def jax_step_time(spec, law, data, dt, steps, repeats=3):
+    """Seconds per step of ExplicitDynamics (difference of 2N- and N-step runs).
+
+    Each run length is timed ``repeats`` times and the fastest kept.  Where the difference
+    is lost in the noise (tiny lattices, few steps: it came out negative once on a shared
+    machine), the 2N-step run's total time / 2N is returned instead: an upper bound that
+    still contains the fixed set-up cost.
+    """
     integ = ExplicitDynamics(dt=dt, record_every=steps)
     times = []
     for k in (1, 2):
         load = uniaxial(data, RATE, k * steps * dt * (1 - 1e-9), gauge=0.5 * data.shape.size[2])
         integ.integrate(spec, law, load, progress=False)  # compile / warm
-        t = time.perf_counter()
-        integ.integrate(spec, law, load, progress=False)
-        times.append(time.perf_counter() - t)
-    return (times[1] - times[0]) / steps
+        best = np.inf
+        for _ in range(repeats):
+            t = time.perf_counter()
+            integ.integrate(spec, law, load, progress=False)
+            best = min(best, time.perf_counter() - t)
+        times.append(best)
+    diff = (times[1] - times[0]) / steps
+    return diff if diff > 0.1 * times[1] / (2 * steps) else times[1] / (2 * steps)
 
 
 def newton_step_time(spec, law, data, steps=4):
