@@ -195,7 +195,8 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     rn.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    st = sub.add_parser("study", help="the paper's studies: DIF vs strain rate (with and without inertia)")
+    st = sub.add_parser("study", help="the paper's studies: DIF vs strain rate (with and without inertia), the "
+                        "notched specimen's rate jumps, lattice creep")
     ssub = st.add_subparsers(dest="study_command", required=True)
     df = ssub.add_parser(
         "dif",
@@ -223,7 +224,25 @@ def _parser() -> argparse.ArgumentParser:
     nt.add_argument("--size", default="small", choices=["small", "paper"],
                     help="small: ~300 particles; paper: the full specimen (default: small)")
     nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
-    for q in (df, nt):
+    cr = ssub.add_parser(
+        "creep",
+        help="a lattice prism under sustained compression with the MS law, its compliance against B3",
+        description="Measures the prism's compressive strength with the law (quasistatic, 3.3e-5/s), holds "
+        "--stress-fraction of it from --age-days for --duration-days (load control, log-spaced steps), and "
+        "repeats the test on the lattice with every strut at the mean aggregate share (where the creep "
+        "coefficient must equal the strut's B3 curve). Writes DIR/creep.csv, DIR/creep.png and DIR/report.md; "
+        "runs cached under DIR/cache.",
+    )
+    cr.add_argument("--size", default="small", choices=["small", "paper"],
+                    help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)")
+    cr.add_argument("--stress-fraction", type=float, default=0.3,
+                    help="held stress / measured strength, in (0, 1) (default: 0.3)")
+    cr.add_argument("--duration-days", type=float, default=1e4, help="days under load (default: 1e4)")
+    cr.add_argument("--age-days", type=float, default=28.0, help="age at loading, days (default: 28)")
+    cr.add_argument("--per-decade", type=int, default=5, help="time steps per decade (default: 5)")
+    cr.add_argument("--seed", type=int, default=0, help="particle placement seed (default: 0)")
+    cr.add_argument("--law", default="ms", choices=LAW_NAMES, help="strut law (default: ms, the full MS law)")
+    for q in (df, nt, cr):
         q.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
         q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
         q.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -414,8 +433,22 @@ def _lattice(args) -> int:
 
 
 def _study(args) -> int:
-    from .studies import dif_study, notched_study
+    from .studies import creep_study, dif_study, notched_study
 
+    if args.study_command == "creep":
+        try:
+                res = creep_study(size=args.size, stress_fraction=args.stress_fraction, duration_days=args.duration_days,
+                              age_days=args.age_days, per_decade=args.per_decade, seed=args.seed, law=args.law,
+                              scheduler=args.scheduler, workers=args.workers, out=args.out)
+        except RuntimeError as err:  # a failed run of the study, reported with its inputs
+            print(f"cslbench study creep: {err}", file=sys.stderr)
+            return 3
+        t = res["table"]
+        print(f"strength {res['strength_MPa']:.2f} MPa, held {-res['stress_MPa']:.2f} MPa; creep coefficient at "
+              f"{t['time_after_loading_d'].iloc[-1]:g} d: lattice {t['creep_coefficient'].iloc[-1]:.4f}, uniform "
+              f"{t['creep_coefficient_uniform'].iloc[-1]:.4f}, B3 strut {t['b3_creep_coefficient'].iloc[-1]:.4f}")
+        print(f"wrote {args.out}/creep.csv, creep.png, report.md")
+        return 0
     if args.study_command == "notched":
         res = notched_study(size=args.size, law=args.law, scheduler=args.scheduler, workers=args.workers, out=args.out)
         print(res["table"][["case", "peak_load_N", "fracture_energy_N_per_m"]].to_string(index=False))

@@ -16,6 +16,14 @@ from .specimens import SingleStrut
 DAY = protocols.SECONDS_PER_DAY
 
 
+def creep_parameters(params, age_days: float) -> materials.ParameterSet:
+    """``materials.parameter_set(params)`` with the age at loading set to ``age_days``
+    (a given ``ParameterSet`` is used as is: its own age)."""
+    if isinstance(params, materials.ParameterSet):
+        return params
+    return materials.parameter_set(params, **{"ms.age_at_loading_days": float(age_days)})
+
+
 def creep_test(law="ms", *, stress_MPa=2.0, age_days=28.0, duration_days=1e4, l_a=6.0, l_c=4.0,
                solver="exponential", per_decade=20, params=None) -> Result:
     """Hold ``stress_MPa`` (normal) on a strut with aggregate length ``l_a`` and mortar
@@ -26,8 +34,7 @@ def creep_test(law="ms", *, stress_MPa=2.0, age_days=28.0, duration_days=1e4, l_
     for name, v in (("age_days", age_days), ("duration_days", duration_days), ("l_a", l_a), ("l_c", l_c)):
         if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} must be a finite number > 0")
-    ps = params if isinstance(params, materials.ParameterSet) else materials.load_parameters(
-        params, **{"ms.age_at_loading_days": float(age_days)})
+    ps = creep_parameters(params, age_days)
     pr = protocols.creep(stress_MPa, duration_days * DAY, per_decade=per_decade)
     material = build_law(law, ps, pr, solver=solver)
     res = run(SingleStrut(l_a + l_c, l_a, l_a), material, StrutControl(), pr)

@@ -28,6 +28,7 @@ from .parameters import (  # noqa: E402
     MSParameters,
     ParameterSet,
     load_parameters,
+    parameter_set,
 )
 from .strength import (  # noqa: E402
     boundary,
@@ -63,6 +64,7 @@ __all__ = [
     "crack_opening",
     "elastic_modulus",
     "load_parameters",
+    "parameter_set",
     "maxwell_equivalent",
     "q_approx",
     "q_integral",

@@ -272,3 +272,19 @@ def load_parameters(path: str | Path | None = None, **overrides) -> ParameterSet
         e_c_source = "file"
     csl = _build(CSLParameters, csl_table, "csl", _CSL_RANGES)
     return ParameterSet(csl=csl, ms=ms, source=source, E_c_source=e_c_source)
+
+
+def parameter_set(params=None, **overrides) -> ParameterSet:
+    """A ``ParameterSet`` from what a run function accepts as ``params``: None (the
+    paper's set), a TOML file path, a dict of overrides of the paper's set (JSON-ready,
+    so sweeps can hash it; e.g. ``{"ms.age_at_loading_days": 90}``) or a ``ParameterSet``
+    (returned as is).  ``overrides`` apply on top (not to a ``ParameterSet``)."""
+    if isinstance(params, ParameterSet):
+        if overrides:
+            raise ValueError(f"overrides {sorted(overrides)} cannot apply to a ParameterSet; pass a file or None")
+        return params
+    if isinstance(params, dict):
+        return load_parameters(None, **{**params, **overrides})
+    if params is None or isinstance(params, (str, Path)):
+        return load_parameters(params, **overrides)
+    raise ValueError(f"params = {params!r} must be None, a file path, a dict of overrides or a ParameterSet")

@@ -36,6 +36,11 @@ class LatticeLoading:
     """Optional callable on the recorded rows (dict of lists) that ends the run early."""
     jump: object = None
     """Optional callable on the recorded rows returning a rate factor once (a rate jump)."""
+    times: object = None
+    """Optional step times (s, increasing from 0 to ``duration``) for ``QuasiStatic``."""
+    control: object = None
+    """Optional load control ``(observation name, target(t))`` for ``QuasiStatic``: the
+    prescribed DOFs move as ``prescribed_velocity`` × u with u solved per step."""
 
     def describe(self) -> dict:
         return {**self.description, "duration_s": self.duration, "ramp_s": self.ramp}
@@ -84,11 +89,51 @@ def uniaxial(data: LatticeData, strain_rate: float, duration: float, *, axis: in
         raise ValueError(f"duration = {duration!r} s must be > 0")
     if ramp < 0 or ramp > duration:
         raise ValueError(f"ramp = {ramp!r} s must lie in [0, duration]")
+    prescribed, driven, obs = _uniaxial_supports(data, axis, end, gauge, slab)
+    vel = np.where(driven, strain_rate * data.shape.size[axis], 0.0)
+    return LatticeLoading(lumped_mass(data), prescribed, vel, float(duration), float(ramp), obs,
+                          {"kind": "uniaxial", "axis": axis, "end": end, "strain_rate_per_s": strain_rate,
+                           "gauge_mm": gauge, "stop_fraction": stop_fraction,
+                           "jump": None if jump is None else {"fraction": jump[0], "factor": jump[1]}},
+                          None if stop_fraction is None else post_peak_stop(stop_fraction),
+                          None if jump is None else rate_jump(*jump))
+
+
+def sustained(data: LatticeData, stress_MPa: float, duration: float, *, axis: int = 2, end: str = "free",
+              ramp: float = 1.0, start: float = 100.0, per_decade: int = 5, gauge: float = GAUGE_LENGTH_MM,
+              slab: float = 5.0) -> LatticeLoading:
+    """A creep test: the nominal stress ``stress_MPa`` (negative = compression) applied on
+    face axis = max through its rigid platen over ``ramp`` s (linearly) and held to
+    ``duration`` s, the opposite face held; step times log-spaced from ``start`` s,
+    ``per_decade`` a decade (load-controlled ``integrators.QuasiStatic``).  Observes the same
+    σ_A, σ_R, gauge strain and end displacement as ``uniaxial``."""
+    if not (np.isfinite(stress_MPa) and stress_MPa != 0):
+        raise ValueError(f"stress_MPa = {stress_MPa!r} must be finite and non-zero")
+    if not 0 < ramp < start < duration:
+        raise ValueError(f"need 0 < ramp < start < duration, got ramp = {ramp!r}, start = {start!r}, "
+                         f"duration = {duration!r} s")
+    if isinstance(per_decade, bool) or not isinstance(per_decade, int) or per_decade < 1:
+        raise ValueError(f"per_decade = {per_decade!r} must be an integer >= 1")
+    prescribed, driven, obs = _uniaxial_supports(data, axis, end, gauge, slab)
+    n = max(2, int(np.ceil(np.log10(duration / start) * per_decade)) + 1)
+    times = np.concatenate([[0.0, ramp], np.logspace(np.log10(start), np.log10(duration), n)])
+    sigma, tr = float(stress_MPa), float(ramp)
+    target = lambda t: sigma * min(t / tr, 1.0)
+    return LatticeLoading(lumped_mass(data), prescribed, driven.astype(float), float(duration), tr, obs,
+                          {"kind": "sustained", "axis": axis, "end": end, "stress_MPa": sigma, "ramp_s": tr,
+                           "start_s": float(start), "per_decade": per_decade, "gauge_mm": gauge},
+                          times=times, control=("sigma_A_MPa", target))
+
+
+def _uniaxial_supports(data, axis, end, gauge, slab):
+    """Prescribed (particle, dof) pairs (face axis = 0 held, its opposite the driven
+    platen), the mask of the driven ones, and the observations σ_A, σ_R (MPa, tension
+    positive), ``end_displacement_mm`` and ``gauge_strain`` (two slabs ``gauge`` apart)."""
     L = data.shape.size[axis]
     fixed, driven = supports(data, axis, end)
     dofs = np.concatenate([fixed, driven])
     prescribed = np.stack([dofs // 6, dofs % 6], axis=1)
-    vel = np.concatenate([np.zeros(len(fixed)), np.full(len(driven), strain_rate * L)])
+    is_driven = np.concatenate([np.zeros(len(fixed), bool), np.ones(len(driven), bool)])
     area = float(np.prod([data.shape.size[a] for a in range(3) if a != axis]))
     hi, lo = face_nodes(data, axis, "max"), face_nodes(data, axis, "min")
     ax = lambda nodes: np.stack([nodes, np.full(len(nodes), axis)], axis=1)
@@ -107,9 +152,4 @@ def uniaxial(data: LatticeData, strain_rate: float, duration: float, *, axis: in
                          np.concatenate([np.full(len(s_hi), 1 / (len(s_hi) * span)),
                                          np.full(len(s_lo), -1 / (len(s_lo) * span))])),
     }
-    return LatticeLoading(lumped_mass(data), prescribed, vel, float(duration), float(ramp), obs,
-                          {"kind": "uniaxial", "axis": axis, "end": end, "strain_rate_per_s": strain_rate,
-                           "gauge_mm": gauge, "stop_fraction": stop_fraction,
-                           "jump": None if jump is None else {"fraction": jump[0], "factor": jump[1]}},
-                          None if stop_fraction is None else post_peak_stop(stop_fraction),
-                          None if jump is None else rate_jump(*jump))
+    return prescribed, is_driven, obs

@@ -80,7 +80,7 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     if not 0 <= ramp_fraction <= 1:
         raise ValueError(f"ramp_fraction = {ramp_fraction!r} must lie in [0, 1]")
     start = time.perf_counter()
-    ps = materials.load_parameters(params)
+    ps = materials.parameter_set(params)
     build = prism if specimen == "prism" else notched
     size = np.array(PRISM_SIZE_MM if specimen == "prism" else NOTCHED_SIZE_MM) * particles_scale ** (1 / 3)
     data = build(seed, size=tuple(size))
