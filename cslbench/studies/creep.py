@@ -90,7 +90,7 @@ def creep_study(*, size="small", stress_fraction=0.3, duration_days=1e4, age_day
               "records": [rec, *records], "wall_time_s": time.perf_counter() - start,
               "cache_bytes": cache_size(out / "cache"),
               "computed": sum(r["status"] == "done" for r in [rec, *records])}
-    _report(result, size, law, stress_fraction, age_days, out)
+    _report(result, size, law, stress_fraction, age_days, seed, out)
     return result
 
 
@@ -118,7 +118,7 @@ def _figure(t, out):
     plt.close(fig)
 
 
-def _report(result, size, law, fraction, age, out):
+def _report(result, size, law, fraction, age, seed, out):
     t = result["table"]
     d = t["time_after_loading_d"].to_numpy()
     at = [c for c in CHECK_TIMES_D if c <= d[-1] * (1 + 1e-9)]
@@ -132,7 +132,7 @@ def _report(result, size, law, fraction, age, out):
         "![compliance and creep coefficient](creep.png)",
         "",
         f"*Macroscopic compliance (gauge strain over the held stress) and creep coefficient of the Dilger "
-        f"prism (size `{size}`, law `{law}`) loaded at {age:g} days to {fraction:g} of its strength "
+        f"prism (size `{size}`, seed {seed}, law `{law}`, the paper's parameter set) loaded at {age:g} days to {fraction:g} of its strength "
         f"({result['strength_MPa']:.2f} MPa, measured with the same law at {STRENGTH_RATE:g}/s, quasistatic): "
         f"{-result['stress_MPa']:.2f} MPa applied over {RAMP_S:g} s through the rigid top platen and held "
         f"{end:g} days (load-controlled quasi-static equilibrium).  Grey: the strut-level B3 compliance "
