@@ -83,3 +83,25 @@ def test_notched_study_command(tmp_path):
     # same loading as "fast" until the jump: the same peak
     assert down["peak_load_N"] == pytest.approx(t.loc["fast", "peak_load_N"], rel=1e-9)
     assert (out / "notched.png").stat().st_size > 0 and "Paper (EQUATIONS.md §8)" in (out / "report.md").read_text()
+
+
+def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatch):
+    """The paper-size tension study lost its 1e-9/s run (a strut longer than l_s at that
+    rate's Maxwell modulus): the DIF is then taken against the slowest rate that ran, and
+    the report says so."""
+    import cslbench.lattice.run as run_module
+
+    real = run_module.lattice_run
+
+    def flaky(**inputs):
+        if inputs["rate"] == 1e-4:
+            raise ValueError("strut 7: l must be < l_s (test)")
+        return real(**inputs)
+
+    monkeypatch.setattr(run_module, "lattice_run", flaky)
+    res = dif.dif_study(mode="compression", rate_list=[1e-4, 1e-3], size="small", processes=False, out=tmp_path)
+    t = res["table"].set_index("rate_per_s")
+    assert len(res["failed"]) == 1 and np.isnan(t.loc[1e-4, "dif_no_inertia"])
+    assert t.loc[1e-3, "dif_no_inertia"] == pytest.approx(1.0) and t.loc[1e-3, "dif_reference_rate_per_s"] == 1e-3
+    report = (tmp_path / "report.md").read_text()
+    assert "the slowest rate that ran" in report and "l_s (test)" in report

@@ -30,7 +30,7 @@ MAX_EXPLICIT_STEPS = 200_000
 """Above this many explicit steps (at dt ≈ 3e-7 s: rates below ~1e-1/s in compression) the
 with-inertia value is the inertia-free run's: inertia was measured negligible there
 (-2.3 % / +0.5 % at 0.2/s on the paper's prism, README).  The CSV says which ran."""
-PAPER = {"compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s",
+PAPER = {"compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s; quasi-static design strength ≈ 22 MPa",
          "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)"}
 """What the paper reports (EQUATIONS.md §8)."""
 
@@ -57,7 +57,7 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
     under ``out/cache``.  The law is the paper's §6 combination by default (``maxwell``:
     rate-dependent cohesion with the Maxwell creep simplification, E*_c and η*_c from each
     rate's own loading duration).  The DIF denominator is the inertia-free strength at the
-    slowest rate, per seed."""
+    slowest rate that ran (a failed slowest run is reported and the next rate taken), per seed."""
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
@@ -99,9 +99,13 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
                      "failed": ";".join(x["error"] for x in (rec_qs, rec_ex) if x.get("status") == "failed")})
         curves.append((seed, r, d_ex if explicit else None, d_qs))
     table = pd.DataFrame(rows)
-    ref = table[table["rate_per_s"] == table["rate_per_s"].min()].set_index("seed")["peak_no_inertia_MPa"]
-    table["dif_inertia"] = table["peak_inertia_MPa"] / table["seed"].map(ref)
-    table["dif_no_inertia"] = table["peak_no_inertia_MPa"] / table["seed"].map(ref)
+    # denominator: the slowest rate whose inertia-free run finished (a failed slowest run,
+    # reported below, moves it up one rate instead of voiding the study)
+    ran = table[np.isfinite(table["peak_no_inertia_MPa"])].sort_values("rate_per_s")
+    first = ran.groupby("seed").head(1).set_index("seed")
+    table["dif_reference_rate_per_s"] = table["seed"].map(first["rate_per_s"])
+    table["dif_inertia"] = table["peak_inertia_MPa"] / table["seed"].map(first["peak_no_inertia_MPa"])
+    table["dif_no_inertia"] = table["peak_no_inertia_MPa"] / table["seed"].map(first["peak_no_inertia_MPa"])
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "dif.csv", index=False, float_format="%.6g")
     _figures(table, curves, mode, out)
@@ -158,9 +162,16 @@ def _figures(table, curves, mode, out):
     plt.close(fig)
 
 
+def _reference(t) -> float:
+    """Mean over seeds of the DIF denominator (MPa)."""
+    ref = t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
+    return float(ref["peak_no_inertia_MPa"].mean())
+
+
 def _report(result, mode, size, law, seeds, out):
     t = result["table"]
-    g = t.groupby("rate_per_s")[["dif_inertia", "dif_no_inertia"]].mean()
+    g = t.groupby("rate_per_s")[["peak_inertia_MPa", "peak_no_inertia_MPa", "dif_inertia", "dif_no_inertia"]].mean()
+    slowest = g.index.min()
     lines = [
         f"# DIF study: Dilger prism in {mode}",
         "",
@@ -170,18 +181,24 @@ def _report(result, mode, size, law, seeds, out):
         f"driven end) and without (dynamic relaxation with the law at the physical rate, σ*), "
         f"{seeds} seed(s){' (band: min-max over seeds)' if seeds > 1 else ''}, law `{law}`, size `{size}` "
         f"(particles_scale {SIZES[size]}); dotted: code reference curves.  The DIF denominator is the "
-        f"inertia-free strength at the slowest rate ({t['rate_per_s'].min():.2g}/s), per seed.*",
+        f"inertia-free strength at the slowest rate that ran, per seed.*",
         "",
         "![stress-strain](stress_strain.png)",
         "",
-        "| rate (1/s) | DIF with inertia | DIF without inertia |",
-        "|---:|---:|---:|",
-        *[f"| {r:.3g} | {row.dif_inertia:.3f} | {row.dif_no_inertia:.3f} |" for r, row in g.iterrows()],
+        f"Quasi-static strength (the denominator, mean over seeds): {_reference(t):.2f} MPa at "
+        f"{t['dif_reference_rate_per_s'].max():.2g}/s"
+        + ("." if t["dif_reference_rate_per_s"].max() == slowest else
+           f" — the slowest rate that ran (the run at {slowest:.2g}/s failed, below)."),
+        "",
+        "| rate (1/s) | peak with inertia (MPa) | peak without (MPa) | DIF with inertia | DIF without inertia |",
+        "|---:|---:|---:|---:|---:|",
+        *[f"| {r:.3g} | {row.peak_inertia_MPa:.2f} | {row.peak_no_inertia_MPa:.2f} | {row.dif_inertia:.3f} "
+          f"| {row.dif_no_inertia:.3f} |" for r, row in g.iterrows()],
         "",
         f"**Paper (EQUATIONS.md §8):** {PAPER[mode]}.",
         f"**Bench:** with inertia {np.nanmin(g['dif_inertia']):.2f}-{np.nanmax(g['dif_inertia']):.2f}, without "
         f"{np.nanmin(g['dif_no_inertia']):.2f}-{np.nanmax(g['dif_no_inertia']):.2f} over "
-        f"{t['rate_per_s'].min():.2g}-{t['rate_per_s'].max():.2g}/s.",
+        f"{g.index[np.isfinite(g['dif_no_inertia'])].min():.2g}-{g.index[np.isfinite(g['dif_no_inertia'])].max():.2g}/s.",
         "",
         f"Rates where the explicit run would exceed {MAX_EXPLICIT_STEPS} steps take the inertia-free value for "
         "the with-inertia curve (column `inertia_integrator` of dif.csv).",
