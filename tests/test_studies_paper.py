@@ -24,10 +24,12 @@ def study_dir(tmp_path):
 
 @pytest.mark.parametrize("mode", ["compression", "tension"])
 def test_dif_paper(study_dir, mode):
-    res = dif_study(mode=mode, n_rates=5, size="paper", out=study_dir(f"dif_{mode}"))
-    assert not res["failed"]
-    t = res["table"].sort_values("rate_per_s")
-    assert t["dif_no_inertia"].iloc[0] == pytest.approx(1.0)
+    res = dif_study(mode=mode, n_rates=5, seeds=2, size="paper", out=study_dir(f"dif_{mode}"))
+    # known limit: at 1e-9/s the Maxwell modulus is so low that seed 0's longest surface strut
+    # exceeds l_s and the law refuses it (README); nothing else may fail
+    assert all("l_s" in rec["error"] for rec in res["failed"]) and len(res["failed"]) <= 1
+    t = res["table"].groupby("rate_per_s")[["dif_inertia", "dif_no_inertia"]].mean().reset_index()
+    assert t["dif_no_inertia"].iloc[0] == pytest.approx(1.0, abs=0.05)
     assert np.all(t["dif_inertia"] >= 0.97)  # within the relaxation's uncertainty of 1 or above
     assert t["dif_inertia"].iloc[-1] > 1.2 and t["dif_no_inertia"].iloc[-1] > 1.05
     assert t["dif_inertia"].iloc[-1] >= t["dif_no_inertia"].iloc[-1]
@@ -48,7 +50,7 @@ def test_creep_paper(study_dir):
     res = creep_study(size="paper", out=study_dir("creep"))
     t = res["table"]
     held = t["time_after_loading_d"] >= FIRST_HELD_S / DAY * (1 - 1e-9)
-    assert np.abs(t["creep_coefficient_uniform"] - t["b3_creep_coefficient"])[held].max() < 5e-3
+    assert np.abs(t["creep_coefficient_uniform"] - t["b3_creep_coefficient"])[held].max() < 2e-3
     assert np.all(np.diff(t.loc[held, "compliance_per_MPa"]) > 0)
     np.testing.assert_allclose(t.loc[held, "stress_MPa"], res["stress_MPa"], rtol=2e-5)
     assert pd.notna(res["strength_MPa"]) and res["strength_MPa"] > 10

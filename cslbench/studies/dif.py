@@ -162,16 +162,16 @@ def _figures(table, curves, mode, out):
     plt.close(fig)
 
 
-def _reference(t) -> float:
-    """Mean over seeds of the DIF denominator (MPa)."""
-    ref = t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
-    return float(ref["peak_no_inertia_MPa"].mean())
+def _references(t):
+    """The DIF denominator's row of each seed."""
+    return t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
 
 
 def _report(result, mode, size, law, seeds, out):
     t = result["table"]
     g = t.groupby("rate_per_s")[["peak_inertia_MPa", "peak_no_inertia_MPa", "dif_inertia", "dif_no_inertia"]].mean()
     slowest = g.index.min()
+    ran = t.groupby("rate_per_s")["peak_no_inertia_MPa"].count()  # means are over these seeds
     lines = [
         f"# DIF study: Dilger prism in {mode}",
         "",
@@ -185,15 +185,16 @@ def _report(result, mode, size, law, seeds, out):
         "",
         "![stress-strain](stress_strain.png)",
         "",
-        f"Quasi-static strength (the denominator, mean over seeds): {_reference(t):.2f} MPa at "
-        f"{t['dif_reference_rate_per_s'].max():.2g}/s"
-        + ("." if t["dif_reference_rate_per_s"].max() == slowest else
-           f" — the slowest rate that ran (the run at {slowest:.2g}/s failed, below)."),
+        "Quasi-static strength (the DIF denominator) per seed: " + "; ".join(
+            f"seed {int(r.seed)}: {r.peak_no_inertia_MPa:.2f} MPa at {r.rate_per_s:.2g}/s"
+            + ("" if r.rate_per_s == slowest else " (the slowest rate that ran; the run at the slowest failed, below)")
+            for r in _references(t).itertuples()) + ".",
         "",
-        "| rate (1/s) | peak with inertia (MPa) | peak without (MPa) | DIF with inertia | DIF without inertia |",
-        "|---:|---:|---:|---:|---:|",
-        *[f"| {r:.3g} | {row.peak_inertia_MPa:.2f} | {row.peak_no_inertia_MPa:.2f} | {row.dif_inertia:.3f} "
-          f"| {row.dif_no_inertia:.3f} |" for r, row in g.iterrows()],
+        "| rate (1/s) | seeds that ran | peak with inertia (MPa) | peak without (MPa) | DIF with inertia "
+        "| DIF without inertia |",
+        "|---:|---:|---:|---:|---:|---:|",
+        *[f"| {r:.3g} | {int(ran[r])} | {row.peak_inertia_MPa:.2f} | {row.peak_no_inertia_MPa:.2f} "
+          f"| {row.dif_inertia:.3f} | {row.dif_no_inertia:.3f} |" for r, row in g.iterrows()],
         "",
         f"**Paper (EQUATIONS.md §8):** {PAPER[mode]}.",
         f"**Bench:** with inertia {np.nanmin(g['dif_inertia']):.2f}-{np.nanmax(g['dif_inertia']):.2f}, without "

@@ -83,9 +83,10 @@ def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, pr
         curves[name] = (u, P)
     table = pd.DataFrame(rows)
     if "slow" in curves and "jump_down" in curves:
-        # how far the slowed-down curve ends from the slow one at the same opening
+        # how far the slowed-down curve ends from the slow one, at the last opening both reached
         (u_s, P_s), (u_d, P_d) = curves["slow"], curves["jump_down"]
-        gap = P_d[-1] / np.interp(u_d[-1], u_s, P_s) - 1.0 if u_d[-1] <= u_s[-1] else np.nan
+        u_end = min(u_d[-1], u_s[-1])
+        gap = np.interp(u_end, u_d, P_d) / np.interp(u_end, u_s, P_s) - 1.0
         table.loc[table["case"] == "jump_down", "end_gap_to_slow"] = gap
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "notched.csv", index=False, float_format="%.6g")
@@ -155,7 +156,7 @@ def _report(result, size, law, out):
                      f"after it ({'rises again' if up.max_load_after_jump_N > up.load_at_jump_N else 'no second rise'}).")
     if down is not None and np.isfinite(down.get("load_at_jump_N", np.nan)):
         lines.append(f"Jump down: load {down.load_at_jump_N:.0f} N at the jump; at its end the load is "
-                     f"{down.get('end_gap_to_slow', np.nan):+.1%} from the slow curve at the same opening.")
+                     f"{down.get('end_gap_to_slow', np.nan):+.1%} from the slow curve at the last opening both reached.")
     lines += ["", f"Runs: {len(result['records'])} ({result['computed']} computed now); cache "
               f"{result['cache_bytes'] / 1e6:.1f} MB; wall time {result['wall_time_s']:.0f} s.", "",
               f"Versions: `{json.dumps(versions())}`", ""]
