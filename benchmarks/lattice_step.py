@@ -116,7 +116,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles", type=int, nargs="+", default=[2_000, 20_000, 100_000])
     ap.add_argument("--steps", type=int, default=200, help="steps per timing (default: 200)")
-    ap.add_argument("--newton-max", type=int, default=20_000, help="largest size for the Newton timing")
+    ap.add_argument("--newton-max", type=int, default=5_000, help="largest size (particles) for the Newton timing (default: 5000; its sparse LU at 2e4 particles needs ~10 GB)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
