@@ -247,9 +247,9 @@ def _observe(obs, f, q) -> float:
 
 def _tangent_solve(Kt, rhs, elastic_solve):
     """Kt⁻¹ rhs: GMRES preconditioned by the factorised elastic stiffness (a few
-    iterations while Kt stays close to K, e.g. creep or little damage; measured 4× faster
-    than a fresh sparse LU on a 300-particle prism), else a direct solve; NaN where Kt is
-    singular beyond repair."""
+    iterations while Kt stays close to K, e.g. creep or little damage: 0.155 s against
+    0.28 s for a fresh sparse LU per solve, measured on a 300-particle prism under creep),
+    else a direct solve; NaN where Kt is singular beyond repair."""
     n = rhs.size
     M = spla.LinearOperator((n, n), matvec=elastic_solve, dtype=float)
     dx, info = spla.gmres(Kt, rhs, M=M, rtol=1e-10, atol=0.0, restart=40, maxiter=3)
