@@ -40,9 +40,16 @@ def csl(strain, strain_old, sigma_old, dt, l, l_a, l_c, p, rate_dependent):
     safe = np.where(eps > 0, eps, 1.0)
     s = np.where(eps > 0, strain[:, 0] / safe, 0.0)
     c = np.where(eps > 0, np.sqrt(p.alpha) * et / safe, 1.0)
-    omega = np.arctan2(strain[:, 0], np.sqrt(p.alpha) * et)
+    # ω and asinh in the same forms as materials (atan of the ratio, log form of asinh)
+    sa_et = np.sqrt(p.alpha) * et
+    shear = sa_et > 0
+    omega = np.where(shear, np.arctan(strain[:, 0] / np.where(shear, sa_et, 1.0)), np.sign(strain[:, 0]) * (np.pi / 2))
     trial = sigma_old + E0 * (eps - eps_old)
-    F = 1.0 + p.c1 * np.arcsinh(l * np.abs((eps - eps_old) / dt) / p.c0) if rate_dependent else 1.0
+    if rate_dependent:
+        z = np.minimum(l * np.abs((eps - eps_old) / dt) / p.c0, 1e150)
+        F = 1.0 + p.c1 * np.log(z + np.sqrt(z * z + 1.0))
+    else:
+        F = 1.0
     s0 = sigma0(s, c, p)
     l_t = 2 * E0 * p.G_t / p.sigma_t**2
     l_s = 2 * p.alpha * E0 * p.G_s / p.sigma_s**2

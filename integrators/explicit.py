@@ -88,12 +88,14 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
         m_pres = mass[prescribed_idx[:, 0], prescribed_idx[:, 1]]
         inertia = m_pres * (v_new - v_half)[prescribed_idx[:, 0], prescribed_idx[:, 1]] / dt
         w_ext = w_ext + jnp.sum((0.5 * (react_old + react_new) + inertia) * dq_pres)
-        vol = specimen.struts.area * specimen.struts.l
-        w_int = w_int + jnp.sum(vol[:, None] * 0.5 * (stress + stress_new) * (strain_new - strain))
+        # internal work Σ A l σ̄·Δε, by virtual work (ε = B q, f = Bᵀ A l σ) equal to f̄·Δq
+        # over the DOFs; it and the damping work are accumulated per DOF and summed once a
+        # chunk: a full reduction every step cost XLA's CPU backend more than the law
+        w_int = w_int + 0.5 * (f_int + f_new) * (q_new - q)
         # work of the damping forces c m v on the free DOFs (the prescribed ones are driven)
         # (force c m v_{n-1/2} over the step's mean velocity, the kick that removes it)
         drag = (damping * mass * v_half).at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(0.0)
-        w_damp = w_damp + dt * jnp.sum(drag * 0.5 * (v_half + v_new))
+        w_damp = w_damp + dt * drag * 0.5 * (v_half + v_new)
         new = (t1, q_new, v_new, state_new, f_new, w_ext, w_int, w_damp, strain_new, stress_new)
         if watch is None:
             ys = None
@@ -119,7 +121,8 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
     v_now = v + 0.5 * dt * (-(f_int + damping * mass * v) / mass)
     v_now = v_now.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t))
     e_kin = 0.5 * jnp.sum(mass * v_now**2)
-    energies = jnp.stack([w_ext, e_el, e_kin, w_int - e_el, w_damp])
+    w_int = jnp.sum(w_int)
+    energies = jnp.stack([w_ext, e_el, e_kin, w_int - e_el, jnp.sum(w_damp)])
     return carry, obs, energies, _all_finite((q, stress, state))
 
 
@@ -235,7 +238,10 @@ class ExplicitDynamics(Integrator):
         q0 = jnp.zeros((p, 6))
         f0, state, _, _ = internal_forces(specimen, traced, state, q0, 0.0, 0.0)
         zero = jnp.asarray(0.0)
-        carry = (zero, q0, jnp.zeros((p, 6)), state, f0, zero, zero, zero, jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
+        # (time, q, v, law state, internal forces, external work, internal work per DOF,
+        #  damping work per DOF, strains, stresses)
+        carry = (zero, q0, jnp.zeros((p, 6)), state, f0, zero, jnp.zeros((p, 6)), jnp.zeros((p, 6)),
+                 jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
         k_el = material.elastic_stiffness(specimen.struts)
         rows = {"time_s": [0.0], **{k: [0.0] for k in names}, **{k: [0.0] for k in ENERGIES}}
         presc = jnp.asarray(protocol.prescribed)

@@ -22,8 +22,19 @@ def effective_strain(strain, alpha):
     sa_et = jnp.sqrt(alpha * jnp.where(e_t2 > 0.0, e_t2, 1.0)) * (e_t2 > 0.0)
     s = jnp.where(pos, e_n / safe, 0.0)
     c = jnp.where(pos, sa_et / safe, 1.0)
-    omega = jnp.arctan2(e_n, sa_et)
+    omega = coupling_angle(e_n, sa_et)
     return eps, s, c, omega
+
+
+def coupling_angle(e_n, sa_et):
+    """ω = atan2(ε_N, √α ε_T) for √α ε_T >= 0, in [-π/2, π/2].
+
+    Written as atan(ε_N/(√α ε_T)) (±π/2 where the shear strain is zero): the same angle
+    to rounding, and on XLA's CPU backend a third of the cost of atan2, which was a
+    quarter of the whole law's time in a lattice step (benchmarks/lattice_step.py).
+    """
+    shear = sa_et > 0.0
+    return jnp.where(shear, jnp.arctan(e_n / jnp.where(shear, sa_et, 1.0)), jnp.sign(e_n) * (0.5 * jnp.pi))
 
 
 def stress_components(sigma, strain, eps, alpha):

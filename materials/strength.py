@@ -81,9 +81,25 @@ def strength_slope(omega, K_t, K_s, K_c, alpha):
     return jnp.where(x >= 0.0, shear + (-K_t - shear) * x, shear + (shear - K_c) * x)
 
 
+ASINH_CLIP = 1e150
+"""Arguments of asinh above this are clipped (z² would overflow): l|ε̇|/c0 > 1e150."""
+
+
+def asinh_nonneg(z):
+    """asinh(z) for z >= 0 as log(z + √(z² + 1)), z clipped at ``ASINH_CLIP``.
+
+    Absolute error a few ulp of 1 (what F = 1 + c1 asinh needs; the relative error grows
+    for z below ~1e-8, where asinh(z) < 1e-8 anyway), and on XLA's CPU backend 2.6×
+    cheaper than ``jnp.arcsinh``, which was a quarter of the rate law's time in a lattice
+    step (benchmarks/lattice_step.py).
+    """
+    z = jnp.minimum(z, ASINH_CLIP)
+    return jnp.log(z + jnp.sqrt(z * z + 1.0))
+
+
 def rate_factor(rate, l, c0, c1):
     """F(ε̇) = 1 + c1 asinh(l |ε̇| / c0) (Eq 10); rate in 1/s, l in mm, c0 in mm/s."""
-    return 1.0 + c1 * jnp.arcsinh(l * jnp.abs(rate) / c0)
+    return 1.0 + c1 * asinh_nonneg(l * jnp.abs(rate) / c0)
 
 
 def boundary(eps, F, sigma0, K, E0):

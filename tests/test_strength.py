@@ -93,3 +93,26 @@ def test_softening_moduli_regularisation():
     l_s = 2 * p.alpha * E0 * p.G_s / p.sigma_s**2
     assert float(K_t) == pytest.approx(2 * E0 / (l_t / l - 1))
     assert float(K_s) == pytest.approx(2 * p.alpha * E0 / (l_s / l - 1))
+
+
+def test_asinh_nonneg_against_math():
+    """The log form of asinh used by F: absolute error of a few ulp below 1, relative above,
+    no overflow up to the clip (z² would overflow past 1.3e154)."""
+    from materials.strength import ASINH_CLIP, asinh_nonneg
+
+    z = np.concatenate([[0.0], np.logspace(-300, 200, 2001)])
+    got = np.asarray(asinh_nonneg(jnp.asarray(z)))
+    want = np.array([math.asinh(min(v, ASINH_CLIP)) for v in z])
+    assert np.all(np.isfinite(got))
+    np.testing.assert_array_less(np.abs(got - want), 4e-16 * np.maximum(want, 1.0))
+    assert got[0] == 0.0
+
+
+@given(st.floats(-1e3, 1e3), st.floats(0.0, 1e3))
+def test_coupling_angle_is_atan2(e_n, sa_et):
+    from materials.effective import coupling_angle
+
+    for scale in (1.0, 1e-6, 1e-150):
+        y, x = e_n * scale, sa_et * scale
+        got = float(coupling_angle(jnp.asarray(y), jnp.asarray(x)))
+        assert got == pytest.approx(math.atan2(y, x), rel=4e-16, abs=1e-300)
