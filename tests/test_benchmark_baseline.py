@@ -47,3 +47,18 @@ def test_benchmark_json_contract(tmp_path):
     data = json.loads(f.read_text())
     assert data == recs
     assert set(data[0]) >= {"law", "struts", "strut_updates_per_s", "baseline_strut_updates_per_s"}
+
+
+def test_lattice_step_profile_reports_xla_ops(tmp_path):
+    """The profiling tool finds the chunk's XLA ops (the strut scatter-adds among them) and
+    ties them to the JAX operations they came from."""
+    import json
+
+    import lattice_step_profile
+
+    f = tmp_path / "p.json"
+    rec = lattice_step_profile.main(["--particles", "150", "--steps", "5", "--top", "60", "--json", str(f)])
+    assert json.loads(f.read_text()) == rec
+    assert rec["wall_s_per_step"] > 0 and rec["thread_ms_per_step"] > 0
+    assert all(r["thread_ms_per_step"] >= 0 for r in rec["ops"])
+    assert any(r["from"].endswith("scatter-add") for r in rec["ops"])
