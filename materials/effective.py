@@ -31,8 +31,8 @@ def coupling_angle(e_n, sa_et):
 
     Written as atan(ε_N/(√α ε_T)) (±π/2 where the shear strain is zero): the same angle
     to rounding, and on XLA's CPU backend a third of the cost of atan2 as a separate op
-    (0.8 vs 2.4 ms for 186 137 values); inside the fused law of a lattice step it saves
-    about 7 % of the law's time (benchmarks/lattice_step_profile.py).
+    (0.8 vs 2.4 ms for 186 137 values); inside the fused law of a lattice step ω costs
+    at most about 7 % of the law's time (measured by dropping it).
     """
     shear = sa_et > 0.0
     return jnp.where(shear, jnp.arctan(e_n / jnp.where(shear, sa_et, 1.0)), jnp.sign(e_n) * (0.5 * jnp.pi))
