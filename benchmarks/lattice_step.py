@@ -1,16 +1,20 @@
 """Explicit-step throughput of a lattice with the rate-dependent CSL law, JAX against
 plain NumPy in the same run, and the quasi-static solvers' time per load step.
 
-    python benchmarks/lattice_step.py [--particles 2000 20000 100000] [--json FILE]
+    python benchmarks/lattice_step.py [--particles 2000 20000 100000] [--rounds 3] [--json FILE]
 
 For each size a cube of the Dilger mix is built and pulled at 1/s (tension, free ends).
-JAX: ``integrators.ExplicitDynamics`` itself; the time per step is the difference of two
-runs of N and 2N steps divided by N (compilation, the stable-step power iteration and
-the set-up cancel).  NumPy: the same central-difference step (sparse strain operator B,
-forces Bᵀ(Vσ), the NumPy CSL-rate law of ``numpy_laws``, the two energy sums) timed over
-N steps.  Quasi-static: ``DynamicRelaxation`` costs the explicit step times its steps;
-``QuasiStatic`` (Newton) is timed per load step on the elastic branch (sizes up to
-``--newton-max``).  Records: particles, struts, strut_updates_per_s,
+JAX: ``integrators.ExplicitDynamics`` itself, one compiled chunk of N steps (its ``lax.scan``
+with the chunk's observations and energies) timed as ``integrate`` calls it, fastest of 3,
+divided by N (compilation and the set-up are left out; ``chunk_call``).  NumPy: the same
+central-difference step (sparse strain operator B, forces Bᵀ(Vσ), the NumPy CSL-rate law of
+``numpy_laws``, the two energy sums) timed over N steps.  The two are timed alternately ``--rounds`` times (default 3) and each side's fastest
+round is kept: on a shared machine the JAX step, which uses both cores, swung between 14 and
+25 ms/step at 19 999 particles within one day while the single-threaded NumPy step held at
+51-55 ms; alternating exposes both to the same contention, and the per-round ratios are kept
+in the record (``speedup_rounds``).  Quasi-static: ``DynamicRelaxation`` costs the explicit
+step times its steps; ``QuasiStatic`` (Newton) is timed per load step on the elastic branch
+(sizes up to ``--newton-max``).  Records: particles, struts, strut_updates_per_s,
 baseline_strut_updates_per_s, device, plus the per-step times.
 """
 
@@ -33,6 +37,7 @@ import materials  # noqa: E402
 from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice  # noqa: E402
 from cslbench.lattice.elastic import strain_operator  # noqa: E402
 from cslbench.lattice.loading import uniaxial  # noqa: E402
+import integrators.explicit as explicit  # noqa: E402
 from integrators import ExplicitDynamics, QuasiStatic, stable_time_step  # noqa: E402
 
 RATE = 1.0  # 1/s, tension
@@ -80,27 +85,39 @@ def numpy_step_time(data, loading, params, dt, steps):
     return (time.perf_counter() - start) / steps
 
 
-def jax_step_time(spec, law, data, dt, steps, repeats=3):
-    """Seconds per step of ExplicitDynamics (difference of 2N- and N-step runs).
+def chunk_call(spec, law, data, dt, steps):
+    """(run, chunk, args): ``run()`` executes one ``steps``-step chunk of ``ExplicitDynamics``
+    exactly as ``integrate`` calls it (the same compiled ``lax.scan`` with the chunk's
+    observations and energies), blocking until done; ``chunk(*args)`` is that call.
 
-    Each run length is timed ``repeats`` times and the fastest kept.  Where the difference
-    is lost in the noise (tiny lattices, few steps: it came out negative once on a shared
-    machine), the 2N-step run's total time / 2N is returned instead: an upper bound that
-    still contains the fixed set-up cost.
-    """
-    integ = ExplicitDynamics(dt=dt, record_every=steps)
-    times = []
-    for k in (1, 2):
-        load = uniaxial(data, RATE, k * steps * dt * (1 - 1e-9), gauge=0.5 * data.shape.size[2])
-        integ.integrate(spec, law, load, progress=False)  # compile / warm
-        best = np.inf
-        for _ in range(repeats):
-            t = time.perf_counter()
-            integ.integrate(spec, law, load, progress=False)
-            best = min(best, time.perf_counter() - t)
-        times.append(best)
-    diff = (times[1] - times[0]) / steps
-    return diff if diff > 0.1 * times[1] / (2 * steps) else times[1] / (2 * steps)
+    The arguments are caught by wrapping ``integrators.explicit._chunk`` for one short
+    ``integrate``, so the timing leaves out the set-up (the stable-step power iteration,
+    the law's initial state) that the chunk loop of a long run amortises."""
+    chunk, captured = explicit._chunk, []
+
+    def spy(*a):
+        captured.append(a)
+        return chunk(*a)
+
+    explicit._chunk = spy
+    try:
+        load = uniaxial(data, RATE, steps * dt * (1 - 1e-9), gauge=0.5 * data.shape.size[2])
+        ExplicitDynamics(dt=dt, record_every=steps).integrate(spec, law, load, progress=False)
+    finally:
+        explicit._chunk = chunk
+    args = captured[0]
+    return (lambda: jax.block_until_ready(chunk(*args))), chunk, args
+
+
+def jax_step_time(run, steps, repeats=3):
+    """Seconds per step of ExplicitDynamics: the fastest of ``repeats`` calls of ``run``
+    (one ``steps``-step chunk from ``chunk_call``, compiled beforehand), divided by ``steps``."""
+    best = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        run()
+        best = min(best, time.perf_counter() - t)
+    return best / steps
 
 
 def newton_step_time(spec, law, data, steps=4):
@@ -117,9 +134,12 @@ def main(argv=None):
     ap.add_argument("--particles", type=int, nargs="+", default=[2_000, 20_000, 100_000])
     ap.add_argument("--steps", type=int, default=200, help="steps per timing (default: 200)")
     ap.add_argument("--newton-max", type=int, default=5_000, help="largest size (particles) for the Newton timing (default: 5000; its sparse LU at 2e4 particles needs ~10 GB)")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating JAX/NumPy timings, fastest kept (default: 3)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
+    if args.rounds < 1:
+        ap.error(f"--rounds = {args.rounds} must be >= 1")
     ps = materials.load_parameters()
     law = materials.RateCSL(ps.csl)
     mix = MixDesign.from_toml()
@@ -142,17 +162,22 @@ def main(argv=None):
                 print(f"seed {seed}: {err}; trying seed {seed + 1}")
         load = uniaxial(data, RATE, 1.0, gauge=0.5 * side)
         dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
-        t_jax = jax_step_time(spec, law, data, dt, args.steps)
-        t_np = numpy_step_time(data, load, ps.csl, dt, args.steps)
+        run = chunk_call(spec, law, data, dt, args.steps)[0]
+        rounds = [(jax_step_time(run, args.steps), numpy_step_time(data, load, ps.csl, dt, args.steps))
+                  for _ in range(args.rounds)]
+        t_jax, t_np = min(r[0] for r in rounds), min(r[1] for r in rounds)
         t_newton = newton_step_time(spec, law, data) if data.n_aggregate <= args.newton_max else None
         s = len(data.ends)
         rec = {"particles": int(data.n_aggregate), "nodes": int(data.n_particles), "struts": int(s),
                "strut_updates_per_s": s / t_jax, "baseline_strut_updates_per_s": s / t_np, "device": device,
                "jax_seconds_per_step": t_jax, "numpy_seconds_per_step": t_np, "speedup": t_np / t_jax,
-               "newton_seconds_per_load_step": t_newton, "dt_s": dt, "seed": seed}
+               "newton_seconds_per_load_step": t_newton, "dt_s": dt, "seed": seed,
+               "speedup_rounds": [b / a for a, b in rounds], "jax_seconds_per_step_rounds": [a for a, _ in rounds],
+               "numpy_seconds_per_step_rounds": [b for _, b in rounds]}
         records.append(rec)
         print(f"{rec['particles']:>10}{s:>10}{t_jax:>12.3e}{t_np:>14.3e}{s / t_jax:>12.3e}{s / t_np:>13.3e}"
-              f"{t_np / t_jax:>7.2f}{'' if t_newton is None else f'{t_newton:.3g}':>15}")
+              f"{t_np / t_jax:>7.2f}{'' if t_newton is None else f'{t_newton:.3g}':>15}"
+              f"   per round: {' '.join(f'{x:.2f}' for x in rec['speedup_rounds'])}")
     if len(records) > 1:
         for key in ("jax_seconds_per_step", "numpy_seconds_per_step"):
             k = float(np.polyfit(np.log([r["struts"] for r in records]), np.log([r[key] for r in records]), 1)[0])

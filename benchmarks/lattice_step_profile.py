@@ -3,13 +3,13 @@
     python benchmarks/lattice_step_profile.py [--particles 20000] [--steps 200] [--law csl-rate]
                                               [--top 25] [--json FILE]
 
-Builds the same cube as ``lattice_step.py`` (Dilger mix, pulled at 1/s), runs one chunk of
-``--steps`` steps of ``integrators.ExplicitDynamics`` once to compile it, then again under
-``jax.profiler`` and prints, for the busiest XLA ops of that chunk, the thread time per step
-(ms; ops that XLA splits over threads count once per thread, so the column can sum to more
-than the wall time), how often the op ran per step, its output shape and the JAX operation it
-came from (from the optimized HLO).  The stable-step power iteration is skipped (dt is computed
-once before the trace).  Run it with ``taskset -c 0`` to see the single-core costs.
+Builds the same cube as ``lattice_step.py`` (Dilger mix, pulled at 1/s), compiles one chunk of
+``--steps`` steps of ``integrators.ExplicitDynamics`` (``lattice_step.chunk_call``), times it,
+runs it again under ``jax.profiler`` and prints, for the busiest XLA ops of that chunk, the
+thread time per step (ms; ops that XLA splits over threads count once per thread, so the column
+can sum to more than the wall time), how often the op ran per step, its output shape and the
+JAX operation it came from (from the optimized HLO).  Only the chunk is traced, not the set-up.
+Run it with ``taskset -c 0`` to see the single-core costs.
 """
 
 from __future__ import annotations
@@ -27,11 +27,13 @@ from pathlib import Path
 import jax
 import numpy as np
 
-import integrators.explicit as explicit
 import materials
 from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice
 from cslbench.lattice.loading import uniaxial
-from integrators import ExplicitDynamics, stable_time_step
+from integrators import stable_time_step
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from lattice_step import chunk_call  # noqa: E402
 
 
 def _op_sources(hlo_text: str) -> dict:
@@ -53,32 +55,17 @@ def profile(particles=20_000, steps=200, law_name="csl-rate", seed=0, top=25):
     spec = LatticeSpecimen.from_data(data)
     load = uniaxial(data, 1.0, 1.0, gauge=0.5 * side)
     dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
-    load = uniaxial(data, 1.0, steps * dt * (1 - 1e-9), gauge=0.5 * side)
-    integ = ExplicitDynamics(dt=dt, record_every=steps)
-    original, chunk = explicit.stable_time_step, explicit._chunk
-    explicit.stable_time_step = lambda *a, **k: dt / 0.8  # known already: keep it out of the trace
-    captured = []
-
-    def spy(*a):  # keeps the chunk's arguments, to read its optimized HLO afterwards
-        captured.append(a)
-        return chunk(*a)
-
-    explicit._chunk = spy
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            integ.integrate(spec, law, load, progress=False)  # compile
-            explicit._chunk = chunk
-            t = time.perf_counter()
-            integ.integrate(spec, law, load, progress=False)
-            wall = (time.perf_counter() - t) / steps
-            jax.profiler.start_trace(tmp)
-            integ.integrate(spec, law, load, progress=False)
-            jax.profiler.stop_trace()
-            trace = sorted(glob.glob(f"{tmp}/**/*.xplane.pb", recursive=True))[-1]
-            prof = jax.profiler.ProfileData.from_file(trace)
-            hlo = chunk.lower(*captured[0]).compile().compiled.as_text()  # equinox wraps jax.stages
-    finally:
-        explicit.stable_time_step, explicit._chunk = original, chunk
+    run, chunk, args = chunk_call(spec, law, data, dt, steps)  # compiled; the same call integrate makes
+    t = time.perf_counter()
+    run()
+    wall = (time.perf_counter() - t) / steps
+    with tempfile.TemporaryDirectory() as tmp:
+        jax.profiler.start_trace(tmp)
+        run()
+        jax.profiler.stop_trace()
+        trace = sorted(glob.glob(f"{tmp}/**/*.xplane.pb", recursive=True))[-1]
+        prof = jax.profiler.ProfileData.from_file(trace)
+    hlo = chunk.lower(*args).compile().compiled.as_text()  # equinox wraps jax.stages
     total, count = collections.Counter(), collections.Counter()
     for plane in prof.planes:
         for line in plane.lines:

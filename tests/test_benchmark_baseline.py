@@ -62,3 +62,38 @@ def test_lattice_step_profile_reports_xla_ops(tmp_path):
     assert rec["wall_s_per_step"] > 0 and rec["thread_ms_per_step"] > 0
     assert all(r["thread_ms_per_step"] >= 0 for r in rec["ops"])
     assert any(r["from"].endswith("scatter-add") for r in rec["ops"])
+
+
+def test_polynomial_math_matches_numpy():
+    """The branch-free exp/log/atan of the vectorization study are exact to 2 ulp over
+    their whole ranges (a wrong coefficient or reduction would show at 1e-10 or worse)."""
+    import law_vectorization as lv
+
+    rng = np.random.default_rng(0)
+    x = np.concatenate([np.linspace(-707.0, 709.0, 20001), rng.normal(size=5000) * 5, [0.0, -1e-300, 1e-300]])
+    np.testing.assert_allclose(np.asarray(lv.exp_poly(jnp.asarray(x))), np.exp(x), rtol=5e-16, atol=0)
+    assert np.all(np.asarray(lv.exp_poly(jnp.asarray([-709.0, -1e4]))) == 0.0)
+    z = np.concatenate([1 + np.logspace(-16, 0, 2000), np.logspace(0, 300, 20000), [1.0, np.sqrt(2.0)]])
+    # absolute error relative to max(1, ln z): near z = 1 the relative error of ln z grows for any
+    # evaluation from z (ln(1 + δ) = δ, and z carries only one ulp of δ)
+    err = np.abs(np.asarray(lv.log_ge1(jnp.asarray(z))) - np.log(z)) / np.maximum(1.0, np.log(z))
+    assert np.max(err) < 5e-16
+    t = np.concatenate([np.linspace(-50.0, 50.0, 20001), np.logspace(-300, 300, 4000), -np.logspace(-300, 300, 4000),
+                        [0.0, 1.0, -1.0, np.tan(np.pi / 8)]])
+    np.testing.assert_allclose(np.asarray(lv.atan_poly(jnp.asarray(t))), np.arctan(t), rtol=5e-16, atol=0)
+
+
+def test_law_vectorization_variants_agree(tmp_path):
+    """The vectorizable variant of the law computes the library law's stresses, and the
+    swap of its functions is undone afterwards."""
+    import json
+
+    import law_vectorization as lv
+    import materials.effective as effective
+
+    before = effective.coupling_angle
+    rec = lv.main(["--struts", "2000", "--repeats", "2", "--json", str(tmp_path / "v.json")])
+    assert json.loads((tmp_path / "v.json").read_text()) == rec
+    assert rec["max_relative_stress_difference"] < 1e-12
+    assert rec["as_is_s"] > 0 and rec["vectorizable_s"] > 0
+    assert effective.coupling_angle is before

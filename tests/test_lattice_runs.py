@@ -121,7 +121,12 @@ def test_lattice_step_benchmark_json_contract(tmp_path):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
     import lattice_step
 
-    lattice_step.main(["--particles", "300", "--steps", "5", "--newton-max", "0", "--json", str(tmp_path / "s.json")])
+    lattice_step.main(["--particles", "300", "--steps", "5", "--newton-max", "0", "--rounds", "2",
+                       "--json", str(tmp_path / "s.json")])
     (rec,) = json.loads((tmp_path / "s.json").read_text())
     assert {"particles", "struts", "strut_updates_per_s", "baseline_strut_updates_per_s", "device"} <= set(rec)
     assert rec["strut_updates_per_s"] > 0 and rec["baseline_strut_updates_per_s"] > 0 and rec["struts"] > rec["particles"]
+    # the fastest of the alternating rounds is what the record reports
+    assert len(rec["speedup_rounds"]) == 2
+    assert rec["jax_seconds_per_step"] == min(rec["jax_seconds_per_step_rounds"])
+    assert rec["numpy_seconds_per_step"] == min(rec["numpy_seconds_per_step_rounds"])
