@@ -8,11 +8,11 @@ JAX: ``integrators.ExplicitDynamics`` itself, one compiled chunk of N steps (its
 with the chunk's observations and energies) timed as ``integrate`` calls it, fastest of 3,
 divided by N (compilation and the set-up are left out; ``chunk_call``).  NumPy: the same
 central-difference step (sparse strain operator B, forces Bᵀ(Vσ), the NumPy CSL-rate law of
-``numpy_laws``, the two energy sums) timed over N steps.  The two are timed alternately ``--rounds`` times (default 3) and each side's fastest
-round is kept: on a shared machine the JAX step, which uses both cores, swung between 14 and
-25 ms/step at 19 999 particles within one day while the single-threaded NumPy step held at
-51-55 ms; alternating exposes both to the same contention, and the per-round ratios are kept
-in the record (``speedup_rounds``).  Quasi-static: ``DynamicRelaxation`` costs the explicit
+``numpy_laws``, the two energy sums) timed over N steps.  The two are timed alternately
+``--rounds`` times (default 3) and each side's fastest round is kept: on a shared machine the
+JAX step, which uses both cores, swung between 14 and 25 ms/step at 19 999 particles within
+one day while the single-threaded NumPy step held at 51-55 ms; alternating exposes both to
+the same contention, and the per-round ratios are kept in the record (``speedup_rounds``).  Quasi-static: ``DynamicRelaxation`` costs the explicit
 step times its steps; ``QuasiStatic`` (Newton) is timed per load step on the elastic branch
 (sizes up to ``--newton-max``).  Records: particles, struts, strut_updates_per_s,
 baseline_strut_updates_per_s, device, plus the per-step times.
