@@ -12,9 +12,9 @@ central-difference step (sparse strain operator B, forces Bᵀ(Vσ), the NumPy C
 ``--rounds`` times (default 3) and each side's fastest round is kept: on a shared machine the
 JAX step, which uses both cores, swung between 14 and 25 ms/step at 19 999 particles within
 one day while the single-threaded NumPy step held at 51-55 ms; alternating exposes both to
-the same contention, and the per-round ratios are kept in the record (``speedup_rounds``).  Quasi-static: ``DynamicRelaxation`` costs the explicit
-step times its steps; ``QuasiStatic`` (Newton) is timed per load step on the elastic branch
-(sizes up to ``--newton-max``).  Records: particles, struts, strut_updates_per_s,
+the same contention, and the per-round ratios are kept in the record (``speedup_rounds``).
+Quasi-static: ``DynamicRelaxation`` costs the explicit step times its steps; ``QuasiStatic``
+(Newton) is timed per load step on the elastic branch (sizes up to ``--newton-max``).  Records: particles, struts, strut_updates_per_s,
 baseline_strut_updates_per_s, device, plus the per-step times.
 """
 
