@@ -14,8 +14,9 @@ JAX step, which uses both cores, swung between 14 and 25 ms/step at 19 999 parti
 one day while the single-threaded NumPy step held at 51-55 ms; alternating exposes both to
 the same contention, and the per-round ratios are kept in the record (``speedup_rounds``).
 Quasi-static: ``DynamicRelaxation`` costs the explicit step times its steps; ``QuasiStatic``
-(Newton) is timed per load step on the elastic branch (sizes up to ``--newton-max``).  Records: particles, struts, strut_updates_per_s,
-baseline_strut_updates_per_s, device, plus the per-step times.
+(Newton) is timed per load step on the elastic branch (sizes up to ``--newton-max``).
+Records: particles, struts, strut_updates_per_s, baseline_strut_updates_per_s, device, plus
+the per-step times.
 """
 
 from __future__ import annotations
