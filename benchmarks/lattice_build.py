@@ -9,11 +9,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
 from cslbench.lattice import MixDesign, Shape, build_lattice
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from lattice_step import cube_side  # noqa: E402
 
 STAGES = ("placement", "delaunay", "tessellation", "masses_and_frames")
 
@@ -25,10 +29,9 @@ def main(argv=None):
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     mix = MixDesign.from_toml()
-    per_mm3 = sum(mix.particle_counts(1e6).values()) / 1e6
     records, sizes = [], []
     for n in args.particles:
-        side = (n / per_mm3) ** (1 / 3)
+        side = cube_side(n, mix)
         data = build_lattice(Shape((side, side, side)), mix, seed=args.seed)
         sizes.append(data.n_aggregate)
         for stage in STAGES:

@@ -44,6 +44,18 @@ from integrators import ExplicitDynamics, QuasiStatic, stable_time_step  # noqa:
 RATE = 1.0  # 1/s, tension
 
 
+def cube_side(particles, mix):
+    """Edge (mm) of the cube of ``mix`` that holds about ``particles`` aggregates."""
+    return (particles / (sum(mix.particle_counts(1e6).values()) / 1e6)) ** (1 / 3)
+
+
+def cube(particles, seed=0, mix=None):
+    """The benchmarks' specimen: a cube of the Dilger mix (default) of about ``particles`` aggregates."""
+    mix = MixDesign.from_toml() if mix is None else mix
+    side = cube_side(particles, mix)
+    return build_lattice(Shape((side, side, side)), mix, seed=seed)
+
+
 def numpy_step_time(data, loading, params, dt, steps):
     """Seconds per central-difference step in plain NumPy/SciPy (same algorithm)."""
     B1, B2 = strain_operator(data)
@@ -144,24 +156,22 @@ def main(argv=None):
     ps = materials.load_parameters()
     law = materials.RateCSL(ps.csl)
     mix = MixDesign.from_toml()
-    per_mm3 = sum(mix.particle_counts(1e6).values()) / 1e6
     device = f"{jax.devices()[0].platform}: {jax.devices()[0].device_kind}"
     records = []
     print(f"{'particles':>10}{'struts':>10}{'JAX s/step':>12}{'NumPy s/step':>14}{'JAX upd/s':>12}"
           f"{'NumPy upd/s':>13}{'ratio':>7}{'Newton s/step':>15}")
     for n in args.particles:
-        side = (n / per_mm3) ** (1 / 3)
         for seed in range(args.seed, args.seed + 10):
             # the CSL law refuses struts longer than l_t, l_s (snap-back): in a large cube a
             # rare surface strut can be; take the next seed (reported)
-            data = build_lattice(Shape((side, side, side)), mix, seed=seed)
+            data = cube(n, seed, mix)
             spec = LatticeSpecimen.from_data(data)
             try:
                 law.init_state(spec.struts)
                 break
             except ValueError as err:
                 print(f"seed {seed}: {err}; trying seed {seed + 1}")
-        load = uniaxial(data, RATE, 1.0, gauge=0.5 * side)
+        load = uniaxial(data, RATE, 1.0, gauge=0.5 * data.shape.size[2])
         dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
         run = chunk_call(spec, law, data, dt, args.steps)[0]
         rounds = [(jax_step_time(run, args.steps), numpy_step_time(data, load, ps.csl, dt, args.steps))

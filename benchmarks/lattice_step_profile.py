@@ -28,12 +28,12 @@ import jax
 import numpy as np
 
 import materials
-from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice
+from cslbench.lattice import LatticeSpecimen
 from cslbench.lattice.loading import uniaxial
 from integrators import stable_time_step
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lattice_step import chunk_call  # noqa: E402
+from lattice_step import chunk_call, cube  # noqa: E402
 
 
 def _op_sources(hlo_text: str) -> dict:
@@ -49,11 +49,9 @@ def _op_sources(hlo_text: str) -> dict:
 def profile(particles=20_000, steps=200, law_name="csl-rate", seed=0, top=25):
     ps = materials.load_parameters()
     law = materials.LAWS[law_name](ps.csl)
-    mix = MixDesign.from_toml()
-    side = (particles / (sum(mix.particle_counts(1e6).values()) / 1e6)) ** (1 / 3)
-    data = build_lattice(Shape((side, side, side)), mix, seed=seed)
+    data = cube(particles, seed)
     spec = LatticeSpecimen.from_data(data)
-    load = uniaxial(data, 1.0, 1.0, gauge=0.5 * side)
+    load = uniaxial(data, 1.0, 1.0, gauge=0.5 * data.shape.size[2])
     dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
     run, chunk, args = chunk_call(spec, law, data, dt, steps)  # compiled; the same call integrate makes
     t = time.perf_counter()

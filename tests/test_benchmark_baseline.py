@@ -97,3 +97,16 @@ def test_law_vectorization_variants_agree(tmp_path):
     assert rec["max_relative_stress_difference"] < 1e-12
     assert rec["as_is_s"] > 0 and rec["vectorizable_s"] > 0
     assert effective.coupling_angle is before
+
+
+def test_host_devices_split_reaches_the_same_motion(tmp_path):
+    """The two-host-device measurement runs both variants (each in its own process) and
+    they move the particles identically up to the reordering of the force sums."""
+    import json
+
+    import host_devices
+
+    rec = host_devices.main(["--particles", "150", "--steps", "5", "--rounds", "1", "--json", str(tmp_path / "h.json")])
+    assert json.loads((tmp_path / "h.json").read_text()) == rec
+    assert rec["max_relative_dq_difference"] < 1e-9
+    assert rec["one_device_s_per_step"][0] > 0 and rec["two_devices_s_per_step"][0] > 0
