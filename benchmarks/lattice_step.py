@@ -44,9 +44,24 @@ from integrators import ExplicitDynamics, QuasiStatic, stable_time_step  # noqa:
 RATE = 1.0  # 1/s, tension
 
 
+def device_name() -> str:
+    """The device JAX runs on, as the records give it ("cpu: cpu")."""
+    return f"{jax.devices()[0].platform}: {jax.devices()[0].device_kind}"
+
+
 def cube_side(particles, mix):
     """Edge (mm) of the cube of ``mix`` that holds about ``particles`` aggregates."""
     return (particles / (sum(mix.particle_counts(1e6).values()) / 1e6)) ** (1 / 3)
+
+
+def pull(data, duration):
+    """The benchmarks' loading: tension at ``RATE`` for ``duration`` s, gauge half the cube's height."""
+    return uniaxial(data, RATE, duration, gauge=0.5 * data.shape.size[2])
+
+
+def explicit_dt(spec, law, data):
+    """0.8 × the stable explicit step of the cube (s), as ``ExplicitDynamics`` picks it."""
+    return 0.8 * stable_time_step(spec, law, np.asarray(pull(data, 1.0).mass))
 
 
 def cube(particles, seed=0, mix=None):
@@ -114,8 +129,8 @@ def chunk_call(spec, law, data, dt, steps):
 
     explicit._chunk = spy
     try:
-        load = uniaxial(data, RATE, steps * dt * (1 - 1e-9), gauge=0.5 * data.shape.size[2])
-        ExplicitDynamics(dt=dt, record_every=steps).integrate(spec, law, load, progress=False)
+        ExplicitDynamics(dt=dt, record_every=steps).integrate(spec, law, pull(data, steps * dt * (1 - 1e-9)),
+                                                              progress=False)
     finally:
         explicit._chunk = chunk
     args = captured[0]
@@ -134,9 +149,8 @@ def jax_step_time(run, steps, repeats=3):
 
 
 def newton_step_time(spec, law, data, steps=4):
-    load = uniaxial(data, RATE, 2e-5, gauge=0.5 * data.shape.size[2])  # elastic branch
-    QuasiStatic(steps=1).integrate(spec, law, uniaxial(data, RATE, 1e-6, gauge=0.5 * data.shape.size[2]),
-                                   progress=False)  # compile
+    load = pull(data, 2e-5)  # elastic branch
+    QuasiStatic(steps=1).integrate(spec, law, pull(data, 1e-6), progress=False)  # compile
     t = time.perf_counter()
     QuasiStatic(steps=steps).integrate(spec, law, load, progress=False)
     return (time.perf_counter() - t) / steps
@@ -156,7 +170,7 @@ def main(argv=None):
     ps = materials.load_parameters()
     law = materials.RateCSL(ps.csl)
     mix = MixDesign.from_toml()
-    device = f"{jax.devices()[0].platform}: {jax.devices()[0].device_kind}"
+    device = device_name()
     records = []
     print(f"{'particles':>10}{'struts':>10}{'JAX s/step':>12}{'NumPy s/step':>14}{'JAX upd/s':>12}"
           f"{'NumPy upd/s':>13}{'ratio':>7}{'Newton s/step':>15}")
@@ -171,8 +185,8 @@ def main(argv=None):
                 break
             except ValueError as err:
                 print(f"seed {seed}: {err}; trying seed {seed + 1}")
-        load = uniaxial(data, RATE, 1.0, gauge=0.5 * data.shape.size[2])
-        dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
+        load = pull(data, 1.0)
+        dt = explicit_dt(spec, law, data)
         run = chunk_call(spec, law, data, dt, args.steps)[0]
         rounds = [(jax_step_time(run, args.steps), numpy_step_time(data, load, ps.csl, dt, args.steps))
                   for _ in range(args.rounds)]

@@ -33,7 +33,7 @@ from cslbench.lattice.loading import uniaxial
 from integrators import stable_time_step
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lattice_step import chunk_call, cube  # noqa: E402
+from lattice_step import chunk_call, cube, explicit_dt  # noqa: E402
 
 
 def _op_sources(hlo_text: str) -> dict:
@@ -51,8 +51,7 @@ def profile(particles=20_000, steps=200, law_name="csl-rate", seed=0, top=25):
     law = materials.LAWS[law_name](ps.csl)
     data = cube(particles, seed)
     spec = LatticeSpecimen.from_data(data)
-    load = uniaxial(data, 1.0, 1.0, gauge=0.5 * data.shape.size[2])
-    dt = 0.8 * stable_time_step(spec, law, np.asarray(load.mass))
+    dt = explicit_dt(spec, law, data)
     run, chunk, args = chunk_call(spec, law, data, dt, steps)  # compiled; the same call integrate makes
     t = time.perf_counter()
     run()

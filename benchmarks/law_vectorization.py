@@ -1,7 +1,8 @@
 """Why the rate-dependent CSL law compiles to scalar code on XLA's CPU backend, and what
 vectorizing it is worth.
 
-    python benchmarks/law_vectorization.py [--struts 186137] [--repeats 30] [--dump DIR] [--json FILE]
+    python benchmarks/law_vectorization.py [--struts 186137] [--repeats 30] [--dump DIR]
+                                           [--lattice PARTICLES] [--json FILE]
 
 Times one jit-compiled ``RateCSL.update`` of a random batch two ways, alternately, in one run:
 
@@ -17,6 +18,11 @@ the law's fusions use 4-wide vector instructions.  ``--dump DIR`` compiles both 
 ``XLA_FLAGS=--xla_dump_to`` (in a subprocess, the flag must precede JAX's start) and counts,
 with ``objdump -d``, the packed (``…pd`` on ymm/zmm) and scalar (``…sd``) double-precision
 instructions of each fusion.  The two variants must give the same stresses (checked, printed).
+``--lattice PARTICLES`` also times one ``--lattice-steps``-step (200) chunk of the explicit lattice
+step (``lattice_step.chunk_call``, the benchmark's cube) with the library's functions and with the
+polynomial ones, alternately (``--repeats`` rounds, fastest kept), and reports how far apart their
+displacements end: identical while the lattice is elastic (tested), apart by rounding amplified in
+softening once struts at the driven face crack (3e-3 after 200 steps at 2e4 particles).
 
 This is a measurement, not a library path: the swap is done by replacing the law's module
 functions for the duration of the trace (``swapped_math``), and the lattice step did not get
@@ -37,15 +43,21 @@ import sys
 import time
 from pathlib import Path
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+import integrators.explicit as explicit
 import materials
 import materials.csl as csl
 import materials.effective as effective
 import materials.strength as strength
-from materials.base import StrutGeometry
+from cslbench.lattice import LatticeSpecimen
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from lattice_step import chunk_call, cube, device_name, explicit_dt  # noqa: E402
+from strut_laws import random_batch  # noqa: E402
 
 _LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10  # ln 2 split (fdlibm)
 
@@ -121,22 +133,12 @@ def swapped_math():
         effective.coupling_angle, strength.asinh_nonneg, csl.boundary = saved
 
 
-def batch(n, seed=0):
-    """Random struts (5-15 mm) with strains ~1e-4 in every direction and stresses part-way up."""
-    rng = np.random.default_rng(seed)
-    l = rng.uniform(5.0, 15.0, n)
-    struts = StrutGeometry(l=jnp.asarray(l), l1=jnp.asarray(l / 2), l2=jnp.asarray(l / 2), l_a=jnp.asarray(0.3 * l),
-                           l_c=jnp.asarray(0.7 * l), area=jnp.ones(n))
-    old = rng.normal(size=(n, 3)) * 1e-4
-    new = old + rng.normal(size=(n, 3)) * 3e-5
-    return struts, old, new, rng.uniform(0.0, 3.0, n)
-
-
 def compiled_variants(n, seed=0, dt=1e-6):
-    """(as_is, vectorizable, args): two jitted functions of the same arguments returning stresses (n, 3)."""
+    """(as_is, args, vectorizable, args_vec): two jitted functions returning the stresses (n, 3)
+    of one update of ``strut_laws.random_batch`` (the old state from an update at its old strain)."""
     law = materials.RateCSL(materials.load_parameters().csl)
-    struts, old, new, sigma = batch(n, seed)
-    law.init_state(struts)
+    struts, old, new = random_batch(n, seed)
+    sigma = law.update(law.init_state(struts), jnp.asarray(old), 0.0, dt, struts)[1].sigma
 
     def as_is(old, sigma, new):
         return law.update(csl.CSLState(strain=old, sigma=sigma), new, 0.0, dt, struts)[0]
@@ -148,13 +150,45 @@ def compiled_variants(n, seed=0, dt=1e-6):
         return stress.T
 
     f_as_is = jax.jit(as_is)
-    args = tuple(jnp.asarray(a) for a in (old, sigma, new))
+    args = (jnp.asarray(old), sigma, jnp.asarray(new))
     jax.block_until_ready(f_as_is(*args))
     with swapped_math():
         f_vec = jax.jit(columns)
         args_vec = (jnp.asarray(old.T.copy()), args[1], jnp.asarray(new.T.copy()))
         jax.block_until_ready(f_vec(*args_vec))  # traced (and compiled) with the swap in place
     return f_as_is, args, f_vec, args_vec
+
+
+def lattice_chunks(particles, steps=200):
+    """(run_as_is, run_vectorizable): one ``steps``-step explicit chunk of the benchmark cube with
+    the library's law and with ``swapped_math`` (compiled from a new function object, so the two
+    do not share a trace); each call returns the final displacements."""
+    law = materials.RateCSL(materials.load_parameters().csl)
+    data = cube(particles)
+    spec = LatticeSpecimen.from_data(data)
+    dt = explicit_dt(spec, law, data)
+    _, chunk, args = chunk_call(spec, law, data, dt, steps)
+    shared = explicit._chunk
+    # a new function object: JAX caches traces by the function, so re-jitting the same one
+    # would hand back the library-math trace
+    explicit._chunk = eqx.filter_jit(lambda *a: shared.__wrapped__(*a))
+    try:
+        with swapped_math():
+            _, chunk_vec, args_vec = chunk_call(spec, law, data, dt, steps)
+    finally:
+        explicit._chunk = shared
+    return (lambda: np.asarray(chunk(*args)[0][1])), (lambda: np.asarray(chunk_vec(*args_vec)[0][1]))
+
+
+def alternate(runs: dict, repeats: int) -> dict:
+    """name -> fastest of ``repeats`` alternating calls of runs[name] (s)."""
+    times = {k: [] for k in runs}
+    for _ in range(repeats):
+        for k, run in runs.items():
+            t = time.perf_counter()
+            run()
+            times[k].append(time.perf_counter() - t)
+    return {k: min(v) for k, v in times.items()}
 
 
 def instruction_counts(dump_dir: Path) -> dict:
@@ -177,11 +211,15 @@ def main(argv=None):
     ap.add_argument("--struts", type=int, default=186_137, help="batch size (default: the 2e4-particle cube's)")
     ap.add_argument("--repeats", type=int, default=30, help="alternating timings, fastest kept (default: 30)")
     ap.add_argument("--dump", default=None, help="also count vector/scalar instructions per fusion, dumping to DIR")
+    ap.add_argument("--lattice", type=int, default=None, help="also time the lattice step at this many particles")
+    ap.add_argument("--lattice-steps", type=int, default=200, help="steps of that chunk (default: 200)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    for name in ("struts", "repeats"):
+    for name in ("struts", "repeats", "lattice", "lattice_steps"):
+        if name == "lattice" and args.lattice is None:
+            continue
         if getattr(args, name) < 1:
-            ap.error(f"--{name} = {getattr(args, name)} must be >= 1")
+            ap.error(f"--{name.replace('_', '-')} = {getattr(args, name)} must be >= 1")
     if args.dump:
         if shutil.which("objdump") is None:
             ap.error("--dump needs objdump (binutils) on PATH")
@@ -196,19 +234,26 @@ def main(argv=None):
     f_as_is, a1, f_vec, a2 = compiled_variants(args.struts)
     s1, s2 = np.asarray(f_as_is(*a1)), np.asarray(f_vec(*a2)).T
     diff = float(np.max(np.abs(s1 - s2)) / np.max(np.abs(s1)))
-    times = {"as_is": [], "vectorizable": []}
-    for _ in range(args.repeats):
-        for key, f, a in (("as_is", f_as_is, a1), ("vectorizable", f_vec, a2)):
-            t = time.perf_counter()
-            jax.block_until_ready(f(*a))
-            times[key].append(time.perf_counter() - t)
-    rec = {"struts": args.struts, "device": f"{jax.devices()[0].platform}: {jax.devices()[0].device_kind}",
-           "as_is_s": min(times["as_is"]), "vectorizable_s": min(times["vectorizable"]),
-           "speedup": min(times["as_is"]) / min(times["vectorizable"]), "max_relative_stress_difference": diff}
+    best = alternate({"as_is": lambda: jax.block_until_ready(f_as_is(*a1)),
+                      "vectorizable": lambda: jax.block_until_ready(f_vec(*a2))}, args.repeats)
+    rec = {"struts": args.struts, "device": device_name(), "as_is_s": best["as_is"],
+           "vectorizable_s": best["vectorizable"], "speedup": best["as_is"] / best["vectorizable"],
+           "max_relative_stress_difference": diff}
     if args.dump:
         rec["instructions"] = {k: {"packed": p, "scalar": s} for k, (p, s) in counts.items()}
     print(f"{args.struts} struts: as is {rec['as_is_s'] * 1e3:.2f} ms, vectorizable {rec['vectorizable_s'] * 1e3:.2f} ms "
           f"({rec['speedup']:.2f}x), stresses equal to {diff:.1e} (relative to the largest)")
+    if args.lattice:
+        steps = args.lattice_steps
+        runs = dict(zip(("as_is", "vectorizable"), lattice_chunks(args.lattice, steps)))
+        q1, q2 = runs["as_is"](), runs["vectorizable"]()
+        dq = float(np.max(np.abs(q1 - q2)) / np.max(np.abs(q1)))
+        step = {k: t / steps for k, t in alternate(runs, args.repeats).items()}
+        rec["lattice"] = {"particles": args.lattice, "steps": steps, "as_is_s_per_step": step["as_is"],
+                          "vectorizable_s_per_step": step["vectorizable"],
+                          "speedup": step["as_is"] / step["vectorizable"], "max_relative_q_difference": dq}
+        print(f"lattice step, {args.lattice} particles: as is {step['as_is'] * 1e3:.2f} ms, vectorizable "
+              f"{step['vectorizable'] * 1e3:.2f} ms ({rec['lattice']['speedup']:.2f}x), displacements equal to {dq:.1e}")
     if args.json:
         Path(args.json).write_text(json.dumps(rec, indent=2) + "\n")
     return rec

@@ -4,6 +4,7 @@ speed ratio it reports compares like with like."""
 import sys
 from pathlib import Path
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -92,11 +93,22 @@ def test_law_vectorization_variants_agree(tmp_path):
     import materials.effective as effective
 
     before = effective.coupling_angle
-    rec = lv.main(["--struts", "2000", "--repeats", "2", "--json", str(tmp_path / "v.json")])
+    rec = lv.main(["--struts", "2000", "--repeats", "2", "--lattice", "300", "--lattice-steps", "20",
+                   "--json", str(tmp_path / "v.json")])
     assert json.loads((tmp_path / "v.json").read_text()) == rec
     assert rec["max_relative_stress_difference"] < 1e-12
+    # in the elastic start of a lattice run the swapped law moves the particles the same
+    assert rec["lattice"]["max_relative_q_difference"] < 1e-12 and rec["lattice"]["speedup"] > 0
     assert rec["as_is_s"] > 0 and rec["vectorizable_s"] > 0
     assert effective.coupling_angle is before
+    # and the swap is real: the law traced inside it builds exponents from bits (exp_poly, log_ge1)
+    law = materials.RateCSL(materials.load_parameters().csl)
+    struts, old, new = strut_laws.random_batch(10)
+    state = law.init_state(struts)
+    trace = lambda: str(jax.make_jaxpr(lambda e: law.update(state, e, 0.0, 1e-3, struts)[0])(jnp.asarray(new)))
+    with lv.swapped_math():
+        assert "bitcast_convert_type" in trace()
+    assert "bitcast_convert_type" not in trace()
 
 
 def test_host_devices_split_reaches_the_same_motion(tmp_path):
