@@ -27,6 +27,29 @@ LAW_HELP = ("elastic | csl (rate-independent) | csl-rate (rate-dependent cohesio
             "Microprestress-Solidification creep, Eqs 11-20)")
 
 
+SET_HELP = ("override one parameter of the set, e.g. csl.long_strut_margin=0.99 (a value in [0, 1) reduces "
+            "the strengths of struts longer than l_t or l_s instead of refusing them); repeatable")
+
+
+def _set_option(s):
+    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
+
+
+def _overrides(items) -> dict:
+    """``["csl.sigma_t=5", ...]`` as ``{"csl.sigma_t": 5.0}``; a clear error otherwise."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = None
+        if not sep or not key or number is None:
+            raise ValueError(f"--set {item!r} must be KEY=NUMBER, e.g. csl.long_strut_margin=0.99")
+        out[key.strip()] = number
+    return out
+
+
 def _strut_options(s, defaults):
     """Strut geometry and output options shared by strut and compare."""
     s.add_argument("--strut-length", type=float, default=defaults.DEFAULT_LENGTH_MM, metavar="MM",
@@ -194,6 +217,7 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("--steps", type=int, default=200, help="newton: load steps (default: 200)")
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     rn.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    _set_option(rn)
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
     st = sub.add_parser("study", help="the paper's studies: DIF vs strain rate (with and without inertia), the "
                         "notched specimen's rate jumps, lattice creep")
@@ -213,6 +237,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)")
     df.add_argument("--law", default="maxwell", choices=LAW_NAMES,
                     help="strut law (default: maxwell, the paper's section 6 combination)")
+    _set_option(df)
     nt = ssub.add_parser(
         "notched",
         help="notched direct tension: two rates 1000x apart and the two rate jumps on the descending branch",
@@ -392,10 +417,12 @@ def _lattice(args) -> int:
     from .results import _json_default
 
     if args.lattice_command == "run":
+        import materials
         from .lattice.run import lattice_run
 
+        params = materials.parameter_set(args.params, **_overrides(args.overrides))
         res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, mode=args.mode,
-                          max_strain=args.max_strain, integrator=args.integrator, seed=args.seed, params=args.params,
+                          max_strain=args.max_strain, integrator=args.integrator, seed=args.seed, params=params,
                           end=args.end, record_every=args.record_every, steps=args.steps, periods=args.periods,
                           ramp_fraction=args.ramp_fraction, stop_fraction=args.stop_fraction,
                           particles_scale=args.particles_scale, snapshots=args.snapshots, out=args.out)
@@ -455,7 +482,8 @@ def _study(args) -> int:
         print(f"wrote {args.out}/notched.csv, notched.png, report.md")
         return 0 if res["table"]["failed"].fillna("").eq("").all() else 3
     res = dif_study(mode=args.mode, n_rates=args.rates, seeds=args.seeds, size=args.size, law=args.law,
-                    scheduler=args.scheduler, workers=args.workers, out=args.out)
+                    params=_overrides(args.overrides) or None, scheduler=args.scheduler, workers=args.workers,
+                    out=args.out)
     print(res["table"][["rate_per_s", "seed", "dif_inertia", "dif_no_inertia"]].to_string(index=False))
     print(f"{res['computed']} runs computed, {len(res['records']) - res['computed'] - len(res['failed'])} cached, "
           f"{len(res['failed'])} failed; wrote {args.out}/dif.csv, dif.png, report.md")

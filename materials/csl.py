@@ -17,6 +17,7 @@ from .strength import (
     softening_moduli,
     strength_limit_sc,
     strength_slope,
+    strut_strengths,
 )
 
 
@@ -33,7 +34,12 @@ class CSLState(eqx.Module):
 
 
 def check_no_snapback(E, struts: StrutGeometry, p: CSLParameters) -> None:
-    """Refuse struts at least as long as l_t or l_s: their softening would snap back."""
+    """Refuse struts at least as long as l_t or l_s: their softening would snap back.
+
+    Nothing to refuse when ``p.long_strut_margin`` > 0: such struts get reduced strengths
+    (``strength.strut_strengths``)."""
+    if p.long_strut_margin > 0.0:
+        return
     l = np.asarray(struts.l)
     for name, lc in zip(("l_t", "l_s"), characteristic_lengths(np.asarray(E), p)):
         bad = l >= np.asarray(lc)
@@ -41,7 +47,8 @@ def check_no_snapback(E, struts: StrutGeometry, p: CSLParameters) -> None:
             i = int(np.argmax(bad))
             raise ValueError(
                 f"strut {i}: l = {l[i]!r} mm must be < {name} = {float(np.broadcast_to(lc, l.shape)[i])!r} mm "
-                "(longer struts snap back in softening; shorten the strut or raise the fracture energy)"
+                "(longer struts snap back in softening; shorten the strut, raise the fracture energy, or set "
+                "csl.long_strut_margin, e.g. 0.99, to reduce such struts' strengths as LDPM codes do)"
             )
 
 
@@ -52,6 +59,7 @@ def vertical_return(trial, eps, s, c, omega, F, E, K_c, struts, p):
     CSL, the Maxwell E for the creep simplification); ``F`` the rate factor (1 for
     the rate-independent law).
     """
+    p = strut_strengths(E, struts.l, p)
     sigma0 = strength_limit_sc(s, c, p)
     K_t, K_s = softening_moduli(E, struts.l, p)
     K = strength_slope(omega, K_t, K_s, K_c, p.alpha)

@@ -15,7 +15,7 @@ from .creep_solvers import CreepSolver, DiffraxCreep, Environment, ExponentialCr
 from .csl import check_no_snapback
 from .effective import effective_strain, stress_components
 from .parameters import CSLParameters, MSParameters, module_to_dict
-from .strength import boundary, rate_factor, softening_moduli, strength_limit_sc, strength_slope
+from .strength import boundary, rate_factor, softening_moduli, strength_limit_sc, strength_slope, strut_strengths
 
 SOLVERS = {"exponential": ExponentialCreep, "diffrax": DiffraxCreep}
 NEWTON_ITERATIONS = 12
@@ -128,6 +128,7 @@ class MS(Material):
         y_eff, s, c, omega = effective_strain(y, alpha)
         x_old_eff = effective_strain(state.x, alpha)[0]
 
+        p = strut_strengths(E, struts.l, p)
         sigma0 = strength_limit_sc(s, c, p)
         K_t, K_s = softening_moduli(E, struts.l, p)
         K = strength_slope(omega, K_t, K_s, p.kc_over_ec / ms.q1c, alpha)

@@ -71,13 +71,17 @@ _CSL_RANGES = {
     "kc_over_ec": _Range(0.0, INF, "(-)", lo_open=False),
     "c0": _Range(0.0, INF, "mm/s"),
     "c1": _Range(0.0, INF, "(-)", lo_open=False),
+    "long_strut_margin": _Range(0.0, 1.0, "(-)", lo_open=False, hi_open=True),
 }
+_CSL_DEFAULTS = {"long_strut_margin": 0.0}
+"""Optional [csl] fields and their defaults (a file written before they existed still loads)."""
 
 
 class CSLParameters(eqx.Module):
     """Meso-scale parameters of the CSL strut law (paper §2-3, Eqs 1-10).
 
-    Every field is a float (a pytree leaf, so a law can be ``vmap``-ped over them).
+    Every field is a float; all but ``long_strut_margin`` are pytree leaves, so a law can be
+    ``vmap``-ped over them.
 
     - ``alpha``: shear-normal coupling, ratio of shear to normal stiffness (-), (0, 1].
     - ``E_a``, ``E_c``: elastic moduli of aggregate and mortar (MPa); Eq 2.
@@ -86,6 +90,12 @@ class CSLParameters(eqx.Module):
     - ``mu``: friction coefficient (-); ``beta``: compression cut-off shape (-).
     - ``kc_over_ec``: compressive hardening modulus K_c as a fraction of E_c (-).
     - ``c0`` (mm/s, a crack-opening rate) and ``c1`` (-): rate parameters of Eq 10.
+    - ``long_strut_margin`` m (-), [0, 1), static (default 0, not in the paper): what to do
+      with a strut at least as long as its characteristic length l_t or l_s, whose softening
+      would snap back.  m = 0 refuses it (``ValueError`` naming the strut).  0 < m < 1
+      applies the LDPM strength reduction [EQUATIONS.md §3]: σ_t and σ_s of that strut are
+      both multiplied by r = min(1, √(m l_t/l), √(m l_s/l)), so that its regularised l_t, l_s
+      are at least l/m; the fracture energies G_t, G_s are kept (``strut_strengths``).
 
     Cross-field conditions (checked): ``sigma_s >= mu*sigma_t`` (else the hyperbola of
     Eq 5 does not pass through sigma_t in tension), and ``beta >= (sigma_s/sigma_c)**2``
@@ -105,6 +115,8 @@ class CSLParameters(eqx.Module):
     kc_over_ec: float
     c0: float
     c1: float
+    # static: which code path the laws compile (a refusal at set-up or a per-strut reduction)
+    long_strut_margin: float = eqx.field(default=0.0, static=True)
 
     def __check_init__(self):
         for name, rng in _CSL_RANGES.items():
@@ -198,11 +210,12 @@ def module_to_dict(module: eqx.Module) -> dict:
     return {f.name: float(np.asarray(getattr(module, f.name))) for f in fields(module)}
 
 
-def _build(cls, table: dict, section: str, ranges: dict):
+def _build(cls, table: dict, section: str, ranges: dict, defaults: dict | None = None):
     names = set(ranges)
     unknown = sorted(set(table) - names)
     if unknown:
         raise ValueError(f"[{section}] has unknown field(s) {unknown}; valid fields: {sorted(names)}")
+    table = {**(defaults or {}), **table}
     missing = sorted(names - set(table))
     if missing:
         raise ValueError(f"[{section}] is missing field(s) {missing}")
@@ -270,7 +283,7 @@ def load_parameters(path: str | Path | None = None, **overrides) -> ParameterSet
         e_c_source = f"Maxwell-equivalent E*_c of the MS compliance, t_load = {float(duration):g} s"
     else:
         e_c_source = "file"
-    csl = _build(CSLParameters, csl_table, "csl", _CSL_RANGES)
+    csl = _build(CSLParameters, csl_table, "csl", _CSL_RANGES, _CSL_DEFAULTS)
     return ParameterSet(csl=csl, ms=ms, source=source, E_c_source=e_c_source)
 
 

@@ -11,6 +11,7 @@ directly and avoid the trigonometry.
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax.numpy as jnp
 
 HALF_PI = 0.5 * jnp.pi
@@ -71,6 +72,29 @@ def softening_moduli(E0, l, p):
 def characteristic_lengths(E0, p):
     """(l_t, l_s) in mm: the strut lengths at which softening would snap back."""
     return 2.0 * E0 * p.G_t / p.sigma_t**2, 2.0 * p.alpha * E0 * p.G_s / p.sigma_s**2
+
+
+def strength_reduction(E0, l, p):
+    """Per-strut factor r = min(1, √(m l_t/l), √(m l_s/l)) on σ_t and σ_s, m = ``p.long_strut_margin``.
+
+    The LDPM reduction σ_t → σ_t √(0.99 l_t/l) [EQUATIONS.md §3], applied to σ_s with the
+    same factor [choice: one factor keeps the shape of the strength domain, so σ_s >= μσ_t
+    and Eq 5 stay valid].  Since l_t ∝ 1/σ_t², the reduced struts have l_t/r², l_s/r² >= l/m:
+    finite softening moduli (K_t <= 2E0 m/(1 - m)) and unchanged fracture energies.
+    """
+    l_t, l_s = characteristic_lengths(E0, p)
+    return jnp.minimum(1.0, jnp.sqrt(p.long_strut_margin * jnp.minimum(l_t, l_s) / l))
+
+
+def strut_strengths(E0, l, p):
+    """``p`` itself for m = 0 (long struts refused at set-up); else ``p`` with σ_t and σ_s
+    replaced by per-strut arrays scaled by ``strength_reduction``.  Every CSL-family law
+    passes its parameters through this before evaluating σ0, K_t or K_s."""
+    if p.long_strut_margin == 0.0:
+        return p
+    r = strength_reduction(E0, l, p)
+    # tree_at bypasses __check_init__: the per-strut values are traced inside jit anyway
+    return eqx.tree_at(lambda q: (q.sigma_t, q.sigma_s), p, (p.sigma_t * r, p.sigma_s * r))
 
 
 def strength_slope(omega, K_t, K_s, K_c, alpha):

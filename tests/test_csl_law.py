@@ -216,3 +216,81 @@ def test_crack_opening_carries_the_fracture_energy(paper):
     assert np.max(w[df["effective_strain"] <= p.sigma_t / k[0, 0]]) < 1e-12  # no opening before the peak
     assert np.all(np.diff(w) >= -1e-15)  # monotone opening
     assert trapezoid(df["stress_N_MPa"], w) == pytest.approx(p.G_t, rel=1e-3)
+
+
+def _with_margin(p, m):
+    return materials.CSLParameters(**{**materials.parameters.module_to_dict(p), "long_strut_margin": m})
+
+
+def _reduction(E0, l, p, m):
+    """r = min(1, √(m l_t/l), √(m l_s/l)) in plain floats (EQUATIONS.md §3, LDPM)."""
+    l_t, l_s = char_lengths(E0, p)
+    return min(1.0, math.sqrt(m * l_t / l), math.sqrt(m * l_s / l))
+
+
+@given(csl_parameters(), st.floats(1.01, 4.0), st.floats(0.3, 0.99), st.sampled_from(["tension", "shear"]))
+def test_long_strut_with_reduced_strength_keeps_the_fracture_energy(p, over, m, mode):
+    """A strut 1.01-4 times its snap-back length, with long_strut_margin m: the peak is r σ_t
+    (r σ_s/√α in shear, effective stress) and l ∫σ dε still equals G_t (G_s), since the
+    reduction lengthens l_t, l_s by 1/r² to at least l/m."""
+    d = 6.0
+    E0_at = lambda l: series_modulus(l, d, d, p.E_a, p.E_c)
+    lo, hi = d * 1.001, 1e4  # the snap-back length l* = min(l_t, l_s)(E0(l*)), by bisection
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mid < min(char_lengths(E0_at(mid), p)) else (lo, mid)
+    assume(lo < 2e3)
+    l = over * lo
+    E0 = E0_at(l)
+    r = _reduction(E0, l, p, m)
+    assert r < 1.0
+    l_t, l_s = char_lengths(E0, p)
+    if mode == "tension":
+        s0, K, G = r * p.sigma_t, 2 * E0 / (l_t / (r * r * l) - 1), p.G_t
+    else:
+        s0, K, G = r * p.sigma_s / math.sqrt(p.alpha), 2 * E0 / (l_s / (r * r * l) - 1), p.G_s
+    end = s0 / E0 + 17.0 * s0 / K
+    step = end / 20000
+    pr = protocols.monotonic(mode, 1e-3, max_strain=end, alpha=p.alpha, strain_step=step)
+    law = materials.CSL(_with_margin(p, m))
+    df = run_strut(law, pr, length=l, d1=d, d2=d)
+    peak = float(df["effective_stress_MPa"].max())
+    assert s0 * (1 - 1.01 * E0 * step / s0) <= peak <= s0 * (1 + 1e-12)
+    comp = "N" if mode == "tension" else "M"
+    assert l * trapezoid(df[f"stress_{comp}_MPa"], df[f"strain_{comp}"]) == pytest.approx(G, rel=1e-3)
+    with pytest.raises(ValueError, match="long_strut_margin"):  # without the margin: refused
+        materials.CSL(p).init_state(_geometry(l=l, d=d))
+
+
+@given(csl_parameters(), strain_paths())
+def test_margin_leaves_short_struts_bit_for_bit(p, path_dt):
+    """r = 1 exactly for struts shorter than m·min(l_t, l_s): the same stresses as without."""
+    path, dts = path_dt
+    E0 = series_modulus(10.0, 6.0, 6.0, p.E_a, p.E_c)
+    assume(10.0 < 0.95 * 0.99 * min(char_lengths(E0, p)))
+    for law in (materials.CSL, materials.RateCSL):
+        a = _replay(law(p), path, dts, _geometry())
+        b = _replay(law(_with_margin(p, 0.99)), path, dts, _geometry())
+        for (_, sa, sta, _), (_, sb, stb, _) in zip(a, b):
+            assert np.array_equal(np.asarray(sa), np.asarray(sb))
+            assert np.array_equal(np.asarray(sta.sigma), np.asarray(stb.sigma))
+
+
+def test_creep_laws_reduce_long_struts_too(paper):
+    """Maxwell and MS refuse a 40 mm strut without the margin; with m = 0.99, fast tension
+    peaks at F r σ_t (r from each law's own modulus; creep over 1.3e-4 s is negligible)."""
+    from materials.ms import MS
+
+    m, l, rate, end = 0.99, 40.0, 3.0, 4e-4
+    ps = materials.parameter_set({"csl.long_strut_margin": m})
+    pr = protocols.constant_rate("tension", end / rate, end, alpha=paper.csl.alpha, strain_step=end / 2000)
+    maxwell, ms = materials.Maxwell.from_ms(ps, end / rate), MS.from_parameters(ps, (end / rate / 100, end / rate))
+    for law, E_c in ((maxwell, maxwell.E_star), (ms, 1.0 / paper.ms.q1c)):
+        with pytest.raises(ValueError, match="l_s"):
+            type(law)(**{**law.__dict__, "params": paper.csl}).init_state(_geometry(l=l))
+        E = series_modulus(l, 6.0, 6.0, paper.csl.E_a, E_c)
+        r = _reduction(E, l, paper.csl, m)
+        assert r < 0.9
+        df = run_strut(law, pr, length=l)
+        peak = float(df["effective_stress_MPa"].max())
+        assert peak == pytest.approx(rate_factor(rate, l, paper.csl) * r * paper.csl.sigma_t, rel=1e-2)

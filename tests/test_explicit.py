@@ -63,6 +63,22 @@ def test_energy_balance_through_fracture(bar, tmp_path):
     np.testing.assert_allclose(m.cell_data["crack_opening_mm"][1], w)
 
 
+def test_long_struts_with_reduced_strength_in_balance(bar):
+    """G_s = 0.05 N/mm makes l_s shorter than a third of the bar's struts: refused by
+    default; with long_strut_margin 0.99 (their σ_t, σ_s reduced, per strut) the bar breaks
+    in tension with the energy balance held (measured 0.44 % of W, 78 % dissipated)."""
+    data, spec = bar
+    short = materials.parameter_set({"csl.G_s": 0.05})
+    with pytest.raises(ValueError, match="long_strut_margin"):
+        materials.RateCSL(short.csl).init_state(spec.struts)
+    law = materials.RateCSL(materials.parameter_set({"csl.G_s": 0.05, "csl.long_strut_margin": 0.99}).csl)
+    out = ExplicitDynamics(record_every=10).integrate(spec, law, uniaxial(data, 2.0, 2e-4, gauge=60.0, ramp=2e-5))
+    W, bal = _balance(out)
+    late = W > 1e-3 * W.max()
+    assert np.max(np.abs(bal[late]) / W[late]) < 1e-2
+    assert out["dissipated_energy_Nmm"][-1] > 0.5 * W[-1]
+
+
 def test_time_step_above_stable_is_refused(bar):
     data, spec = bar
     law = materials.Elastic(materials.load_parameters().csl)
@@ -164,3 +180,21 @@ def test_integrator_settings_are_validated():
                                                                    "record_every")]:
         with pytest.raises(ValueError, match=f"{name} = .* must be an integer"):
             build()
+
+
+def test_lattice_run_set_overrides(tmp_path, capsys):
+    """``--set KEY=VALUE`` overrides one parameter: G_s = 0.05 N/mm is refused (struts longer
+    than l_s) until ``csl.long_strut_margin`` is set too, and meta.json records both."""
+    import json
+
+    from cslbench.cli import main
+
+    args = ["lattice", "run", "--specimen", "prism", "--mode", "tension", "--rate", "5", "--particles-scale", "0.15",
+            "--max-strain", "5e-5", "--snapshots", "0", "--set", "csl.G_s=0.05"]
+    assert main(args + ["--out", str(tmp_path / "a")]) == 2
+    assert "long_strut_margin" in capsys.readouterr().err
+    assert main(args + ["--set", "csl.long_strut_margin=0.99", "--out", str(tmp_path / "b")]) == 0
+    meta = json.dumps(json.loads((tmp_path / "b" / "meta.json").read_text()))
+    assert '"long_strut_margin": 0.99' in meta and '"G_s": 0.05' in meta
+    assert main(args[:-1] + ["G_s=", "--out", str(tmp_path / "c")]) == 2
+    assert "KEY=NUMBER" in capsys.readouterr().err

@@ -91,7 +91,7 @@ def test_bad_value_names_the_field(paper, tmp_path, field, bad):
         materials.load_parameters(f)
 
 
-@pytest.mark.parametrize("field, value", [("alpha", 1.5), ("n", 1.0), ("m", 1.2)])
+@pytest.mark.parametrize("field, value", [("alpha", 1.5), ("n", 1.0), ("m", 1.2), ("long_strut_margin", 1.0)])
 def test_upper_bounds(paper, tmp_path, field, value):
     csl, ms = _tables(paper)
     (csl if field in csl else ms)[field] = value
@@ -128,6 +128,10 @@ def test_overrides(paper):
     assert ps.csl.c1 == 0.0 and ps.csl.E_c == 40000.0 and ps.E_c_source == "file"
     with pytest.raises(ValueError, match="alpha"):
         materials.load_parameters(alpha=0.0)
+    # optional field: absent from the paper's file (refuse long struts), settable like any other
+    assert materials.load_parameters().csl.long_strut_margin == 0.0
+    ps = materials.parameter_set({"csl.long_strut_margin": 0.99})
+    assert ps.csl.long_strut_margin == 0.99 and ps.to_dict()["csl"]["long_strut_margin"] == 0.99
 
 
 def test_direct_construction_validates():

@@ -50,24 +50,30 @@ def _explicit_steps(rate, mode):
     return MAX_STRAIN[mode] / rate / 3.2e-7
 
 
-def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxwell", scheduler=None, workers=1,
-              processes=True, rate_list=None, out) -> dict:
+def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxwell", params=None, scheduler=None,
+              workers=1, processes=True, rate_list=None, out) -> dict:
     """Run the DIF study into ``out``: ``dif.csv`` (rate_per_s, seed, peaks, dif_inertia,
     dif_no_inertia), ``dif.png``, ``stress_strain.png``, ``report.md``; the runs are cached
     under ``out/cache``.  The law is the paper's §6 combination by default (``maxwell``:
     rate-dependent cohesion with the Maxwell creep simplification, E*_c and η*_c from each
     rate's own loading duration).  The DIF denominator is the inertia-free strength at the
-    slowest rate that ran (a failed slowest run is reported and the next rate taken), per seed."""
+    slowest rate that ran (a failed slowest run is reported and the next rate taken), per seed.
+    ``params``: None (the paper's set) or a dict of overrides of it, e.g.
+    ``{"csl.long_strut_margin": 0.99}``, passed to every run (and part of the cache key)."""
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
     rs = rates(mode, n_rates) if rate_list is None else np.asarray(rate_list, dtype=float)
+    if params is not None and not isinstance(params, dict):
+        raise ValueError(f"params = {params!r} must be None or a dict of parameter overrides")
     scale = SIZES[size]
     out = Path(out)
     base = {"specimen": "prism", "mode": mode, "law": law, "particles_scale": scale, "max_strain": MAX_STRAIN[mode],
             "stop_fraction": 0.5, "snapshots": 2}
+    if params:  # only when given, so that the caches of earlier studies stay valid
+        base["params"] = dict(params)
     runs, plan = [], []
     for seed in range(seeds):
         for r in rs:
@@ -113,7 +119,7 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
     result = {"table": table, "records": records, "failed": failed, "wall_time_s": time.perf_counter() - start,
               "cache_bytes": cache_size(out / "cache"),
               "computed": sum(rec["status"] == "done" for rec in records)}
-    _report(result, mode, size, law, seeds, out)
+    _report(result, mode, size, law, seeds, params, out)
     return result
 
 
@@ -167,7 +173,7 @@ def _references(t):
     return t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
 
 
-def _report(result, mode, size, law, seeds, out):
+def _report(result, mode, size, law, seeds, params, out):
     t = result["table"]
     g = t.groupby("rate_per_s")[["peak_inertia_MPa", "peak_no_inertia_MPa", "dif_inertia", "dif_no_inertia"]].mean()
     slowest = g.index.min()
@@ -181,7 +187,8 @@ def _report(result, mode, size, law, seeds, out):
         f"driven end) and without (dynamic relaxation with the law at the physical rate, σ*), "
         f"{seeds} seed(s){' (band: min-max over seeds)' if seeds > 1 else ''}, law `{law}`, size `{size}` "
         f"(particles_scale {SIZES[size]}); dotted: code reference curves.  The DIF denominator is the "
-        f"inertia-free strength at the slowest rate that ran, per seed.*",
+        f"inertia-free strength at the slowest rate that ran, per seed.  Parameters: the paper's set"
+        f"{', overrides ' + json.dumps(params, sort_keys=True) if params else ''}.*",
         "",
         "![stress-strain](stress_strain.png)",
         "",
