@@ -284,10 +284,14 @@ def test_creep_laws_reduce_long_struts_too(paper):
     m, l, rate, end = 0.99, 40.0, 3.0, 4e-4
     ps = materials.parameter_set({"csl.long_strut_margin": m})
     pr = protocols.constant_rate("tension", end / rate, end, alpha=paper.csl.alpha, strain_step=end / 2000)
-    maxwell, ms = materials.Maxwell.from_ms(ps, end / rate), MS.from_parameters(ps, (end / rate / 100, end / rate))
-    for law, E_c in ((maxwell, maxwell.E_star), (ms, 1.0 / paper.ms.q1c)):
+    def laws(s):
+        return materials.Maxwell.from_ms(s, end / rate), MS.from_parameters(s, (end / rate / 100, end / rate))
+
+    for refusing in laws(paper):
         with pytest.raises(ValueError, match="l_s"):
-            type(law)(**{**law.__dict__, "params": paper.csl}).init_state(_geometry(l=l))
+            refusing.init_state(_geometry(l=l))
+    maxwell, ms = laws(ps)
+    for law, E_c in ((maxwell, maxwell.E_star), (ms, 1.0 / paper.ms.q1c)):
         E = series_modulus(l, 6.0, 6.0, paper.csl.E_a, E_c)
         r = _reduction(E, l, paper.csl, m)
         assert r < 0.9
