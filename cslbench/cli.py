@@ -35,6 +35,19 @@ def _set_option(s):
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
 
 
+def _params_options(s):
+    """--params FILE and --set KEY=VALUE: the parameter set a command runs with."""
+    s.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    _set_option(s)
+
+
+def _parameter_set(args, **extra):
+    """The ``ParameterSet`` of ``--params`` with the ``--set`` overrides (and ``extra``) applied."""
+    import materials
+
+    return materials.parameter_set(args.params, **{**_overrides(args.overrides), **extra})
+
+
 def _overrides(items) -> dict:
     """``["csl.sigma_t=5", ...]`` as ``{"csl.sigma_t": 5.0}``; a clear error otherwise."""
     out = {}
@@ -62,8 +75,8 @@ def _strut_options(s, defaults):
 
 
 def _output_options(s):
-    """Parameter file, output directory and figure switch, common to the run commands."""
-    s.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    """Parameter file and overrides, output directory and figure switch, common to the run commands."""
+    _params_options(s)
     s.add_argument("--out", required=True, metavar="DIR", help="output directory")
     s.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
 
@@ -86,7 +99,7 @@ def _parser() -> argparse.ArgumentParser:
         "(every curve, tidy), summary.csv (peaks and work per case), meta.json and comparison.png.",
     )
     d.add_argument("--out", default="demo_out", help="output directory (default: demo_out)")
-    d.add_argument("--params", default=None, help="parameter TOML file (default: the paper's set)")
+    _params_options(d)
     d.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
 
     s = sub.add_parser(
@@ -216,8 +229,7 @@ def _parser() -> argparse.ArgumentParser:
                     help="quasistatic: drive time in loading-mode periods (default: 50)")
     rn.add_argument("--steps", type=int, default=200, help="newton: load steps (default: 200)")
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
-    rn.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
-    _set_option(rn)
+    _params_options(rn)
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
     st = sub.add_parser("study", help="the paper's studies: DIF vs strain rate (with and without inertia), the "
                         "notched specimen's rate jumps, lattice creep")
@@ -272,7 +284,7 @@ def _parser() -> argparse.ArgumentParser:
         q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
         q.add_argument("--out", required=True, metavar="DIR", help="output directory")
     e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
-    e.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    _params_options(e)
     return p
 
 
@@ -297,7 +309,6 @@ def _strut(args) -> int:
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    import materials
     from integrators import StrutControl
 
     from . import protocols
@@ -307,7 +318,7 @@ def _strut(args) -> int:
 
     from .compare import build_law
 
-    ps = materials.load_parameters(args.params)
+    ps = _parameter_set(args)
     specimen = SingleStrut(args.strut_length, *args.diameters)
     if args.history:
         if args.direction or args.rate:
@@ -355,11 +366,9 @@ def _strut(args) -> int:
 
 
 def _demo(args) -> int:
-    import materials
-
     from .compare import demo
 
-    res = demo(args.out, parameter_set=materials.load_parameters(args.params), figure=not args.no_figure)
+    res = demo(args.out, parameter_set=_parameter_set(args), figure=not args.no_figure)
     summary = res["summary"]
     cols = ["label", "direction", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]
     print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
@@ -368,13 +377,11 @@ def _demo(args) -> int:
 
 
 def _compare(args) -> int:
-    import materials
-
     from . import protocols
     from .compare import Case, build_law, comparison_figure, run_cases, write_comparison
     from .specimens import SingleStrut
 
-    ps = materials.load_parameters(args.params)
+    ps = _parameter_set(args)
     names = [n.strip() for n in args.laws.split(",") if n.strip()]
     for n in names:
         if n not in LAW_NAMES:
@@ -398,9 +405,13 @@ def _compare(args) -> int:
 def _creep(args) -> int:
     from .creep import creep_test
 
+    overrides = _overrides(args.overrides)
+    if overrides and args.params is not None:
+        # the age at loading is applied on top of the file, which a built set no longer allows
+        raise ValueError("--set cannot be combined with --params FILE for creep: put the overrides in the file")
     res = creep_test(args.law, stress_MPa=args.stress_MPa, age_days=args.age_days, duration_days=args.duration_days,
                      l_a=args.l_a, l_c=args.l_c, solver=args.solver, per_decade=args.per_decade,
-                     params=args.params)
+                     params=overrides or args.params)
     out = res.save(args.out)
     if not args.no_figure:
         from .creep import compliance_figure
@@ -417,10 +428,9 @@ def _lattice(args) -> int:
     from .results import _json_default
 
     if args.lattice_command == "run":
-        import materials
         from .lattice.run import lattice_run
 
-        params = materials.parameter_set(args.params, **_overrides(args.overrides))
+        params = _parameter_set(args)
         res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, mode=args.mode,
                           max_strain=args.max_strain, integrator=args.integrator, seed=args.seed, params=params,
                           end=args.end, record_every=args.record_every, steps=args.steps, periods=args.periods,
@@ -446,8 +456,7 @@ def _lattice(args) -> int:
         return 0
     import materials
 
-    overrides = {} if args.alpha is None else {"csl.alpha": args.alpha}
-    ps = materials.load_parameters(args.params, **overrides)
+    ps = _parameter_set(args, **({} if args.alpha is None else {"csl.alpha": args.alpha}))
     spec = L.LatticeSpecimen.from_data(data)
     k = np.asarray(materials.Elastic(ps.csl).elastic_stiffness(spec.struts))
     res = L.uniaxial_elastic(data, k)

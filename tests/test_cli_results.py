@@ -51,6 +51,28 @@ def test_strut_command_degrees_history_and_errors(tmp_path, capsys):
     assert "overlap" in capsys.readouterr().err
 
 
+def test_set_overrides_reach_the_law(tmp_path, capsys):
+    """``--set``: σ_t = 4 MPa peaks at 4 MPa; a 40 mm strut (longer than l_s) is refused
+    until ``csl.long_strut_margin`` is set, and then peaks at r σ_t, r = √(m l_s/l) with
+    l_s = 2αE0 G_s/σ_s² (EQUATIONS.md §3)."""
+    h = 1e-7  # strain step: the peak is caught to within E0 h below the strength
+    base = ["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3", "--max-strain", "2e-4",
+            "--strain-step", str(h), "--no-figure", "--no-progress"]
+    p = materials.load_parameters().csl
+    E0 = {l: l / (6.0 / p.E_a + (l - 6.0) / p.E_c) for l in (10.0, 40.0)}  # Eq 2, default 6 mm particles
+    assert main(base + ["--set", "csl.sigma_t=4", "--out", str(tmp_path / "a")]) == 0
+    peak = pd.read_csv(tmp_path / "a" / "results.csv")["stress_N_MPa"].max()
+    assert 4.0 - 1.01 * E0[10.0] * h < peak <= 4.0 * (1 + 1e-12)
+    long = base + ["--strut-length", "40", "--out", str(tmp_path / "b")]
+    assert main(long) == 2 and "long_strut_margin" in capsys.readouterr().err
+    assert main(long + ["--set", "csl.long_strut_margin=0.99"]) == 0
+    r = np.sqrt(0.99 * (2 * p.alpha * E0[40.0] * p.G_s / p.sigma_s**2) / 40.0)
+    peak = pd.read_csv(tmp_path / "b" / "results.csv")["stress_N_MPa"].max()
+    assert r * p.sigma_t - 1.01 * E0[40.0] * h < peak <= r * p.sigma_t * (1 + 1e-12)
+    assert main(base + ["--set", "sigma_t", "--out", str(tmp_path / "c")]) == 2
+    assert "KEY=NUMBER" in capsys.readouterr().err
+
+
 def test_help_explains_options():
     out = subprocess.run([sys.executable, "-m", "cslbench.cli", "strut", "--help"], capture_output=True, text=True)
     assert out.returncode == 0
