@@ -25,12 +25,9 @@ import time
 from pathlib import Path
 
 import jax
-import numpy as np
 
 import materials
 from cslbench.lattice import LatticeSpecimen
-from cslbench.lattice.loading import uniaxial
-from integrators import stable_time_step
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from lattice_step import chunk_call, cube, explicit_dt  # noqa: E402

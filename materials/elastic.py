@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import jax.numpy as jnp
-
 from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
 from .parameters import CSLParameters
 

@@ -8,7 +8,7 @@ from scipy import integrate
 
 import materials
 from cslbench import protocols
-from helpers import run_strut, series_modulus
+from helpers import run_strut
 from materials.ms import MS
 
 DAY = 86400.0
