@@ -94,17 +94,22 @@ def _fracture_energy_case(p, mode, l, d):
     return end, end / 20000
 
 
+def _snapback_length(p, d):
+    """The strut length l* = min(l_t, l_s)(E0(l*)) between two particles of diameter d (mm),
+    from below; E0 depends on l only through l_a/l, so the bound is found by bisection."""
+    lo, hi = d * 1.001, 1e4
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mid < min(char_lengths(series_modulus(mid, d, d, p.E_a, p.E_c), p)) else (lo, mid)
+    return lo
+
+
 @given(csl_parameters(), st.floats(0.05, 0.95), st.floats(2.0, 16.0), st.sampled_from(["tension", "shear"]))
 def test_fracture_energy_identity(p, frac, d, mode):
     """l ∫σ dε over complete softening = G_t in pure tension (G_s in pure shear), for
     any strut length below the snap-back length."""
-    E0_at = lambda l: series_modulus(l, d, d, p.E_a, p.E_c)
-    # draw l as a fraction of the admissible range (d, min(l_t, l_s)); E0 depends on l
-    # only through l_a/l, so solve the bound by bisection
-    lo, hi = d * 1.001, 1e4
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if mid < min(char_lengths(E0_at(mid), p)) else (lo, mid)
+    # draw l as a fraction of the admissible range (d, min(l_t, l_s))
+    lo = _snapback_length(p, d)
     assume(lo > d * 1.05)
     l = d * 1.001 + frac * (lo - d * 1.001)
     end, step = _fracture_energy_case(p, mode, l, d)
@@ -234,14 +239,10 @@ def test_long_strut_with_reduced_strength_keeps_the_fracture_energy(p, over, m, 
     (r σ_s/√α in shear, effective stress) and l ∫σ dε still equals G_t (G_s), since the
     reduction lengthens l_t, l_s by 1/r² to at least l/m."""
     d = 6.0
-    E0_at = lambda l: series_modulus(l, d, d, p.E_a, p.E_c)
-    lo, hi = d * 1.001, 1e4  # the snap-back length l* = min(l_t, l_s)(E0(l*)), by bisection
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if mid < min(char_lengths(E0_at(mid), p)) else (lo, mid)
+    lo = _snapback_length(p, d)
     assume(lo < 2e3)
     l = over * lo
-    E0 = E0_at(l)
+    E0 = series_modulus(l, d, d, p.E_a, p.E_c)
     r = _reduction(E0, l, p, m)
     assert r < 1.0
     l_t, l_s = char_lengths(E0, p)
