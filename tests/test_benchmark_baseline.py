@@ -122,3 +122,23 @@ def test_host_devices_split_reaches_the_same_motion(tmp_path):
     assert json.loads((tmp_path / "h.json").read_text()) == rec
     assert rec["max_relative_dq_difference"] < 1e-9
     assert rec["one_device_s_per_step"][0] > 0 and rec["two_devices_s_per_step"][0] > 0
+
+
+def test_morton_renumbering_is_the_same_lattice():
+    """``particle_order.renumbered`` only relabels: the same struts between the same points,
+    aggregates still first, and the same elastic modulus (a direct solve on each numbering)."""
+    import particle_order
+    from cslbench.lattice import LatticeSpecimen, uniaxial_elastic
+    from lattice_step import cube
+
+    data = cube(300)
+    new = particle_order.renumbered(data)
+    assert not np.array_equal(new.positions, data.positions)
+    pairs = lambda d: np.sort(np.round(np.sort(d.positions[d.ends], axis=1).reshape(len(d.ends), 6), 9), axis=0)
+    np.testing.assert_array_equal(pairs(new), pairs(data))
+    na = data.n_aggregate  # aggregates still first: the same diameters among the first na
+    np.testing.assert_array_equal(np.sort(new.diameters[:na]), np.sort(data.diameters[:na]))
+    law = materials.Elastic(materials.load_parameters().csl)
+    E = [uniaxial_elastic(d, np.asarray(law.elastic_stiffness(LatticeSpecimen.from_data(d).struts)))["E_MPa"]
+         for d in (data, new)]
+    assert E[1] == pytest.approx(E[0], rel=1e-9)
