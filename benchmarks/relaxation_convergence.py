@@ -5,8 +5,11 @@ dynamics at a slow rate and Newton equilibrium, on the tests' 30 x 30 x 120 mm b
 
 Tension at 0.2/s (≈ 27 wave transits to the peak), CSL and rate-dependent CSL: the σ_A
 peak of explicit dynamics and of DynamicRelaxation at each ``periods`` (ζ = 0.2), with
-σ_A − σ_R before the peak; Newton (``QuasiStatic``) with the rate-independent CSL to its
-last converged step before the snap-back (rate-independent: any rate gives the same curve).
+σ_A − σ_R before the peak; Newton (``QuasiStatic``) equilibrium, the inertia-free reference,
+to its last converged step before the snap-back: the rate-independent CSL (any rate gives the
+same curve; 1.25e-6 strain steps) and the rate-dependent one at 0.2/s (2.5e-6 and 1.25e-6
+strain steps, ``rtol`` 1e-5: at the default 1e-6 the residual stalls at ~1.3e-6 of the
+reaction once struts soften). About 30 min on 2 cores, most of it the last Newton run.
 """
 
 from __future__ import annotations
@@ -49,14 +52,21 @@ def main(argv=None):
             p, e, d = peak(integ.integrate(spec, law, load()))
             records.append({"law": name, "integrator": label, "peak_MPa": p, "strain_at_peak": e, "max_A_minus_R": d})
             print(f"{name:<9}{label:<22}{p:>10.3f}{e:>11.3e}{d:>11.3f}", flush=True)
-    try:
-        out = QuasiStatic(steps=104).integrate(spec, materials.CSL(ps.csl), uniaxial(data, 1e-3, 1.3e-4 / 1e-3,
-                                                                                      gauge=60.0))
-    except ConvergenceError as err:
-        out = err.partial
-    p, e, d = peak(out)
-    records.append({"law": "csl", "integrator": "newton", "peak_MPa": p, "strain_at_peak": e, "max_A_minus_R": d})
-    print(f"{'csl':<9}{'newton (last step)':<22}{p:>10.3f}{e:>11.3e}{d:>11.3f}")
+    # (law, its rate, strain step, QuasiStatic options); the rate-dependent law twice, as the
+    # last step before the snap-back moves with the step
+    newton = (("csl", materials.CSL(ps.csl), 1e-3, 1.3e-4, 1.25e-6, {}),
+              ("csl-rate", materials.RateCSL(ps.csl), RATE, 2.2e-4, 2.5e-6, {"rtol": 1e-5, "max_cuts": 3}),
+              ("csl-rate", materials.RateCSL(ps.csl), RATE, 2.2e-4, 1.25e-6, {"rtol": 1e-5, "max_cuts": 4}))
+    for name, law, rate, e_end, de, options in newton:
+        integ = QuasiStatic(steps=round(e_end / de), **options)
+        try:
+            out = integ.integrate(spec, law, uniaxial(data, rate, e_end / rate, gauge=60.0))
+        except ConvergenceError as err:
+            out = err.partial
+        p, e, d = peak(out)
+        label = f"newton {de:g} (last step)"
+        records.append({"law": name, "integrator": label, "peak_MPa": p, "strain_at_peak": e, "max_A_minus_R": d})
+        print(f"{name:<9}{label:<22}{p:>10.3f}{e:>11.3e}{d:>11.3f}", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(records, indent=2) + "\n")
     return records

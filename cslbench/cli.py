@@ -228,6 +228,9 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("--periods", type=float, default=50.0,
                     help="quasistatic: drive time in loading-mode periods (default: 50)")
     rn.add_argument("--steps", type=int, default=200, help="newton: load steps (default: 200)")
+    rn.add_argument("--rtol", type=float, default=1e-6,
+                    help="newton: equilibrium when max |residual| <= RTOL x max |reaction| (default: 1e-6; "
+                         "1e-5 for the rate-dependent laws, whose residual stalls near 1.3e-6 once struts soften)")
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     _params_options(rn)
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -433,7 +436,8 @@ def _lattice(args) -> int:
         params = _parameter_set(args)
         res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, mode=args.mode,
                           max_strain=args.max_strain, integrator=args.integrator, seed=args.seed, params=params,
-                          end=args.end, record_every=args.record_every, steps=args.steps, periods=args.periods,
+                          end=args.end, record_every=args.record_every, steps=args.steps, rtol=args.rtol,
+                          periods=args.periods,
                           ramp_fraction=args.ramp_fraction, stop_fraction=args.stop_fraction,
                           particles_scale=args.particles_scale, snapshots=args.snapshots, out=args.out)
         d = res["data"]

@@ -187,6 +187,26 @@ def test_rate_jump_reverses_softening(paper):
     assert sig.max() <= F_fast * p.sigma_t
 
 
+def test_rate_raised_stress_is_lost_in_a_step_at_rest(paper):
+    """F depends on the step's rate alone (Eq 10, no memory): a strut on its rate-raised
+    boundary that does not move for one step (Δε = 0) falls onto the rate-independent
+    boundary at once.  This is why ringing (rates passing through zero) lowers the rate
+    law's lattice peaks (README "Known limit")."""
+    p = paper.csl
+    g = _geometry(l=10.0)
+    dt, eps = 1.25e-5, 0.2 * 1.25e-5 * np.arange(1, 61)  # 0.2/s to 1.5e-4, past σ_t/E0
+    fast, slow = materials.RateCSL(p), materials.CSL(p)
+    s_fast, s_slow = fast.init_state(g), slow.init_state(g)
+    for e in eps:
+        strain = jnp.array([[e, 0.0, 0.0]])
+        raised, s_fast = fast.update(s_fast, strain, 0.0, dt, g)
+        static, s_slow = slow.update(s_slow, strain, 0.0, dt, g)
+    assert float(raised[0, 0]) > 1.2 * float(static[0, 0])  # on the rate-raised boundary
+    rest, _ = fast.update(s_fast, strain, 0.0, dt, g)
+    # F = 1 at zero rate: the stress of the monotone rate-independent path at this strain
+    assert float(rest[0, 0]) == pytest.approx(float(static[0, 0]), rel=1e-12)
+
+
 def test_snapback_strut_is_refused(paper):
     p = paper.csl
     law = materials.CSL(p)

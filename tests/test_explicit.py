@@ -160,6 +160,27 @@ def test_lattice_run_quasistatic_small_prism(tmp_path):
     assert res["meta"]["time_scale"] > 1  # the drive is faster than the physical 1e-3/s
 
 
+def test_lattice_run_newton_rtol(tmp_path):
+    """``--integrator newton --rtol R`` reaches QuasiStatic: meta.json records R, and the
+    inertia-free equilibrium has σ_A = σ_R to within R of the reaction."""
+    import json
+
+    import pandas as pd
+
+    from cslbench.cli import main
+
+    out = tmp_path / "newton"
+    assert main(["lattice", "run", "--specimen", "prism", "--mode", "tension", "--law", "csl-rate", "--integrator",
+                 "newton", "--rate", "0.2", "--particles-scale", "0.15", "--max-strain", "3e-5", "--steps", "3",
+                 "--rtol", "1e-5", "--snapshots", "0", "--out", str(out)]) == 0
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["integrator"]["kind"] == "quasi-static-newton" and meta["integrator"]["rtol"] == 1e-5
+    df = pd.read_csv(out / "results.csv")
+    a, r = df["sigma_A_MPa"].to_numpy(), df["sigma_R_MPa"].to_numpy()
+    assert len(df) == 4 and a[-1] > 0
+    assert np.max(np.abs(a - r)) < 1e-3 * a[-1]
+
+
 def test_post_peak_stop_criterion():
     from cslbench.lattice.loading import post_peak_stop
 

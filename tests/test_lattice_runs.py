@@ -43,7 +43,7 @@ def rate_runs(bar):
 def test_relaxation_matches_explicit_at_a_slow_rate(rate_runs):
     """Rate-dependent CSL at 0.2/s: dynamic relaxation (no inertia, law at 0.2/s) and
     explicit dynamics (inertia) give the same σ_A(t) to the peak.  Measured at 40 periods
-    (benchmarks/relaxation_convergence.py): peaks 8.05 vs 8.11 MPa; this runs the default 50."""
+    (benchmarks/relaxation_convergence.py): peaks 8.05 vs 8.12 MPa; this runs the default 50."""
     ex, dr = rate_runs
     k = int(np.argmax(ex["sigma_A_MPa"]))
     peak = ex["sigma_A_MPa"][k]
@@ -55,7 +55,7 @@ def test_relaxation_matches_explicit_at_a_slow_rate(rate_runs):
 
 def test_relaxation_follows_the_descending_branch_in_balance(rate_runs):
     """Past the peak to half of it, without inertia: σ_A = σ_R to 2.5 % of the peak before it
-    (measured 1.6 % at 40 periods, 0.9 % at 100: the drag of the damping, ∝ zeta/periods)
+    (measured 1.5 % at 40 periods, 1.1 % at 100: the drag of the damping, ∝ zeta/periods)
     and external work = elastic + kinetic + dissipated + damping within
     1 % of the current external work throughout (measured: 1e-4)."""
     _, dr = rate_runs

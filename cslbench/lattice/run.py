@@ -29,18 +29,18 @@ ALIASES = {"quasi-static": "quasistatic", "dynamic-relaxation": "quasistatic"}
 MODES = {"compression": -1.0, "tension": 1.0}
 
 
-def _integrator(name, *, record_every, steps, periods, failure_dir, snapshot_times):
+def _integrator(name, *, record_every, steps, rtol, periods, failure_dir, snapshot_times):
     if name == "explicit":
         return ExplicitDynamics(record_every=record_every, failure_dir=failure_dir, snapshot_times=snapshot_times)
     if name == "quasistatic":
         return DynamicRelaxation(periods=periods, record_every=record_every, failure_dir=failure_dir,
                                  snapshot_times=snapshot_times)
-    return QuasiStatic(steps=steps)
+    return QuasiStatic(steps=steps, rtol=rtol)
 
 
 def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_strain=None, integrator="explicit",
-                seed=0, params=None, end="free", record_every=None, steps=200, periods=50.0, ramp_fraction=0.1,
-                stop_fraction=None, particles_scale=1.0, snapshots=10, jump=None, out=None) -> dict:
+                seed=0, params=None, end="free", record_every=None, steps=200, rtol=1e-6, periods=50.0,
+                ramp_fraction=0.1, stop_fraction=None, particles_scale=1.0, snapshots=10, jump=None, out=None) -> dict:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
     compression, or give ``mode`` "compression"/"tension" and the magnitude) up to the nominal end
     strain ``max_strain`` (default 5e-3 in compression, 1e-3 in tension), the end velocity reached
@@ -48,7 +48,8 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     ρcv that can break the ends at high rates).
 
     ``integrator``: "explicit" (inertia), "quasistatic" (dynamic relaxation over ``periods``
-    loading-mode periods, the law at the physical rate) or "newton".  ``particles_scale`` X
+    loading-mode periods, the law at the physical rate) or "newton" (``steps`` load steps,
+    equilibrium to ``rtol``: see ``integrators.QuasiStatic``).  ``particles_scale`` X
     scales every specimen dimension (and the gauge) by X^(1/3): about X times the particles of
     the same mix.  ``stop_fraction`` F ends the run at F × peak on the descending branch;
     ``jump = (fraction, factor)`` multiplies the loading rate by factor once σ_A has fallen to
@@ -95,7 +96,7 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
         raise ValueError(f"snapshots = {snapshots!r} must be an integer >= 0")
     times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
-    integ = _integrator(integrator, record_every=record_every, steps=steps, periods=periods,
+    integ = _integrator(integrator, record_every=record_every, steps=steps, rtol=rtol, periods=periods,
                         failure_dir=failure_dir, snapshot_times=times)
     raw = integ.integrate(spec, material, loading)
     rows = {k: v for k, v in raw.items() if isinstance(v, np.ndarray) and v.ndim == 1 and len(v) == len(raw["time_s"])}
