@@ -516,6 +516,9 @@ def main(argv=None) -> int:
     except IntegrationError as err:
         # the run started but could not go on: say where (step, time, strut), keep rc apart
         print(f"cslbench {args.command}: run stopped: {err}", file=sys.stderr)
+        if getattr(err, "result", None) is not None and getattr(args, "out", None):
+            print(f"cslbench {args.command}: the rows up to the last converged step are in {args.out}",
+                  file=sys.stderr)
         return 3
 
 

@@ -181,6 +181,31 @@ def test_lattice_run_newton_rtol(tmp_path):
     assert np.max(np.abs(a - r)) < 1e-3 * a[-1]
 
 
+def test_newton_stop_writes_the_rows_before_it(tmp_path, monkeypatch, capsys):
+    """Where Newton cannot go on (tension snaps back after the peak), ``lattice run`` writes
+    the rows up to the last converged step, says why in meta.json and exits with 3."""
+    import json
+
+    import pandas as pd
+
+    import cslbench.lattice.run as run
+    from cslbench.cli import main
+    from integrators import QuasiStatic
+
+    # few iterations and no cut-backs, so that the step that cannot converge fails fast
+    monkeypatch.setattr(run, "_integrator", lambda *a, **k: QuasiStatic(steps=40, max_iter=20, switch_after=5,
+                                                                         max_cuts=0))
+    out = tmp_path / "stop"
+    assert main(["lattice", "run", "--specimen", "prism", "--mode", "tension", "--law", "csl", "--integrator",
+                 "newton", "--rate", "1e-3", "--particles-scale", "0.1", "--max-strain", "4e-4", "--snapshots", "0",
+                 "--out", str(out)]) == 3
+    assert "rows up to the last converged step" in capsys.readouterr().err
+    meta = json.loads((out / "meta.json").read_text())
+    assert "did not converge" in meta["stopped"]
+    df = pd.read_csv(out / "results.csv")
+    assert 2 < len(df) < 41 and df["sigma_A_MPa"].max() > 0 and (out / "stress_strain.png").exists()
+
+
 def test_post_peak_stop_criterion():
     from cslbench.lattice.loading import post_peak_stop
 

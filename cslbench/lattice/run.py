@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 import materials
-from integrators import DynamicRelaxation, ExplicitDynamics, QuasiStatic
+from integrators import ConvergenceError, DynamicRelaxation, ExplicitDynamics, QuasiStatic
 
 from ..compare import build_law
 from ..driver import describe_material, versions
@@ -60,7 +60,9 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     sigma_A_MPa, sigma_R_MPa, the energies in N·mm; notched: also displacement_mm over the
     gauge and load_N), ``meta.json``, ``stress_strain.png`` and VTK snapshots of the
     per-strut crack openings under ``vtk/``.  A non-finite strut state stops the run with the
-    strut's single-strut reproducer written to ``out/failure/``."""
+    strut's single-strut reproducer written to ``out/failure/``.  Where Newton stops (a
+    snap-back, ``ConvergenceError``), the rows up to its last converged step are written
+    (``meta.json`` "stopped" says why) and the error is raised with them as ``err.result``."""
     integrator = ALIASES.get(integrator, integrator)
     if specimen not in ("prism", "notched"):
         raise ValueError(f"specimen = {specimen!r} must be 'prism' or 'notched'")
@@ -98,7 +100,16 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
     integ = _integrator(integrator, record_every=record_every, steps=steps, rtol=rtol, periods=periods,
                         failure_dir=failure_dir, snapshot_times=times)
-    raw = integ.integrate(spec, material, loading)
+    stopped = None
+    try:
+        raw = integ.integrate(spec, material, loading)
+    except ConvergenceError as err:
+        # Newton stops where the descending branch snaps back: the curve up to there is the
+        # result a user asked for (its peak the inertia-free strength), so it is written
+        # before the error goes on
+        if not err.partial or len(err.partial.get("time_s", ())) < 2:
+            raise
+        stopped, raw = err, err.partial
     rows = {k: v for k, v in raw.items() if isinstance(v, np.ndarray) and v.ndim == 1 and len(v) == len(raw["time_s"])}
     df = pd.DataFrame(rows)
     df.insert(1, "nominal_strain", df.pop("end_displacement_mm") / data.shape.size[2])
@@ -111,7 +122,7 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
         "loading": loading.describe(), "integrator": integ.describe(), "seed": seed,
         "particles_scale": particles_scale, "gauge_mm": gauge,
         "dt_s": raw.get("dt_s"), "time_scale": raw.get("time_scale", 1.0), "versions": versions(),
-        "wall_time_s": time.perf_counter() - start}}
+        "wall_time_s": time.perf_counter() - start, "stopped": None if stopped is None else str(stopped)}}
     k = np.asarray(material.elastic_stiffness(spec.struts))
     l = np.asarray(spec.struts.l)
     result["snapshots"] = [(t, np.asarray(materials.crack_opening(e, s, k, l)))
@@ -120,6 +131,9 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
         result["crack_opening_mm"] = result["snapshots"][-1][1]
     if out is not None:
         _write(result, data, Path(out), specimen, law, rate, integrator, seed)
+    if stopped is not None:
+        stopped.result = result
+        raise stopped
     return result
 
 
