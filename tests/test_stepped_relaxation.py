@@ -24,8 +24,7 @@ def test_stepped_relaxation_reaches_the_linear_solution(bar):
     mass = np.asarray(load.mass, dtype=float)
     p = mass.shape[0]
     presc = np.asarray(load.prescribed)
-    free = np.ones((p, 6), bool)
-    free[presc[:, 0], presc[:, 1]] = False
+    free = stepped_relaxation.free_mask(load)
     q0 = np.zeros((p, 6))
     q0[presc[:, 0], presc[:, 1]] = np.asarray(load.prescribed_velocity) * float(load.duration)
     dt = 0.8 * stable_time_step(spec, law, mass)
