@@ -209,9 +209,10 @@ def _parser() -> argparse.ArgumentParser:
                     help="nominal strain rate, 1/s; without --mode negative = compression (default: -0.2)")
     rn.add_argument("--max-strain", type=float, default=None, metavar="X",
                     help="nominal end strain (default: 5e-3 compression, 1e-3 tension)")
-    rn.add_argument("--integrator", default="explicit", choices=["explicit", "quasistatic", "quasi-static", "newton"],
+    rn.add_argument("--integrator", default="explicit", choices=["explicit", "quasistatic", "quasi-static", "stepped", "newton"],
                     help="explicit (inertia) | quasistatic (no inertia: dynamic relaxation, the law at the physical "
-                    "rate, follows the descending branch) | newton (no inertia, Newton per load step; fails where "
+                    "rate, follows the descending branch) | stepped (no inertia: relaxation per load step, the law at "
+                    "each step's rate, follows the descending branch) | newton (no inertia, Newton per load step; fails where "
                     "the descending branch snaps back) (default: explicit)")
     rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
     rn.add_argument("--ramp-fraction", type=float, default=0.1,
@@ -227,10 +228,11 @@ def _parser() -> argparse.ArgumentParser:
                     help="explicit steps per recorded row (default: about 400 rows over the run)")
     rn.add_argument("--periods", type=float, default=50.0,
                     help="quasistatic: drive time in loading-mode periods (default: 50)")
-    rn.add_argument("--steps", type=int, default=200, help="newton: load steps (default: 200)")
-    rn.add_argument("--rtol", type=float, default=1e-6,
-                    help="newton: equilibrium when max |residual| <= RTOL x max |reaction| (default: 1e-6; "
-                         "1e-5 for the rate-dependent laws, whose residual stalls near 1.3e-6 once struts soften)")
+    rn.add_argument("--steps", type=int, default=200, help="stepped, newton: load steps (default: 200)")
+    rn.add_argument("--rtol", type=float, default=None,
+                    help="stepped, newton: equilibrium when max |residual| <= RTOL x max |reaction| (default: "
+                         "stepped 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
+                         "near 1.3e-6 once struts soften)")
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     _params_options(rn)
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -248,6 +250,10 @@ def _parser() -> argparse.ArgumentParser:
     df.add_argument("--mode", required=True, choices=["compression", "tension"])
     df.add_argument("--rates", type=int, default=5, metavar="N", help="number of rates (default: 5)")
     df.add_argument("--seeds", type=int, default=1, metavar="K", help="placement seeds per rate (default: 1)")
+    df.add_argument("--static", default="stepped", choices=["stepped", "quasistatic"],
+                    help="inertia-free integrator: stepped (load-stepped relaxation, the law at each step's rate) | "
+                    "quasistatic (dynamic relaxation; its rate-law peaks are a few %% low in tension) "
+                    "(default: stepped)")
     df.add_argument("--size", default="small", choices=["small", "paper"],
                     help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)")
     df.add_argument("--law", default="maxwell", choices=LAW_NAMES,
@@ -496,7 +502,7 @@ def _study(args) -> int:
         return 0 if res["table"]["failed"].fillna("").eq("").all() else 3
     res = dif_study(mode=args.mode, n_rates=args.rates, seeds=args.seeds, size=args.size, law=args.law,
                     params=_overrides(args.overrides) or None, scheduler=args.scheduler, workers=args.workers,
-                    out=args.out)
+                    static=args.static, out=args.out)
     print(res["table"][["rate_per_s", "seed", "dif_inertia", "dif_no_inertia"]].to_string(index=False))
     print(f"{res['computed']} runs computed, {len(res['records']) - res['computed'] - len(res['failed'])} cached, "
           f"{len(res['failed'])} failed; wrote {args.out}/dif.csv, dif.png, report.md")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import abc
 import math
 import sys
 import warnings
@@ -37,13 +38,13 @@ def _strut_tangent(material, specimen, state, q, t, dt):
     return jnp.stack(cols, axis=2)
 
 
-class QuasiStatic(Integrator):
-    """Displacement-controlled equilibrium at every load step: modified Newton with the
-    factorised sparse elastic stiffness (cheap, robust while the lattice is nearly
-    elastic); after ``switch_after`` iterations it switches to full Newton on the
-    consistent tangent (assembled from the law's forward-mode derivative), which follows
-    softening; a step that still fails after ``max_iter`` iterations is cut in half.
-    The law sees the physical strain rate: each step's Δt is the real time it spans.
+class LoadStepping(Integrator):
+    """Displacement- (or load-) controlled equilibrium at every load step, no inertia: the
+    load-step loop shared by ``QuasiStatic`` (Newton) and ``SteppedRelaxation``, which
+    differ only in how they reach the equilibrium of one step (``_solve``).  The law sees
+    the physical strain rate: each step's Δt is the real time it spans, and its state is
+    committed only at the end of the step.  A step whose solve fails is cut in half, up
+    to ``max_cuts`` times; then ``ConvergenceError`` says where.
 
     The specimen must offer ``stiffness_matrix(k)`` (the sparse K of a diagonal strut
     stiffness k (n, 3)); the protocol is the same as for ``ExplicitDynamics`` (masses unused).
@@ -53,33 +54,41 @@ class QuasiStatic(Integrator):
     (u an unknown of each step, found by secant iterations) so that the observation
     ``name`` equals ``target(t)`` (see ``cslbench.lattice.loading.sustained``).
 
-    Arguments:
-        steps: load steps over the protocol's duration (before any cut-back).
-        rtol: convergence when max |residual| <= rtol · max |reaction| (+ 1e-9 N).
-        max_iter: iterations before a cut-back; max_cuts: halvings allowed per step.
-        load_rtol: load control converged when |observation − target| <= load_rtol·|target|.
+    Rows: the protocol's observations, ``iterations`` of each step and its
+    ``residual_ratio`` = max |free-DOF force| / max |reaction| at the accepted state.
     """
 
-    steps: int = 200
-    rtol: float = 1e-6
-    max_iter: int = 60
-    switch_after: int = 15
-    max_cuts: int = 6
-    load_rtol: float = 1e-5
+    steps: eqx.AbstractVar[int]
+    rtol: eqx.AbstractVar[float]
+    max_iter: eqx.AbstractVar[int]
+    max_cuts: eqx.AbstractVar[int]
+    load_rtol: eqx.AbstractVar[float]
 
     def __check_init__(self):
         check_count("steps", self.steps)
         check_count("max_iter", self.max_iter)
-        check_count("switch_after", self.switch_after)
         check_count("max_cuts", self.max_cuts, minimum=0)
         for name in ("rtol", "load_rtol"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be > 0")
 
-    def describe(self) -> dict:
-        return {"kind": "quasi-static-newton", "steps": self.steps, "rtol": self.rtol,
-                "max_iter": self.max_iter, "switch_after": self.switch_after, "max_cuts": self.max_cuts,
-                "load_rtol": self.load_rtol}
+    @abc.abstractmethod
+    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
+        """Equilibrium of the free DOFs with the prescribed ones fixed at ``trial`` (6p,),
+        ``solve`` the factorised elastic K of the free DOFs, ``peak_scale`` the largest
+        ``_load`` of the steps so far (N): (status "ok"|"nonfinite"|"stalled", q, f,
+        new state, iterations, max |free force|, max |reaction|)."""
+
+    def _evaluate(self, traced, specimen, state, trial, t1, dt, free, pdof, p):
+        """Forces at ``trial`` with the law from ``state`` over dt: (f (6p,) or None where
+        non-finite, new state, max |free force|, max |reaction|, converged to ``rtol``)."""
+        f, new_state, _, finite = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
+        if not bool(finite):
+            return None, None, math.nan, math.nan, False
+        f = np.asarray(f).ravel()
+        r = np.abs(f[free]).max()
+        scale = max(np.abs(f[pdof]).max(), 1e-300)
+        return f, new_state, r, scale, r <= self.rtol * scale + 1e-9
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         state = material.init_state(specimen.struts)
@@ -95,7 +104,7 @@ class QuasiStatic(Integrator):
         control = getattr(protocol, "control", None)
         if control is not None and control[0] not in protocol.observations:
             raise ValueError(f"control observation {control[0]!r} must be one of {names}")
-        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "iterations": [0]}
+        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "iterations": [0], "residual_ratio": [0.0]}
         q = np.zeros(6 * p)
         t, T = 0.0, float(protocol.duration)
         grid = getattr(protocol, "times", None)
@@ -104,6 +113,7 @@ class QuasiStatic(Integrator):
         show = (n_steps > 20 and sys.stderr.isatty()) if progress is None else progress
         bar = tqdm(total=n_steps, unit="step", disable=not show, leave=False)
         k_step, j = 0, 1  # accepted steps; index of the next grid time
+        peak_scale = 0.0  # the largest load of the accepted steps, N
         u, slope = 0.0, None  # load control: displacement factor of the driven DOFs and dR/du
         observe = lambda name, f, qq: _observe(protocol.observations[name], f.reshape(p, 6), qq.reshape(p, 6))
         measure = None if control is None else (lambda res: observe(control[0], res[2], res[1]))
@@ -125,7 +135,7 @@ class QuasiStatic(Integrator):
             # start from the previous increment's shape (elastic predictor on the free DOFs)
             f, *_ = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
             trial[free] -= solve(np.asarray(f).ravel()[free])
-            return self._newton(traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p)
+            return self._solve(traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale)
 
         try:
             while j <= n_steps:
@@ -154,6 +164,7 @@ class QuasiStatic(Integrator):
                         f"cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}",
                         {k: np.asarray(v) for k, v in rows.items()})
                 q, state, t, u = trial, new_state, t1, u1
+                peak_scale = max(peak_scale, _load(f, pdof))
                 if control is not None:
                     slope = slope1
                 k_step += 1
@@ -162,6 +173,7 @@ class QuasiStatic(Integrator):
                     bar.update(1)
                 rows["time_s"].append(t)
                 rows["iterations"].append(it)
+                rows["residual_ratio"].append(r / scale)
                 for name in names:
                     rows[name].append(observe(name, f, q))
                 stop = getattr(protocol, "stop", None)
@@ -175,33 +187,6 @@ class QuasiStatic(Integrator):
         out["final_q"] = q.reshape(p, 6)
         out["final_state"] = state
         return out
-
-    def _newton(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p):
-        """Equilibrium of the free DOFs with the prescribed ones fixed at ``trial``:
-        (status "ok"|"nonfinite"|"stalled", q, f, new state, iterations, residual, reaction)."""
-        r = scale = math.nan
-        it = 0
-        for it in range(1, self.max_iter + 1):
-            f, new_state, stress, finite = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
-            if not bool(finite):
-                # a wild iterate, not a state: cut the step (an error after max_cuts)
-                return "nonfinite", trial, None, None, it, r, scale
-            f = np.asarray(f).ravel()
-            r = np.abs(f[free]).max()
-            scale = max(np.abs(f[pdof]).max(), 1e-300)
-            if r <= self.rtol * scale + 1e-9:
-                return "ok", trial, f, new_state, it, r, scale
-            if it < self.switch_after:
-                trial[free] -= solve(f[free])
-            else:
-                kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt))
-                # 1e-9 of the elastic K keeps struts at their peak (zero tangent) from making Kt singular
-                Kt = (specimen.stiffness_matrix(kt) + 1e-9 * K).tocsr()[free][:, free]
-                dx = _tangent_solve(Kt, f[free], solve)
-                # struts at the peak of their boundary have no tangent: a singular
-                # Kt falls back to the elastic (modified Newton) correction
-                trial[free] -= dx if np.all(np.isfinite(dx)) else solve(f[free])
-        return "stalled", trial, None, None, it, r, scale
 
     def _load_step(self, equilibrium, measure, target, u, slope):
         """Load control: the displacement factor u1 of the driven DOFs whose equilibrium
@@ -237,6 +222,151 @@ class QuasiStatic(Integrator):
         if tr <= 0 or t >= tr:
             return t - 0.5 * tr if tr > 0 else t
         return 0.5 * (t - tr / math.pi * math.sin(math.pi * t / tr))
+
+
+class QuasiStatic(LoadStepping):
+    """``LoadStepping`` by Newton: modified Newton with the factorised sparse elastic
+    stiffness (cheap, robust while the lattice is nearly elastic); after ``switch_after``
+    iterations full Newton on the consistent tangent (assembled from the law's
+    forward-mode derivative), which follows softening; a step that still fails after
+    ``max_iter`` iterations is cut in half.  Exact equilibrium, but where localised
+    tension snaps back no nearby equilibrium exists and it stops (``ConvergenceError``).
+
+    Arguments:
+        steps: load steps over the protocol's duration (before any cut-back).
+        rtol: convergence when max |residual| <= rtol · max |reaction| (+ 1e-9 N).
+        max_iter: iterations before a cut-back; max_cuts: halvings allowed per step.
+        switch_after: modified-Newton iterations before the consistent tangent.
+        load_rtol: load control converged when |observation − target| <= load_rtol·|target|.
+    """
+
+    steps: int = 200
+    rtol: float = 1e-6
+    max_iter: int = 60
+    switch_after: int = 15
+    max_cuts: int = 6
+    load_rtol: float = 1e-5
+
+    def __check_init__(self):
+        check_count("switch_after", self.switch_after)
+
+    def describe(self) -> dict:
+        return {"kind": "quasi-static-newton", "steps": self.steps, "rtol": self.rtol,
+                "max_iter": self.max_iter, "switch_after": self.switch_after, "max_cuts": self.max_cuts,
+                "load_rtol": self.load_rtol}
+
+    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
+        r = scale = math.nan
+        it = 0
+        for it in range(1, self.max_iter + 1):
+            f, new_state, r1, scale1, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
+            if f is None:
+                # a wild iterate, not a state: cut the step (an error after max_cuts)
+                return "nonfinite", trial, None, None, it, r, scale
+            r, scale = r1, scale1
+            if converged:
+                return "ok", trial, f, new_state, it, r, scale
+            if it < self.switch_after:
+                trial[free] -= solve(f[free])
+            else:
+                kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt))
+                # 1e-9 of the elastic K keeps struts at their peak (zero tangent) from making Kt singular
+                Kt = (specimen.stiffness_matrix(kt) + 1e-9 * K).tocsr()[free][:, free]
+                dx = _tangent_solve(Kt, f[free], solve)
+                # struts at the peak of their boundary have no tangent: a singular
+                # Kt falls back to the elastic (modified Newton) correction
+                trial[free] -= dx if np.all(np.isfinite(dx)) else solve(f[free])
+        return "stalled", trial, None, None, it, r, scale
+
+
+
+class SteppedRelaxation(LoadStepping):
+    """``LoadStepping`` by dynamic relaxation preconditioned with the elastic stiffness:
+    within each load step, pseudo-dynamics with the factorised elastic K as its mass
+    matrix, unit pseudo-time step and velocity damping, i.e. the heavy-ball iteration
+    v ← ``momentum`` · v − K⁻¹ r(q), q ← q + v (modified Newton with momentum; every
+    elastic mode then has pseudo-frequency 1, so the iteration needs no stable-step
+    estimate and converges in tens of iterations where a lumped-mass relaxation needs
+    thousands).  The law is evaluated from the state at the start of the step with the
+    step's Δt at every iterate, as Newton evaluates it, so it sees each load step's Δε/Δt
+    and never the iteration's own motion.  Where a strut softens, no tangent is needed;
+    where localised tension snaps back, the pseudo-dynamics carries the lattice to the
+    next equilibrium instead of failing, so the run follows the descending branch.
+
+    Why it exists: ``DynamicRelaxation`` lets the law see the rates of its fictitious
+    ringing, which lowers the rate-dependent law's inertia-free peaks by 3-5 % (README,
+    "Rate-dependent law without inertia"); Newton sees the step rates but stops at the first snap-back.
+
+    Convergence: max |free-DOF force| <= ``rtol`` · max |reaction| (+ 1e-9 N), Newton's
+    test.  With the rate-dependent law a strut whose step Δε is near 0 has a stress
+    min(σ_old + E0 Δε, F(|Δε|/Δt) σ_b) whose slope in Δε is unbounded (F of Eq 10 is
+    logarithmic in the rate down to c0/l, ~1e-6/s) and negative for small Δε < 0; there the
+    iteration chatters and a step may never reach ``rtol``.  Then, after ``max_iter``
+    iterations (or ``patience`` iterations without a new lowest residual, once that residual
+    is acceptable), the lowest-residual iterate is accepted if its largest free-DOF force is
+    at most ``accept`` × the load (half the summed |reaction forces|, N; the largest of the run so
+    far, since the chattering struts' forces do not fall with the load after the peak);
+    otherwise the step is cut in half.  The row's ``residual_ratio`` (against the largest
+    reaction, as ``rtol``) says how far an accepted step is from convergence.
+
+    Arguments:
+        steps: load steps over the protocol's duration (before any cut-back).
+        rtol: convergence as above (default 1e-5).
+        max_iter: iterations per step at most (default 300).
+        patience: iterations without a new lowest residual before the step stops (60).
+        momentum: heavy-ball factor in [0, 1) (default 0.5; 0 is modified Newton).
+        accept: largest free-DOF force accepted for a step that stops above ``rtol``, as a
+            fraction of the load (default 0.01).
+        max_cuts: halvings allowed per step; load_rtol: as for ``QuasiStatic``.
+    The defaults were chosen on the tests' bar with the rate-dependent law (README,
+    "Lattice dynamics": momentum 0 … 0.9 and patience 30 … 300 all peak within 0.1 %).
+    """
+
+    steps: int = 200
+    rtol: float = 1e-5
+    max_iter: int = 300
+    patience: int = 60
+    momentum: float = 0.5
+    accept: float = 0.01
+    max_cuts: int = 4
+    load_rtol: float = 1e-5
+
+    def __check_init__(self):
+        if not (0.0 <= self.momentum < 1.0):
+            raise ValueError(f"momentum = {self.momentum!r} must be in [0, 1)")
+        if not (0.0 < self.accept < 1.0):
+            raise ValueError(f"accept = {self.accept!r} must be in (0, 1)")
+        check_count("patience", self.patience)
+
+    def describe(self) -> dict:
+        return {"kind": "quasi-static-stepped-relaxation", "steps": self.steps, "rtol": self.rtol,
+                "max_iter": self.max_iter, "patience": self.patience, "momentum": self.momentum, "accept": self.accept,
+                "max_cuts": self.max_cuts, "load_rtol": self.load_rtol}
+
+    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
+        v = np.zeros(free.size)
+        best = None
+        for it in range(self.max_iter + 1):
+            f, new_state, r, scale, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
+            if f is None:
+                return "nonfinite", trial, None, None, it, r, scale
+            if converged:
+                return "ok", trial, f, new_state, it, r, scale
+            if best is None or r < best[4]:
+                best = (trial.copy(), f, new_state, it, r, scale)
+            elif it - best[3] >= self.patience and best[4] <= self.accept * max(_load(best[1], pdof), peak_scale):
+                break  # chatter at an acceptable level; a snap-back (residual rising) runs on
+            v = self.momentum * v - solve(f[free])
+            trial[free] += v
+        q, f, new_state, _, r, scale = best
+        status = "ok" if r <= self.accept * max(_load(f, pdof), peak_scale) else "stalled"
+        return status, q, f, new_state, it, r, scale
+
+
+def _load(f, pdof) -> float:
+    """Half the summed |reaction forces| on the prescribed translations (N, moments left
+    out): the load carried from the driven to the held end."""
+    return 0.5 * float(np.abs(f[pdof[pdof % 6 < 3]]).sum())
 
 
 def _observe(obs, f, q) -> float:

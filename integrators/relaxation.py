@@ -48,7 +48,10 @@ class DynamicRelaxation(Integrator):
         periods: driving time of the whole protocol in loading-mode periods (default 50;
             measured on a bar, README "Lattice dynamics": the rate-independent peak tends to
             the Newton value as periods grow, the rate-dependent one drifts down, away from the
-            inertia-free value, 3-5 % below it at 40-160 periods: README "Known limit").
+            inertia-free value, 3-5 % below it at 40-160 periods: README "Rate-dependent law without inertia").
+            The law sees the rates of the relaxation's own ringing, so for the rate-dependent
+            laws ``SteppedRelaxation``, whose law sees only each load step's rate, is the
+            inertia-free reference.
         zeta: damping ratio at ω (default 0.2: oscillations decay within a period, while
             the drag of the damping on the quasi-static velocity field, which makes
             σ_A − σ_R ∝ zeta/periods, stays at about 1 % of the stress).

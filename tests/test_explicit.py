@@ -181,6 +181,28 @@ def test_lattice_run_newton_rtol(tmp_path):
     assert np.max(np.abs(a - r)) < 1e-3 * a[-1]
 
 
+def test_lattice_run_stepped(tmp_path):
+    """``--integrator stepped`` reaches SteppedRelaxation with its load steps: meta.json
+    names it, results.csv has the steps' iterations and residual ratios, σ_A = σ_R."""
+    import json
+
+    import pandas as pd
+
+    from cslbench.cli import main
+
+    out = tmp_path / "stepped"
+    assert main(["lattice", "run", "--specimen", "prism", "--mode", "tension", "--law", "csl-rate", "--integrator",
+                 "stepped", "--rate", "0.2", "--particles-scale", "0.15", "--max-strain", "3e-5", "--steps", "3",
+                 "--snapshots", "0", "--out", str(out)]) == 0
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["integrator"]["kind"] == "quasi-static-stepped-relaxation" and meta["integrator"]["steps"] == 3
+    df = pd.read_csv(out / "results.csv")
+    assert len(df) == 4 and {"iterations", "residual_ratio"} <= set(df)
+    a, r = df["sigma_A_MPa"].to_numpy(), df["sigma_R_MPa"].to_numpy()
+    assert a[-1] > 0 and np.max(np.abs(a - r)) < 1e-3 * a[-1]
+    assert df["residual_ratio"].max() <= meta["integrator"]["rtol"]
+
+
 def test_newton_stop_writes_the_rows_before_it(tmp_path, monkeypatch, capsys):
     """Where Newton cannot go on (tension snaps back after the peak), ``lattice run`` writes
     the rows up to the last converged step, says why in meta.json and exits with 3."""

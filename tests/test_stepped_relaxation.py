@@ -1,10 +1,13 @@
-"""The load-stepped relaxation of benchmarks/stepped_relaxation.py finds the static
-equilibrium: on an elastic bar it reproduces the sparse linear solve."""
+"""The load-stepped relaxations find the static equilibrium: the reference of
+benchmarks/stepped_relaxation.py reproduces the sparse linear solve on an elastic bar; the
+library's ``SteppedRelaxation`` reproduces it too, solves Newton's equations where Newton
+converges and goes on past the snap-back where Newton stops."""
 
 import sys
 from pathlib import Path
 
 import jax.numpy as jnp
+import pytest
 import numpy as np
 import scipy.sparse.linalg as spla
 
@@ -40,3 +43,77 @@ def test_stepped_relaxation_reaches_the_linear_solution(bar):
     exact[fd] = spla.spsolve(K[fd][:, fd], -(K[fd][:, pd] @ exact[pd]))
     got = np.asarray(q).ravel()
     assert np.max(np.abs(got - exact)) < 1e-5 * np.max(np.abs(exact))
+
+
+def _common(a, b):
+    """Indices of the rows of runs a and b at the same times (a cut-back adds rows)."""
+    ta, tb = np.round(a["time_s"] * 1e12), np.round(b["time_s"] * 1e12)
+    return np.flatnonzero(np.isin(ta, tb)), np.flatnonzero(np.isin(tb, ta))
+
+
+def test_stepped_integrator_elastic_equals_direct_solve(bar):
+    """``SteppedRelaxation`` with the Elastic law: σ_A = E ε of the direct sparse solve at
+    every step and σ_R = σ_A (the predictor solves a linear step exactly)."""
+    from cslbench.lattice import uniaxial_elastic
+    from integrators import SteppedRelaxation
+
+    data, spec = bar
+    law = materials.Elastic(materials.load_parameters().csl)
+    direct = uniaxial_elastic(data, np.asarray(law.elastic_stiffness(spec.struts)), strain=1e-4)
+    out = SteppedRelaxation(steps=5).integrate(spec, law, uniaxial(data, 1.0, 1e-4, gauge=60.0), progress=False)
+    np.testing.assert_allclose(out["sigma_A_MPa"][1:], direct["E_MPa"] * out["time_s"][1:], rtol=1e-6)
+    np.testing.assert_allclose(out["sigma_R_MPa"][1:], out["sigma_A_MPa"][1:], rtol=1e-6)
+    assert out["iterations"].max() == 0 and out["residual_ratio"].max() < 1e-9
+
+
+def test_stepped_integrator_solves_newtons_equations(bar):
+    """The stepped relaxation and Newton solve the same equations of each load step (the
+    law from the step's start with the step's Δt): on the rate-dependent law's way up to
+    7.2 MPa, with struts cracking, the two σ_A agree to 1e-4 of the largest at every common
+    step, and each is in equilibrium (σ_A = σ_R)."""
+    from integrators import QuasiStatic, SteppedRelaxation
+
+    data, spec = bar
+    law = materials.RateCSL(materials.load_parameters().csl)
+    load = uniaxial(data, 0.2, 1e-4 / 0.2, gauge=60.0)
+    newton = QuasiStatic(steps=20, rtol=1e-5).integrate(spec, law, load, progress=False)
+    stepped = SteppedRelaxation(steps=20).integrate(spec, law, load, progress=False)
+    i, j = _common(newton, stepped)
+    top = newton["sigma_A_MPa"].max()
+    assert top > 7.0 and len(i) >= 20
+    assert np.max(np.abs(newton["sigma_A_MPa"][i] - stepped["sigma_A_MPa"][j])) < 1e-4 * top
+    assert np.max(np.abs(stepped["sigma_A_MPa"] - stepped["sigma_R_MPa"])) < 1e-3 * top
+    secant = stepped["sigma_A_MPa"][1:] / stepped["time_s"][1:]
+    assert secant[-1] < 0.8 * secant[0]  # cracking, not an elastic check
+
+
+def test_stepped_integrator_passes_the_snap_back(bar):
+    """Rate-independent CSL in tension, where Newton stops at the peak (the bar snaps
+    back, README): the stepped relaxation carries on to half the peak on the descending branch,
+    in equilibrium (σ_A = σ_R within 2 % of the peak at every row), and before the peak it
+    follows Newton's converged steps to 1e-4."""
+    from integrators import QuasiStatic, SteppedRelaxation
+
+    data, spec = bar
+    law = materials.CSL(materials.load_parameters().csl)
+    load = uniaxial(data, 0.2, 2.5e-4 / 0.2, gauge=60.0, stop_fraction=0.5)
+    out = SteppedRelaxation(steps=50).integrate(spec, law, load, progress=False)
+    s_a, s_r = out["sigma_A_MPa"], out["sigma_R_MPa"]
+    k = int(np.argmax(s_a))
+    assert 0 < k < len(s_a) - 1 and s_a[-1] < 0.5 * s_a[k]
+    assert np.max(np.abs(s_a - s_r)) < 0.02 * s_a[k]
+    # Newton over the first 16 steps (to 0.8e-4, short of the peak at ≈ 1e-4): no snap-back yet
+    pre = uniaxial(data, 0.2, 0.8e-4 / 0.2, gauge=60.0)
+    newton = QuasiStatic(steps=16, rtol=1e-5).integrate(spec, law, pre, progress=False)
+    i, j = _common(newton, out)
+    assert len(i) == 17
+    assert np.max(np.abs(newton["sigma_A_MPa"][i] - s_a[j])) < 1e-4 * s_a[k]
+
+
+def test_stepped_integrator_settings_are_validated():
+    from integrators import SteppedRelaxation
+
+    for kw, name in [({"momentum": 1.0}, "momentum"), ({"momentum": -0.1}, "momentum"), ({"accept": 0.0}, "accept"),
+                     ({"accept": 1.0}, "accept"), ({"patience": 0}, "patience"), ({"steps": 0}, "steps")]:
+        with pytest.raises(ValueError, match=f"{name} = "):
+            SteppedRelaxation(**kw)

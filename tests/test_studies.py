@@ -13,13 +13,14 @@ from cslbench.sweep import cache_key, run_sweep
 @pytest.fixture(scope="module")
 def small_dif(tmp_path_factory):
     out = tmp_path_factory.mktemp("dif")
-    res = dif.dif_study(mode="compression", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, out=out)
+    res = dif.dif_study(mode="tension", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, out=out)
     return out, res
 
 
 def test_dif_small_is_physical(small_dif):
     """DIF = 1 at the slowest rate by definition, > 1 and larger with inertia at 10/s (the
-    explicit run there sees the specimen's inertia)."""
+    explicit run there sees the specimen's inertia); the inertia-free runs are the default
+    load-stepped relaxation, each past its peak (to 0.8 of it)."""
     out, res = small_dif
     t = pd.read_csv(out / "dif.csv")
     assert {"rate_per_s", "seed", "dif_inertia", "dif_no_inertia"} <= set(t)
@@ -27,8 +28,13 @@ def test_dif_small_is_physical(small_dif):
     assert slow["dif_no_inertia"] == pytest.approx(1.0)
     assert fast["dif_no_inertia"] > 1.05 and fast["dif_inertia"] > 1.05
     assert fast["dif_inertia"] >= fast["dif_no_inertia"]
-    assert fast["inertia_integrator"] == "explicit"
+    assert fast["inertia_integrator"] == "explicit" and set(t["static_integrator"]) == {"stepped"}
     assert not res["failed"]
+    for rec in res["records"]:
+        d = pd.read_csv(f"{rec['directory']}/results.csv")
+        s = d["sigma_A_MPa"].to_numpy()
+        if rec["inputs"]["integrator"] == "stepped":
+            assert rec["inputs"]["steps"] == 200 and s[-1] < 0.8 * s.max() < s[-2]
     report = (out / "report.md").read_text()
     assert "Paper (EQUATIONS.md §8)" in report and "dif.png" in report
     assert (out / "dif.png").stat().st_size > 0 and (out / "stress_strain.png").stat().st_size > 0
@@ -36,7 +42,7 @@ def test_dif_small_is_physical(small_dif):
 
 def test_rerun_comes_from_the_cache(small_dif):
     out, first = small_dif
-    again = dif.dif_study(mode="compression", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, out=out)
+    again = dif.dif_study(mode="tension", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, out=out)
     assert first["computed"] == 3 and again["computed"] == 0
     assert all(r["status"] == "cached" for r in again["records"])
     pd.testing.assert_frame_equal(first["table"], again["table"])
@@ -99,7 +105,8 @@ def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatc
         return real(**inputs)
 
     monkeypatch.setattr(run_module, "lattice_run", flaky)
-    res = dif.dif_study(mode="compression", rate_list=[1e-4, 1e-3], size="small", processes=False, out=tmp_path)
+    res = dif.dif_study(mode="compression", rate_list=[1e-4, 1e-3], size="small", processes=False, static="quasistatic",
+                        out=tmp_path)
     t = res["table"].set_index("rate_per_s")
     assert len(res["failed"]) == 1 and np.isnan(t.loc[1e-4, "dif_no_inertia"])
     assert t.loc[1e-3, "dif_no_inertia"] == pytest.approx(1.0) and t.loc[1e-3, "dif_reference_rate_per_s"] == 1e-3

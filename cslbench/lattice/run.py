@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 import materials
-from integrators import ConvergenceError, DynamicRelaxation, ExplicitDynamics, QuasiStatic
+from integrators import ConvergenceError, DynamicRelaxation, ExplicitDynamics, QuasiStatic, SteppedRelaxation
 
 from ..compare import build_law
 from ..driver import describe_material, versions
@@ -21,10 +21,12 @@ from .lattice import LatticeSpecimen
 from .loading import uniaxial
 from .vtk import write_vtk
 
-INTEGRATORS = {"explicit": ExplicitDynamics, "quasistatic": DynamicRelaxation, "newton": QuasiStatic}
+INTEGRATORS = {"explicit": ExplicitDynamics, "quasistatic": DynamicRelaxation, "stepped": SteppedRelaxation,
+               "newton": QuasiStatic}
 """explicit: with inertia; quasistatic: without (dynamic relaxation, robust after the
-peak); newton: without, Newton equilibrium per load step (stops where the descending
-branch snaps back)."""
+peak); stepped: without, relaxation per load step (the law at each step's rate, robust
+after the peak); newton: without, Newton equilibrium per load step (stops where the
+descending branch snaps back)."""
 ALIASES = {"quasi-static": "quasistatic", "dynamic-relaxation": "quasistatic"}
 MODES = {"compression": -1.0, "tension": 1.0}
 
@@ -35,11 +37,12 @@ def _integrator(name, *, record_every, steps, rtol, periods, failure_dir, snapsh
     if name == "quasistatic":
         return DynamicRelaxation(periods=periods, record_every=record_every, failure_dir=failure_dir,
                                  snapshot_times=snapshot_times)
-    return QuasiStatic(steps=steps, rtol=rtol)
+    cls = INTEGRATORS[name]
+    return cls(steps=steps) if rtol is None else cls(steps=steps, rtol=rtol)
 
 
 def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_strain=None, integrator="explicit",
-                seed=0, params=None, end="free", record_every=None, steps=200, rtol=1e-6, periods=50.0,
+                seed=0, params=None, end="free", record_every=None, steps=200, rtol=None, periods=50.0,
                 ramp_fraction=0.1, stop_fraction=None, particles_scale=1.0, snapshots=10, jump=None, out=None) -> dict:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
     compression, or give ``mode`` "compression"/"tension" and the magnitude) up to the nominal end
@@ -48,8 +51,10 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     ρcv that can break the ends at high rates).
 
     ``integrator``: "explicit" (inertia), "quasistatic" (dynamic relaxation over ``periods``
-    loading-mode periods, the law at the physical rate) or "newton" (``steps`` load steps,
-    equilibrium to ``rtol``: see ``integrators.QuasiStatic``).  ``particles_scale`` X
+    loading-mode periods, the law at the physical rate), "stepped" (``steps`` load steps,
+    relaxation per step to ``rtol``: ``integrators.SteppedRelaxation``) or "newton" (``steps``
+    load steps, equilibrium to ``rtol``: ``integrators.QuasiStatic``); ``rtol`` None: the
+    integrator's default.  ``particles_scale`` X
     scales every specimen dimension (and the gauge) by X^(1/3): about X times the particles of
     the same mix.  ``stop_fraction`` F ends the run at F × peak on the descending branch;
     ``jump = (fraction, factor)`` multiplies the loading rate by factor once σ_A has fallen to
@@ -61,7 +66,8 @@ def lattice_run(*, specimen="prism", law="csl-rate", rate=-0.2, mode=None, max_s
     gauge and load_N), ``meta.json``, ``stress_strain.png`` and VTK snapshots of the
     per-strut crack openings under ``vtk/``.  A non-finite strut state stops the run with the
     strut's single-strut reproducer written to ``out/failure/``.  Where Newton stops (a
-    snap-back, ``ConvergenceError``), the rows up to its last converged step are written
+    snap-back, ``ConvergenceError``; also "stepped" after its cut-backs), the rows up to its
+    last converged step are written
     (``meta.json`` "stopped" says why) and the error is raised with them as ``err.result``."""
     integrator = ALIASES.get(integrator, integrator)
     if specimen not in ("prism", "notched"):

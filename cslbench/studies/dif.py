@@ -1,6 +1,6 @@
 """The dynamic-increase-factor (DIF) study of the paper's §6–7: the Dilger prism at
-log-spaced strain rates, with inertia (explicit dynamics) and without (quasi-static
-dynamic relaxation, the paper's σ*), against the code reference curves.
+log-spaced strain rates, with inertia (explicit dynamics) and without (the paper's σ*:
+load-stepped relaxation, or dynamic relaxation), against the code reference curves.
 
 Built only from the public pieces (``lattice_run`` = specimen + law + integrator +
 uniaxial loading) and ``cslbench.sweep`` (Dask, cache).  Copy it and change a piece.
@@ -30,6 +30,14 @@ MAX_EXPLICIT_STEPS = 200_000
 """Above this many explicit steps (at dt ≈ 3e-7 s: rates below ~1e-1/s in compression) the
 with-inertia value is the inertia-free run's: inertia was measured negligible there
 (-2.3 % / +0.5 % at 0.2/s on the paper's prism, README).  The CSV says which ran."""
+STATIC = {"stepped": {"steps": {"compression": 1200, "tension": 200}, "stop_fraction": 0.8},
+          "quasistatic": {"stop_fraction": 0.5}}
+"""The inertia-free integrators the study can use and their settings.  ``stepped``
+(``SteppedRelaxation``, the default): strain steps of 5e-6 (compression) and 2.5e-6
+(tension); it ends at 0.8 × the peak because past the peak its chattering struts can stop
+it short of half the peak (measured: 62-68 % in compression at 10/s on the small prism).
+``quasistatic`` (``DynamicRelaxation``): the earlier choice, whose rate-law peaks are a
+few per cent low in tension (README, "Rate-dependent law without inertia")."""
 PAPER = {"compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s; quasi-static design strength ≈ 22 MPa",
          "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)"}
 """What the paper reports (EQUATIONS.md §8)."""
@@ -51,7 +59,7 @@ def _explicit_steps(rate, mode):
 
 
 def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxwell", params=None, scheduler=None,
-              workers=1, processes=True, rate_list=None, out) -> dict:
+              workers=1, processes=True, rate_list=None, static="stepped", out) -> dict:
     """Run the DIF study into ``out``: ``dif.csv`` (rate_per_s, seed, peaks, dif_inertia,
     dif_no_inertia), ``dif.png``, ``stress_strain.png``, ``report.md``; the runs are cached
     under ``out/cache``.  The law is the paper's §6 combination by default (``maxwell``:
@@ -59,7 +67,8 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
     rate's own loading duration).  The DIF denominator is the inertia-free strength at the
     slowest rate that ran (a failed slowest run is reported and the next rate taken), per seed.
     ``params``: None (the paper's set) or a dict of overrides of it, e.g.
-    ``{"csl.long_strut_margin": 0.99}``, passed to every run (and part of the cache key)."""
+    ``{"csl.long_strut_margin": 0.99}``, passed to every run (and part of the cache key).
+    ``static``: the inertia-free integrator, a key of ``STATIC``."""
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
@@ -68,20 +77,24 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
     rs = rates(mode, n_rates) if rate_list is None else np.asarray(rate_list, dtype=float)
     if params is not None and not isinstance(params, dict):
         raise ValueError(f"params = {params!r} must be None or a dict of parameter overrides")
+    if static not in STATIC:
+        raise ValueError(f"static = {static!r} must be one of {sorted(STATIC)}")
     scale = SIZES[size]
     out = Path(out)
     base = {"specimen": "prism", "mode": mode, "law": law, "particles_scale": scale, "max_strain": MAX_STRAIN[mode],
             "stop_fraction": 0.5, "snapshots": 2}
     if params:  # only when given, so that the caches of earlier studies stay valid
         base["params"] = dict(params)
+    settings = {k: (v[mode] if isinstance(v, dict) else v) for k, v in STATIC[static].items()}
+    static_run = lambda seed, r: {**base, **settings, "rate": r, "seed": seed, "integrator": static}
     runs, plan = [], []
     for seed in range(seeds):
         for r in rs:
-            qs = {**base, "rate": float(r), "seed": seed, "integrator": "quasistatic"}
+            qs = static_run(seed, float(r))
             runs.append(qs)
             explicit = _explicit_steps(r, mode) <= MAX_EXPLICIT_STEPS
             if explicit:
-                runs.append({**qs, "integrator": "explicit"})
+                runs.append({**base, "rate": float(r), "seed": seed, "integrator": "explicit"})
             plan.append((seed, float(r), explicit))
     records = run_sweep("cslbench.lattice.run.lattice_run", runs, out / "cache", scheduler=scheduler,
                         workers=workers, processes=processes)
@@ -97,11 +110,12 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
 
     rows, curves = [], []
     for seed, r, explicit in plan:
-        qs = {**base, "rate": r, "seed": seed, "integrator": "quasistatic"}
-        p_qs, d_qs, rec_qs = peak(qs)
-        p_ex, d_ex, rec_ex = peak({**qs, "integrator": "explicit"}) if explicit else (p_qs, d_qs, rec_qs)
+        p_qs, d_qs, rec_qs = peak(static_run(seed, r))
+        p_ex, d_ex, rec_ex = (peak({**base, "rate": r, "seed": seed, "integrator": "explicit"}) if explicit
+                              else (p_qs, d_qs, rec_qs))
         rows.append({"rate_per_s": r, "seed": seed, "peak_inertia_MPa": p_ex, "peak_no_inertia_MPa": p_qs,
-                     "inertia_integrator": "explicit" if explicit else "quasistatic (inertia negligible)",
+                     "inertia_integrator": "explicit" if explicit else f"{static} (inertia negligible)",
+                     "static_integrator": static,
                      "failed": ";".join(x["error"] for x in (rec_qs, rec_ex) if x.get("status") == "failed")})
         curves.append((seed, r, d_ex if explicit else None, d_qs))
     table = pd.DataFrame(rows)
@@ -119,7 +133,7 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
     result = {"table": table, "records": records, "failed": failed, "wall_time_s": time.perf_counter() - start,
               "cache_bytes": cache_size(out / "cache"),
               "computed": sum(rec["status"] == "done" for rec in records)}
-    _report(result, mode, size, law, seeds, params, out)
+    _report(result, mode, size, law, seeds, params, static, out)
     return result
 
 
@@ -173,7 +187,11 @@ def _references(t):
     return t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
 
 
-def _report(result, mode, size, law, seeds, params, out):
+STATIC_WORDS = {"stepped": "load-stepped relaxation, the law at each step's physical rate",
+                "quasistatic": "dynamic relaxation with the law at the physical rate"}
+
+
+def _report(result, mode, size, law, seeds, params, static, out):
     t = result["table"]
     g = t.groupby("rate_per_s")[["peak_inertia_MPa", "peak_no_inertia_MPa", "dif_inertia", "dif_no_inertia"]].mean()
     slowest = g.index.min()
@@ -184,7 +202,7 @@ def _report(result, mode, size, law, seeds, params, out):
         "![DIF vs strain rate](dif.png)",
         "",
         f"*DIF of the {mode} strength vs nominal strain rate, with inertia (explicit dynamics, σ_A at the "
-        f"driven end) and without (dynamic relaxation with the law at the physical rate, σ*), "
+        f"driven end) and without ({STATIC_WORDS[static]}, σ*), "
         f"{seeds} seed(s){' (band: min-max over seeds)' if seeds > 1 else ''}, law `{law}`, size `{size}` "
         f"(particles_scale {SIZES[size]}); dotted: code reference curves.  The DIF denominator is the "
         f"inertia-free strength at the slowest rate that ran, per seed.  Parameters: the paper's set"
