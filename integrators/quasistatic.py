@@ -102,6 +102,9 @@ class LoadStepping(Integrator):
         v_p = np.asarray(protocol.prescribed_velocity, dtype=float)
         names = list(protocol.observations)
         control = getattr(protocol, "control", None)
+        if getattr(protocol, "jump", None) is not None:
+            raise ValueError("a rate jump needs DynamicRelaxation (its drive's time scale switches); load steps "
+                             "have fixed times")
         if control is not None and control[0] not in protocol.observations:
             raise ValueError(f"control observation {control[0]!r} must be one of {names}")
         rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "iterations": [0], "residual_ratio": [0.0]}

@@ -110,8 +110,14 @@ def test_stepped_integrator_passes_the_snap_back(bar):
     assert np.max(np.abs(newton["sigma_A_MPa"][i] - s_a[j])) < 1e-4 * s_a[k]
 
 
-def test_stepped_integrator_settings_are_validated():
-    from integrators import SteppedRelaxation
+def test_stepped_integrator_settings_are_validated(bar):
+    from integrators import QuasiStatic, SteppedRelaxation
+
+    data, spec = bar
+    law = materials.CSL(materials.load_parameters().csl)
+    for integ in (SteppedRelaxation(), QuasiStatic()):  # a rate jump is refused, not ignored
+        with pytest.raises(ValueError, match="rate jump"):
+            integ.integrate(spec, law, uniaxial(data, 0.2, 1e-3, gauge=60.0, jump=(0.9, 10.0)), progress=False)
 
     for kw, name in [({"momentum": 1.0}, "momentum"), ({"momentum": -0.1}, "momentum"), ({"accept": 0.0}, "accept"),
                      ({"accept": 1.0}, "accept"), ({"patience": 0}, "patience"), ({"steps": 0}, "steps")]:
