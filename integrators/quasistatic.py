@@ -305,24 +305,30 @@ class SteppedRelaxation(LoadStepping):
     min(σ_old + E0 Δε, F(|Δε|/Δt) σ_b) whose slope in Δε is unbounded (F of Eq 10 is
     logarithmic in the rate down to c0/l, ~1e-6/s) and negative for small Δε < 0; there the
     iteration chatters and a step may never reach ``rtol``.  Then, after ``max_iter``
-    iterations (or ``patience`` iterations without a new lowest residual, once that residual
-    is acceptable), the lowest-residual iterate is accepted if its largest free-DOF force is
-    at most ``accept`` × the load (half the summed |reaction forces|, N; the largest of the run so
-    far, since the chattering struts' forces do not fall with the load after the peak);
-    otherwise the step is cut in half.  The row's ``residual_ratio`` (against the largest
-    reaction, as ``rtol``) says how far an accepted step is from convergence.
+    iterations (or ``patience`` iterations without a better iterate, once one is
+    acceptable), the best iterate is accepted if the net force on the free DOFs (the
+    imbalance of the two ends' reactions) is at most ``accept`` × the load and its largest
+    free-DOF force at most ``accept_local`` × the load (the load: half the summed |reaction
+    forces|, N, the largest of the run so far, since the chattering struts' forces do not
+    fall with the load after the peak); otherwise the step is cut in half.  A chattering
+    strut leaves the net force unchanged (its error acts on its two particles, equal and
+    opposite); a snap-back in progress does not, so it runs on.  The row's
+    ``residual_ratio`` (against the largest reaction, as ``rtol``) says how far an accepted
+    step is from convergence.
 
     Arguments:
         steps: load steps over the protocol's duration (before any cut-back).
         rtol: convergence as above (default 1e-5).
         max_iter: iterations per step at most (default 300).
-        patience: iterations without a new lowest residual before the step stops (60).
+        patience: iterations without a better iterate before an acceptable step stops (60).
         momentum: heavy-ball factor in [0, 1) (default 0.5; 0 is modified Newton).
-        accept: largest free-DOF force accepted for a step that stops above ``rtol``, as a
-            fraction of the load (default 0.01).
+        accept: largest net free-DOF force (σ_A − σ_R, as a force) accepted for a step that
+            stops above ``rtol``, as a fraction of the load (default 0.01).
+        accept_local: largest single free-DOF force accepted then, same fraction (0.05).
         max_cuts: halvings allowed per step; load_rtol: as for ``QuasiStatic``.
     The defaults were chosen on the tests' bar with the rate-dependent law (README,
-    "Lattice dynamics": momentum 0 … 0.9 and patience 30 … 300 all peak within 0.1 %).
+    "Rate-dependent law without inertia": momentum 0 … 0.9 and patience 30 … 300 all peak
+    within 0.3 %; the defaults match Newton to 1e-4 where Newton stops).
     """
 
     steps: int = 200
@@ -331,39 +337,53 @@ class SteppedRelaxation(LoadStepping):
     patience: int = 60
     momentum: float = 0.5
     accept: float = 0.01
+    accept_local: float = 0.05
     max_cuts: int = 4
     load_rtol: float = 1e-5
 
     def __check_init__(self):
         if not (0.0 <= self.momentum < 1.0):
             raise ValueError(f"momentum = {self.momentum!r} must be in [0, 1)")
-        if not (0.0 < self.accept < 1.0):
-            raise ValueError(f"accept = {self.accept!r} must be in (0, 1)")
+        for name in ("accept", "accept_local"):
+            if not (0.0 < getattr(self, name) < 1.0):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be in (0, 1)")
         check_count("patience", self.patience)
 
     def describe(self) -> dict:
         return {"kind": "quasi-static-stepped-relaxation", "steps": self.steps, "rtol": self.rtol,
                 "max_iter": self.max_iter, "patience": self.patience, "momentum": self.momentum, "accept": self.accept,
+                "accept_local": self.accept_local,
                 "max_cuts": self.max_cuts, "load_rtol": self.load_rtol}
 
     def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
         v = np.zeros(free.size)
-        best = None
+        best = None  # (misfit, q, f, state, iteration, r, scale)
         for it in range(self.max_iter + 1):
             f, new_state, r, scale, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
             if f is None:
                 return "nonfinite", trial, None, None, it, r, scale
             if converged:
                 return "ok", trial, f, new_state, it, r, scale
-            if best is None or r < best[4]:
-                best = (trial.copy(), f, new_state, it, r, scale)
-            elif it - best[3] >= self.patience and best[4] <= self.accept * max(_load(best[1], pdof), peak_scale):
-                break  # chatter at an acceptable level; a snap-back (residual rising) runs on
+            m = self._misfit(f, r, free, pdof, peak_scale)
+            if best is None or m < best[0]:
+                best = (m, trial.copy(), f, new_state, it, r, scale)
+            elif it - best[4] >= self.patience and best[0] <= 1.0:
+                break  # chatter at an acceptable level; a snap-back (ends out of balance) runs on
             v = self.momentum * v - solve(f[free])
             trial[free] += v
-        q, f, new_state, _, r, scale = best
-        status = "ok" if r <= self.accept * max(_load(f, pdof), peak_scale) else "stalled"
-        return status, q, f, new_state, it, r, scale
+        m, q, f, new_state, _, r, scale = best
+        return ("ok" if m <= 1.0 else "stalled"), q, f, new_state, it, r, scale
+
+    def _misfit(self, f, r, free, pdof, peak_scale) -> float:
+        """max(net force on the free DOFs / (accept · load), max |free force| / (accept_local ·
+        load)): <= 1 where a step that stops above ``rtol`` may be accepted.  The net force is
+        the imbalance of the two ends' reactions (internal forces sum to zero), which a
+        chattering strut does not change (its error acts on its two particles, equal and
+        opposite) but a snap-back in progress does."""
+        load = max(_load(f, pdof), peak_scale, 1e-300)
+        t = free[free % 6 < 3]
+        net = np.linalg.norm(np.bincount(t % 6, weights=f[t], minlength=3))
+        return max(net / (self.accept * load), r / (self.accept_local * load))
 
 
 def _load(f, pdof) -> float:

@@ -120,6 +120,29 @@ def test_stepped_integrator_settings_are_validated(bar):
             integ.integrate(spec, law, uniaxial(data, 0.2, 1e-3, gauge=60.0, jump=(0.9, 10.0)), progress=False)
 
     for kw, name in [({"momentum": 1.0}, "momentum"), ({"momentum": -0.1}, "momentum"), ({"accept": 0.0}, "accept"),
-                     ({"accept": 1.0}, "accept"), ({"patience": 0}, "patience"), ({"steps": 0}, "steps")]:
+                     ({"accept": 1.0}, "accept"), ({"accept_local": 0.0}, "accept_local"), ({"patience": 0}, "patience"),
+                     ({"steps": 0}, "steps")]:
         with pytest.raises(ValueError, match=f"{name} = "):
             SteppedRelaxation(**kw)
+
+
+def test_stepped_acceptance_tells_chatter_from_a_snap():
+    """Hand-made forces on 4 particles, the axial DOFs of particles 0 and 3 prescribed with
+    reactions ±100 N (load 100 N): a chattering strut between particles 1 and 2 (±4 N,
+    equal and opposite) leaves the ends balanced and is acceptable (4 N <= 5 % of the load);
+    an unbalanced 2 N (the ends' reactions differ by 2 % of the load, as mid-snap) is not."""
+    from integrators import SteppedRelaxation
+
+    integ = SteppedRelaxation()
+    pdof = np.array([2, 3 * 6 + 2])
+    free = np.setdiff1d(np.arange(24), pdof)
+    f = np.zeros(24)
+    f[pdof] = [-100.0, 100.0]
+    chatter = f.copy()
+    chatter[[6 + 2, 12 + 2]] = [4.0, -4.0]
+    assert integ._misfit(chatter, 4.0, free, pdof, 0.0) == pytest.approx(4.0 / (0.05 * 100.0))
+    snap = f.copy()
+    snap[6 + 2] = 2.0
+    assert integ._misfit(snap, 2.0, free, pdof, 0.0) == pytest.approx(2.0 / (0.01 * 100.0))
+    # after the peak the load of the run so far sets the scale
+    assert integ._misfit(snap, 2.0, free, pdof, 400.0) == pytest.approx(2.0 / (0.01 * 400.0))

@@ -30,7 +30,7 @@ def test_dif_paper(study_dir, mode):
     assert all("l_s" in rec["error"] for rec in res["failed"]) and len(res["failed"]) <= 1
     t = res["table"].groupby("rate_per_s")[["dif_inertia", "dif_no_inertia"]].mean().reset_index()
     assert t["dif_no_inertia"].iloc[0] == pytest.approx(1.0, abs=0.05)
-    assert np.all(t["dif_inertia"] >= 0.97)  # within the relaxation's uncertainty of 1 or above
+    assert np.all(t["dif_inertia"] >= 0.97)  # 1 or above, or a few per cent below the inertia-free peak (README)
     assert t["dif_inertia"].iloc[-1] > 1.2 and t["dif_no_inertia"].iloc[-1] > 1.05
     assert t["dif_inertia"].iloc[-1] >= t["dif_no_inertia"].iloc[-1]
     assert np.all(np.diff(t["dif_no_inertia"]) > -0.02)  # the rate effect grows with the rate
