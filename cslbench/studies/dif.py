@@ -34,10 +34,10 @@ STATIC = {"stepped": {"steps": {"compression": 1200, "tension": 200}, "stop_frac
           "quasistatic": {"stop_fraction": 0.5}}
 """The inertia-free integrators the study can use and their settings.  ``stepped``
 (``SteppedRelaxation``, the default): strain steps of 5e-6 (compression) and 2.5e-6
-(tension); it ends at 0.8 × the peak because past the peak its chattering struts can stop
-it short of half the peak (measured: 62-68 % in compression at 10/s on the small prism).
-``quasistatic`` (``DynamicRelaxation``): the earlier choice, whose rate-law peaks are a
-few per cent low in tension (README, "Rate-dependent law without inertia")."""
+(tension); it ends at 0.8 × the peak: the DIF needs only the peak, and further down the
+descending branch a step may fail the acceptance after its cut-backs.  ``quasistatic``
+(``DynamicRelaxation``): the earlier choice, whose rate-law peaks are off by a few per cent
+(README, "Rate-dependent law without inertia")."""
 PAPER = {"compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s; quasi-static design strength ≈ 22 MPa",
          "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)"}
 """What the paper reports (EQUATIONS.md §8)."""
