@@ -369,6 +369,8 @@ class SteppedRelaxation(LoadStepping):
                 best = (m, trial.copy(), f, new_state, it, r, scale)
             elif it - best[4] >= self.patience and best[0] <= 1.0:
                 break  # chatter at an acceptable level; a snap-back (ends out of balance) runs on
+            if it == self.max_iter:
+                break  # the next iterate would not be evaluated: no solve for it
             v = self.momentum * v - solve(f[free])
             trial[free] += v
         m, q, f, new_state, _, r, scale = best
