@@ -24,6 +24,13 @@ def internal_forces(specimen, material, state, q, t, dt):
     return jnp.concatenate([f, m], axis=1), state, strain, stress
 
 
+def elastic_energy(specimen, stress, k_el):
+    """Stored elastic energy Σ A l σ·σ/(2k) over the struts (N·mm): ``stress`` (n, 3) MPa,
+    ``k_el`` (n, 3) the law's elastic strut stiffness, MPa."""
+    vol = specimen.struts.area * specimen.struts.l
+    return 0.5 * jnp.sum(vol[:, None] * stress**2 / k_el)
+
+
 def stable_time_step(specimen, material, mass, iterations: int = 200, seed: int = 0) -> float:
     """2/√λ_max of M⁻¹K with K the law's initial (elastic) stiffness, by power iteration
     (s).  ``mass`` is (p, 6): translational masses and the diagonal rotational inertias."""
@@ -114,8 +121,7 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
     t, q, v, state, f_int, w_ext, w_int, w_damp, strain, stress = carry
     obs = jnp.sum(f_int[obs_f_idx[..., 0], obs_f_idx[..., 1]] * obs_f_w, axis=-1) + jnp.sum(
         q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1)
-    vol = specimen.struts.area * specimen.struts.l
-    e_el = 0.5 * jnp.sum(vol[:, None] * stress**2 / k_el)
+    e_el = elastic_energy(specimen, stress, k_el)
     # kinetic energy at the time of q (velocity-Verlet half kick): v_{n+1/2} alone would
     # lag the elastic energy by dt/2
     v_now = v + 0.5 * dt * (-(f_int + damping * mass * v) / mass)

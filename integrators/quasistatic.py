@@ -16,7 +16,7 @@ from tqdm.auto import tqdm
 
 from .base import Integrator, check_count
 from .errors import ConvergenceError, NonFiniteStateError
-from .explicit import internal_forces
+from .explicit import ENERGIES, elastic_energy, internal_forces
 from .strut import _all_finite, as_traced
 
 
@@ -24,6 +24,13 @@ from .strut import _all_finite, as_traced
 def _residual(material, specimen, state, q, t, dt):
     f, new_state, strain, stress = internal_forces(specimen, material, state, q, t, dt)
     return f, new_state, stress, _all_finite((f, new_state))
+
+
+@eqx.filter_jit
+def _stored_energy(material, specimen, state, q, t, dt, k_el):
+    """Elastic energy (N·mm) of the struts at DOFs q with the law stepped from ``state``
+    over dt (the accepted step's stresses, evaluated once more)."""
+    return elastic_energy(specimen, internal_forces(specimen, material, state, q, t, dt)[3], k_el)
 
 
 @eqx.filter_jit
@@ -55,7 +62,13 @@ class LoadStepping(Integrator):
     ``name`` equals ``target(t)`` (see ``cslbench.lattice.loading.sustained``).
 
     Rows: the protocol's observations, ``iterations`` of each step and its
-    ``residual_ratio`` = max |free-DOF force| / max |reaction| at the accepted state.
+    ``residual_ratio`` = max |free-DOF force| / max |reaction| at the accepted state, and
+    the energies of ``ExplicitDynamics`` (N·mm): external work Σ f̄·Δq over the prescribed
+    DOFs and internal work Σ f̄·Δq over all DOFs (f̄ the mean of the step's end forces,
+    exact for a response linear over the step), elastic energy Σ A l σ²/2k, dissipated =
+    internal work − elastic; kinetic energy and damping work are 0 (no inertia).  So
+    external − (elastic + dissipated) = −Σ f̄·Δq over the free DOFs: the work of the
+    residual forces, a measure of how far the accepted steps are from equilibrium.
     """
 
     steps: eqx.AbstractVar[int]
@@ -107,8 +120,13 @@ class LoadStepping(Integrator):
                              "have fixed times")
         if control is not None and control[0] not in protocol.observations:
             raise ValueError(f"control observation {control[0]!r} must be one of {names}")
-        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "iterations": [0], "residual_ratio": [0.0]}
+        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, "iterations": [0], "residual_ratio": [0.0],
+                **{k: [0.0] for k in ENERGIES}}
         q = np.zeros(6 * p)
+        k_el = material.elastic_stiffness(specimen.struts)
+        f_old, *_ = _residual(traced, specimen, state, jnp.zeros((p, 6)), jnp.asarray(0.0), jnp.asarray(0.0))
+        f_old = np.asarray(f_old).ravel()
+        w_ext = w_int = 0.0
         t, T = 0.0, float(protocol.duration)
         grid = getattr(protocol, "times", None)
         grid = np.linspace(0.0, T, self.steps + 1) if grid is None else np.asarray(grid, dtype=float)
@@ -166,7 +184,11 @@ class LoadStepping(Integrator):
                         f"quasi-static step {k_step + 1} did not converge at t = {t + dt:.6g} s after {self.max_cuts} "
                         f"cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}",
                         {k: np.asarray(v) for k, v in rows.items()})
-                q, state, t, u = trial, new_state, t1, u1
+                work = 0.5 * (f_old + f) * (trial - q)
+                w_ext, w_int = w_ext + work[pdof].sum(), w_int + work.sum()
+                e_el = float(_stored_energy(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)),
+                                            jnp.asarray(t1, dtype=float), jnp.asarray(dt, dtype=float), k_el))
+                q, state, t, u, f_old = trial, new_state, t1, u1, f
                 peak_scale = max(peak_scale, _load(f, pdof))
                 if control is not None:
                     slope = slope1
@@ -177,6 +199,8 @@ class LoadStepping(Integrator):
                 rows["time_s"].append(t)
                 rows["iterations"].append(it)
                 rows["residual_ratio"].append(r / scale)
+                for name, e in zip(ENERGIES, (w_ext, e_el, 0.0, w_int - e_el, 0.0)):
+                    rows[name].append(e)
                 for name in names:
                     rows[name].append(observe(name, f, q))
                 stop = getattr(protocol, "stop", None)

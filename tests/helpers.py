@@ -30,3 +30,14 @@ def char_lengths(E0, p):
 def rate_factor(rate, l, p):
     """Eq 10 in plain floats."""
     return 1.0 + p.c1 * math.asinh(l * abs(rate) / p.c0)
+
+
+def assert_clapeyron(out, area):
+    """A linear elastic load-stepped run: external work = stored elastic energy = ½ F δ
+    (Clapeyron's theorem, F = σ_A × ``area`` at the driven end, δ its displacement), nothing
+    dissipated, no kinetic energy."""
+    clapeyron = 0.5 * out["sigma_A_MPa"] * area * out["end_displacement_mm"]
+    np.testing.assert_allclose(out["external_work_Nmm"], clapeyron, rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(out["elastic_energy_Nmm"], clapeyron, rtol=1e-6, atol=1e-12)
+    assert np.max(np.abs(out["dissipated_energy_Nmm"])) < 1e-6 * clapeyron.max()
+    assert not np.any(out["kinetic_energy_Nmm"]) and not np.any(out["damping_energy_Nmm"])

@@ -5,6 +5,7 @@ import pytest
 
 import materials
 from cslbench.lattice import uniaxial_elastic
+from helpers import assert_clapeyron
 from cslbench.lattice.loading import uniaxial
 from integrators import ExplicitDynamics
 from integrators.explicit import ENERGIES
@@ -100,6 +101,7 @@ def test_quasi_static_elastic_equals_direct_solve(bar):
     np.testing.assert_allclose(out["sigma_A_MPa"][1:], direct["E_MPa"] * out["time_s"][1:] * 1.0, rtol=1e-6)
     np.testing.assert_allclose(out["sigma_R_MPa"][1:], out["sigma_A_MPa"][1:], rtol=1e-6)  # no inertia
     assert out["iterations"].max() <= 2
+    assert_clapeyron(out, 30.0 * 30.0)
 
 
 def test_quasi_static_rate_csl_pre_peak(bar):

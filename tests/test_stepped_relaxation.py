@@ -12,6 +12,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 import materials
+from helpers import assert_clapeyron
 from cslbench.lattice.loading import uniaxial
 from integrators.explicit import stable_time_step
 from integrators.relaxation import loading_frequency
@@ -64,6 +65,7 @@ def test_stepped_integrator_elastic_equals_direct_solve(bar):
     np.testing.assert_allclose(out["sigma_A_MPa"][1:], direct["E_MPa"] * out["time_s"][1:], rtol=1e-6)
     np.testing.assert_allclose(out["sigma_R_MPa"][1:], out["sigma_A_MPa"][1:], rtol=1e-6)
     assert out["iterations"].max() == 0 and out["residual_ratio"].max() < 1e-9
+    assert_clapeyron(out, 30.0 * 30.0)
 
 
 def test_stepped_integrator_solves_newtons_equations(bar):
@@ -102,6 +104,14 @@ def test_stepped_integrator_passes_the_snap_back(bar):
     k = int(np.argmax(s_a))
     assert 0 < k < len(s_a) - 1 and s_a[-1] < 0.5 * s_a[k]
     assert np.max(np.abs(s_a - s_r)) < 0.02 * s_a[k]
+    # energies: up to the peak every step converged to rtol, so the supports' work equals the
+    # elastic + dissipated energy (the struts' internal work) to the residual forces' work
+    # (measured ≤ 1e-5 of it); the law dissipates, never gives back (D non-decreasing), and
+    # past the peak the cracks take the stored energy (elastic falls, dissipated rises)
+    W, E, D = out["external_work_Nmm"], out["elastic_energy_Nmm"], out["dissipated_energy_Nmm"]
+    assert np.max(np.abs(W - E - D)[: k + 1]) < 1e-4 * W[k]
+    assert np.all(np.diff(D) >= -1e-9 * W[-1]) and D[k] > 0
+    assert E[-1] < E[k] and D[-1] > D[k] + 0.5 * (E[k] - E[-1])
     # Newton over the first 16 steps (to 0.8e-4, short of the peak at ≈ 1e-4): no snap-back yet
     pre = uniaxial(data, 0.2, 0.8e-4 / 0.2, gauge=60.0)
     newton = QuasiStatic(steps=16, rtol=1e-5).integrate(spec, law, pre, progress=False)
