@@ -109,6 +109,7 @@ def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatc
                         out=tmp_path)
     t = res["table"].set_index("rate_per_s")
     assert len(res["failed"]) == 1 and np.isnan(t.loc[1e-4, "dif_no_inertia"])
+    assert t.loc[1e-4, "failed"] == "ValueError: strut 7: l must be < l_s (test)"  # once, not per curve
     assert t.loc[1e-3, "dif_no_inertia"] == pytest.approx(1.0) and t.loc[1e-3, "dif_reference_rate_per_s"] == 1e-3
     report = (tmp_path / "report.md").read_text()
     assert "the slowest rate that ran" in report and "l_s (test)" in report

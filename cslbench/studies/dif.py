@@ -116,7 +116,9 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
         rows.append({"rate_per_s": r, "seed": seed, "peak_inertia_MPa": p_ex, "peak_no_inertia_MPa": p_qs,
                      "inertia_integrator": "explicit" if explicit else f"{static} (inertia negligible)",
                      "static_integrator": static,
-                     "failed": ";".join(x["error"] for x in (rec_qs, rec_ex) if x.get("status") == "failed")})
+                     # (the with-inertia record is the inertia-free one where no explicit run was made)
+                     "failed": ";".join(x["error"] for x in ((rec_qs, rec_ex) if explicit else (rec_qs,))
+                                        if x.get("status") == "failed")})
         curves.append((seed, r, d_ex if explicit else None, d_qs))
     table = pd.DataFrame(rows)
     # denominator: the slowest rate whose inertia-free run finished (a failed slowest run,
