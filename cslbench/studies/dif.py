@@ -28,8 +28,9 @@ SIZES = {"small": 0.15, "paper": 1.0}
 MAX_STRAIN = {"compression": 6e-3, "tension": 5e-4}
 MAX_EXPLICIT_STEPS = 200_000
 """Above this many explicit steps (at dt ≈ 3e-7 s: rates below ~1e-1/s in compression) the
-with-inertia value is the inertia-free run's: inertia was measured negligible there
-(-2.3 % / +0.5 % at 0.2/s on the paper's prism, README).  The CSV says which ran."""
+with-inertia value is the inertia-free run's: inertia does not raise the peak there
+(at 0.2/s on the paper's prism the explicit peaks are 4.5 % / 3.0 % below the
+inertia-free ones in compression / tension, README).  The CSV says which ran."""
 STATIC = {"stepped": {"steps": {"compression": 1200, "tension": 200}, "stop_fraction": 0.8},
           "quasistatic": {"stop_fraction": 0.5}}
 """The inertia-free integrators the study can use and their settings.  ``stepped``
