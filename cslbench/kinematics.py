@@ -9,6 +9,7 @@ the unit vector from 1 to 2, and its interaction point c lies at l1 from particl
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -43,10 +44,15 @@ def strut_strains(u, theta, ends, x, c, frames, l):
         x: (p, 3) particle centres (mm); c: (n, 3) interaction points (mm).
         frames: (n, 3, 3) rows (n, m, ℓ); l: (n,) lengths (mm).
     """
-    i, j = ends[:, 0], ends[:, 1]
-    uc1 = u[i] + jnp.cross(theta[i], c - x[i])
-    uc2 = u[j] + jnp.cross(theta[j], c - x[j])
-    return jnp.einsum("sab,sb->sa", frames, uc2 - uc1) / l[:, None]
+    # The displacement of a particle's material at c is u + θ × (c - x) = w + θ × c with
+    # w = u - θ × x, a per-particle quantity: one gather of (w, θ) rows per end and one
+    # cross product per strut instead of two (and no gather of x).  Measured on XLA's CPU
+    # backend this and ``strut_forces``' matching form cut an explicit lattice step by
+    # ~20 % (README, Performance); the rounding it adds is ~eps·|θ||x|.
+    wt = jnp.concatenate([u - jnp.cross(theta, x), theta], axis=1)
+    jump = wt[ends[:, 1]] - wt[ends[:, 0]]
+    d = jump[:, :3] + jnp.cross(jump[:, 3:], c)
+    return jnp.einsum("sab,sb->sa", frames, d) / l[:, None]
 
 
 def strut_forces(stress, area, ends, x, c, frames, n_particles: int):
@@ -55,8 +61,12 @@ def strut_forces(stress, area, ends, x, c, frames, n_particles: int):
     The strut force t = A σ (local frame) acts at c: +t and (c - x2) × t on particle 2,
     -t and -(c - x1) × t on particle 1.
     """
-    i, j = ends[:, 0], ends[:, 1]
+    # the transpose of ``strut_strains``' form: each strut adds (t, c × t) to particle 2 and
+    # subtracts it from particle 1, and a particle's moment about its centre is then
+    # Σ c × t - x × Σ t.  Two separate segment sums: on XLA's CPU backend a chain of
+    # .at[].add() into one array costs about twice as much
     t = jnp.einsum("sba,sb->sa", frames, area[:, None] * stress)
-    f = jnp.zeros((n_particles, 3)).at[j].add(t).at[i].add(-t)
-    m = jnp.zeros((n_particles, 3)).at[j].add(jnp.cross(c - x[j], t)).at[i].add(-jnp.cross(c - x[i], t))
-    return f, m
+    tc = jnp.concatenate([t, jnp.cross(c, t)], axis=1)
+    s = jax.ops.segment_sum(tc, ends[:, 1], n_particles) - jax.ops.segment_sum(tc, ends[:, 0], n_particles)
+    f = s[:, :3]
+    return f, s[:, 3:] - jnp.cross(x, f)

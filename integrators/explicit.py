@@ -70,39 +70,49 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
     energies at the chunk's end.  The law sees steps × ``time_scale`` and times
     t × ``time_scale`` + ``t_off``.
 
+    ``prescribed_v`` is (p, 6): the driven DOFs' velocities, zero elsewhere; ``prescribed_idx``
+    (k, 2) lists the prescribed (particle, dof) pairs.  ``damping`` is static: at 0 the step
+    has no drag terms at all.
+
     ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
     non-finite and the first such strut; k >= 0 records strut k's time, strain, stress and
     state per step."""
+    # the prescribed DOFs are set through a (p, 6) mask rather than a scatter: on XLA's CPU
+    # backend a scatter splits the step's per-DOF arithmetic into separate passes
+    held = jnp.zeros(mass.shape, bool).at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(True)
+    inv_mass = 1.0 / mass
+
     def velocity_of(t):
         # prescribed velocity with a smooth (half-cosine) start over t_ramp
         s = jnp.where(t_ramp > 0, jnp.clip(t / jnp.where(t_ramp > 0, t_ramp, 1.0), 0.0, 1.0), 1.0)
         return prescribed_v * jnp.where(t_ramp > 0, 0.5 * (1 - jnp.cos(jnp.pi * s)), 1.0)
 
+    def drag_of(v):
+        return damping * mass * v
+
+    def at_supports(a):
+        return a[prescribed_idx[:, 0], prescribed_idx[:, 1]]
+
     def step(c, _):
         t, q, v_half, state, f_int, w_ext, w_int, w_damp, strain, stress = c
         t1 = t + dt
-        a = -(f_int + damping * mass * v_half) / mass
-        v_new = v_half + dt * a
-        v_new = v_new.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t + 0.5 * dt))
+        a = -(f_int + drag_of(v_half)) * inv_mass if damping else -f_int * inv_mass
+        v_new = jnp.where(held, velocity_of(t + 0.5 * dt), v_half + dt * a)
         q_new = q + dt * v_new
         f_new, state_new, strain_new, stress_new = internal_forces(specimen, material, state, q_new,
                                                                    t1 * time_scale + t_off, dt * time_scale)
         # work of the supports: the reaction at a prescribed DOF is the internal force there
         # (plus the DOF's inertia, m a)
-        react_old = f_int[prescribed_idx[:, 0], prescribed_idx[:, 1]]
-        react_new = f_new[prescribed_idx[:, 0], prescribed_idx[:, 1]]
-        dq_pres = dt * v_new[prescribed_idx[:, 0], prescribed_idx[:, 1]]
-        m_pres = mass[prescribed_idx[:, 0], prescribed_idx[:, 1]]
-        inertia = m_pres * (v_new - v_half)[prescribed_idx[:, 0], prescribed_idx[:, 1]] / dt
-        w_ext = w_ext + jnp.sum((0.5 * (react_old + react_new) + inertia) * dq_pres)
+        inertia = at_supports(mass) * at_supports(v_new - v_half) / dt
+        w_ext = w_ext + jnp.sum((0.5 * (at_supports(f_int) + at_supports(f_new)) + inertia) * dt * at_supports(v_new))
         # internal work Σ A l σ̄·Δε, by virtual work (ε = B q, f = Bᵀ A l σ) equal to f̄·Δq
         # over the DOFs; it and the damping work are accumulated per DOF and summed once a
         # chunk: a full reduction every step cost XLA's CPU backend more than the law
         w_int = w_int + 0.5 * (f_int + f_new) * (q_new - q)
-        # work of the damping forces c m v on the free DOFs (the prescribed ones are driven)
-        # (force c m v_{n-1/2} over the step's mean velocity, the kick that removes it)
-        drag = (damping * mass * v_half).at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(0.0)
-        w_damp = w_damp + dt * drag * 0.5 * (v_half + v_new)
+        if damping:
+            # work of the damping forces c m v on the free DOFs (the prescribed ones are
+            # driven): force c m v_{n-1/2} over the step's mean velocity, the kick that removes it
+            w_damp = w_damp + jnp.where(held, 0.0, dt * drag_of(v_half) * 0.5 * (v_half + v_new))
         new = (t1, q_new, v_new, state_new, f_new, w_ext, w_int, w_damp, strain_new, stress_new)
         if watch is None:
             ys = None
@@ -124,8 +134,7 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
     e_el = elastic_energy(specimen, stress, k_el)
     # kinetic energy at the time of q (velocity-Verlet half kick): v_{n+1/2} alone would
     # lag the elastic energy by dt/2
-    v_now = v + 0.5 * dt * (-(f_int + damping * mass * v) / mass)
-    v_now = v_now.at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(velocity_of(t))
+    v_now = jnp.where(held, velocity_of(t), v - 0.5 * dt * (f_int + drag_of(v)) * inv_mass)
     e_kin = 0.5 * jnp.sum(mass * v_now**2)
     w_int = jnp.sum(w_int)
     energies = jnp.stack([w_ext, e_el, e_kin, w_int - e_el, jnp.sum(w_damp)])
@@ -253,7 +262,9 @@ class ExplicitDynamics(Integrator):
         presc = jnp.asarray(protocol.prescribed)
         mass_j = jnp.asarray(mass)
         # the supports move through the protocol's displacements in 1/s of the time
-        v_p = jnp.asarray(protocol.prescribed_velocity, dtype=float) * s
+        v_p = np.zeros((p, 6))
+        v_p[tuple(np.asarray(protocol.prescribed).T)] = np.asarray(protocol.prescribed_velocity, dtype=float) * s
+        v_p = jnp.asarray(v_p)
         args = (jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
 
         def run_chunk(index, c, steps, watch=None):
