@@ -142,3 +142,26 @@ def test_morton_renumbering_is_the_same_lattice():
     E = [uniaxial_elastic(d, np.asarray(law.elastic_stiffness(LatticeSpecimen.from_data(d).struts)))["E_MPa"]
          for d in (data, new)]
     assert E[1] == pytest.approx(E[0], rel=1e-9)
+
+
+def test_kinematics_forms_agree():
+    """The benchmark's previous (lever-arm) kinematics and the library's w-form give the same
+    strains and forces to rounding, so ``kinematics_forms.py`` times one computation."""
+    import kinematics_forms
+
+    from cslbench.kinematics import strut_forces, strut_frames, strut_strains
+
+    rng = np.random.default_rng(5)
+    x = rng.uniform(-80, 80, size=(40, 3))
+    ends = np.array([(a, b) for a in range(40) for b in range(a + 1, 40) if rng.random() < 0.2])
+    frames = strut_frames(x[ends[:, 0]], x[ends[:, 1]])
+    l = np.linalg.norm(x[ends[:, 1]] - x[ends[:, 0]], axis=1)
+    c = x[ends[:, 0]] + frames[:, 0] * (l * rng.uniform(0.2, 0.8, size=len(l)))[:, None]
+    area = rng.uniform(1, 50, size=len(l))
+    u, th = jnp.asarray(rng.normal(size=x.shape) * 1e-2), jnp.asarray(rng.normal(size=x.shape) * 1e-3)
+    sigma = jnp.asarray(rng.normal(size=(len(l), 3)))
+    new, old = strut_strains(u, th, ends, x, c, frames, l), kinematics_forms.lever_arm_strains(u, th, ends, x, c, frames, l)
+    np.testing.assert_allclose(np.asarray(new), np.asarray(old), rtol=0, atol=1e-14 * float(jnp.max(jnp.abs(old))))
+    for a, b in zip(strut_forces(sigma, area, ends, x, c, frames, len(x)),
+                    kinematics_forms.lever_arm_forces(sigma, area, ends, x, c, frames, len(x))):
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=0, atol=1e-13 * float(jnp.max(jnp.abs(b))))
