@@ -47,8 +47,8 @@ def strut_strains(u, theta, ends, x, c, frames, l):
     # The displacement of a particle's material at c is u + θ × (c - x) = w + θ × c with
     # w = u - θ × x, a per-particle quantity: one gather of (w, θ) rows per end and one
     # cross product per strut instead of two (and no gather of x).  Measured on XLA's CPU
-    # backend this and ``strut_forces``' matching form cut an explicit lattice step by
-    # ~20 % (README, Performance); the rounding it adds is ~eps·|θ||x|.
+    # backend this and ``strut_forces``' matching form made an explicit lattice step 1.34-1.36x
+    # faster (benchmarks/kinematics_forms.py); the rounding it adds is ~eps·|θ||x|.
     wt = jnp.concatenate([u - jnp.cross(theta, x), theta], axis=1)
     jump = wt[ends[:, 1]] - wt[ends[:, 0]]
     d = jump[:, :3] + jnp.cross(jump[:, 3:], c)

@@ -77,8 +77,8 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
     ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
     non-finite and the first such strut; k >= 0 records strut k's time, strain, stress and
     state per step."""
-    # the prescribed DOFs are set through a (p, 6) mask rather than a scatter: on XLA's CPU
-    # backend a scatter splits the step's per-DOF arithmetic into separate passes
+    # the prescribed DOFs are set through a (p, 6) mask rather than a scatter, which keeps the
+    # step's per-DOF arithmetic elementwise (no measurable change in speed on its own)
     held = jnp.zeros(mass.shape, bool).at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(True)
     inv_mass = 1.0 / mass
 
