@@ -4,9 +4,10 @@ plain NumPy in the same run, and the quasi-static solvers' time per load step.
     python benchmarks/lattice_step.py [--particles 2000 20000 100000] [--rounds 3] [--json FILE]
 
 For each size a cube of the Dilger mix is built and pulled at 1/s (tension, free ends).
-JAX: ``integrators.ExplicitDynamics`` itself, one compiled chunk of N steps (its ``lax.scan``
-with the chunk's observations and energies) timed as ``integrate`` calls it, fastest of 3,
-divided by N (compilation and the set-up are left out; ``chunk_call``).  NumPy: the same
+JAX: ``integrators.ExplicitDynamics`` itself with its default strut blocks
+(``integrators.blocks``; the count is in the record), one compiled chunk of N steps (its
+``lax.scan`` with the chunk's observations and energies) timed as ``integrate`` calls it,
+fastest of 3, divided by N (compilation and the set-up are left out; ``chunk_call``).  NumPy: the same
 central-difference step (sparse strain operator B, forces Bᵀ(Vσ), the NumPy CSL-rate law of
 ``numpy_laws``, the two energy sums) timed over N steps.  The two are timed alternately
 ``--rounds`` times (default 3) and each side's fastest round is kept: on a shared machine the
@@ -113,10 +114,11 @@ def numpy_step_time(data, loading, params, dt, steps):
     return (time.perf_counter() - start) / steps
 
 
-def chunk_call(spec, law, data, dt, steps):
-    """(run, chunk, args): ``run()`` executes one ``steps``-step chunk of ``ExplicitDynamics``
-    exactly as ``integrate`` calls it (the same compiled ``lax.scan`` with the chunk's
-    observations and energies), blocking until done; ``chunk(*args)`` is that call.
+def chunk_call(spec, law, data, dt, steps, blocks=None):
+    """(run, chunk, args): ``run()`` executes one ``steps``-step chunk of
+    ``ExplicitDynamics(blocks=blocks)`` exactly as ``integrate`` calls it (the same compiled
+    ``lax.scan`` with the chunk's observations and energies), blocking until done;
+    ``chunk(*args)`` is that call.
 
     The arguments are caught by wrapping ``integrators.explicit._chunk`` for one short
     ``integrate``, so the timing leaves out the set-up (the stable-step power iteration,
@@ -129,8 +131,8 @@ def chunk_call(spec, law, data, dt, steps):
 
     explicit._chunk = spy
     try:
-        ExplicitDynamics(dt=dt, record_every=steps).integrate(spec, law, pull(data, steps * dt * (1 - 1e-9)),
-                                                              progress=False)
+        ExplicitDynamics(dt=dt, record_every=steps, blocks=blocks).integrate(
+            spec, law, pull(data, steps * dt * (1 - 1e-9)), progress=False)
     finally:
         explicit._chunk = chunk
     args = captured[0]
@@ -197,6 +199,7 @@ def main(argv=None):
                "strut_updates_per_s": s / t_jax, "baseline_strut_updates_per_s": s / t_np, "device": device,
                "jax_seconds_per_step": t_jax, "numpy_seconds_per_step": t_np, "speedup": t_np / t_jax,
                "newton_seconds_per_load_step": t_newton, "dt_s": dt, "seed": seed,
+               "strut_blocks": len(ExplicitDynamics().strut_blocks(spec)[0]),
                "speedup_rounds": [b / a for a, b in rounds], "jax_seconds_per_step_rounds": [a for a, _ in rounds],
                "numpy_seconds_per_step_rounds": [b for _, b in rounds]}
         records.append(rec)

@@ -12,6 +12,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from .base import Integrator, check_count
+from .blocks import block_bounds, block_count, merge_struts, split_struts
 from .strut import _all_finite, as_traced
 
 
@@ -22,6 +23,16 @@ def internal_forces(specimen, material, state, q, t, dt):
     stress, state = material.update(state, strain, t, dt, specimen.struts)
     f, m = specimen.forces(stress)
     return jnp.concatenate([f, m], axis=1), state, strain, stress
+
+
+def block_forces(blocks, material, states, q, t, dt):
+    """``internal_forces`` over strut blocks (``integrators.blocks``): the blocks' forces
+    added; their new states, strains and stresses as tuples, one entry per block."""
+    parts = [internal_forces(b, material, s, q, t, dt) for b, s in zip(blocks, states)]
+    f = parts[0][0]
+    for part in parts[1:]:
+        f = f + part[0]
+    return (f, *(tuple(part[i] for part in parts) for i in (1, 2, 3)))
 
 
 def elastic_energy(specimen, stress, k_el):
@@ -63,20 +74,23 @@ def _strut_bad(n, stress, state):
 
 
 @eqx.filter_jit
-def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, prescribed_idx, prescribed_v, t_ramp,
+def _chunk(dt, damping, time_scale, t_off, material, blocks, carry, mass, prescribed_idx, prescribed_v, t_ramp,
            obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, steps: int, watch=None):
     """``steps`` (static) central-difference steps as one lax.scan (a chunk; the last,
     shorter chunk of a run compiles once more); returns the new carry and the observations and
     energies at the chunk's end.  The law sees steps × ``time_scale`` and times
     t × ``time_scale`` + ``t_off``.
 
+    ``blocks`` is the specimen's struts as a tuple of strut blocks (``integrators.blocks``);
+    the carry's law state, strains and stresses and ``k_el`` are tuples over the same blocks.
+
     ``prescribed_v`` is (p, 6): the driven DOFs' velocities, zero elsewhere; ``prescribed_idx``
     (k, 2) lists the prescribed (particle, dof) pairs.  ``damping`` is static: at 0 the step
     has no drag terms at all.
 
     ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
-    non-finite and the first such strut; k >= 0 records strut k's time, strain, stress and
-    state per step."""
+    non-finite and the first such strut; k >= 0 records strut k's (numbered over all
+    blocks) time, strain, stress and state per step."""
     # the prescribed DOFs are set through a (p, 6) mask rather than a scatter, which keeps the
     # step's per-DOF arithmetic elementwise (no measurable change in speed on its own)
     held = jnp.zeros(mass.shape, bool).at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(True)
@@ -99,8 +113,8 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
         a = -(f_int + drag_of(v_half)) * inv_mass if damping else -f_int * inv_mass
         v_new = jnp.where(held, velocity_of(t + 0.5 * dt), v_half + dt * a)
         q_new = q + dt * v_new
-        f_new, state_new, strain_new, stress_new = internal_forces(specimen, material, state, q_new,
-                                                                   t1 * time_scale + t_off, dt * time_scale)
+        f_new, state_new, strain_new, stress_new = block_forces(blocks, material, state, q_new,
+                                                                t1 * time_scale + t_off, dt * time_scale)
         # work of the supports: the reaction at a prescribed DOF is the internal force there
         # (plus the DOF's inertia, m a)
         inertia = at_supports(mass) * at_supports(v_new - v_half) / dt
@@ -117,12 +131,15 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
         if watch is None:
             ys = None
         elif watch < 0:
-            bad = _strut_bad(stress_new.shape[0], stress_new, state_new)
+            bad = jnp.concatenate([_strut_bad(s.shape[0], s, st) for s, st in zip(stress_new, state_new)])
             ys = (jnp.any(bad), jnp.argmax(bad))
         else:
-            ys = (t1 * time_scale + t_off, strain_new[watch], stress_new[watch],
-                  jax.tree_util.tree_map(lambda x: x[watch] if x.ndim and x.shape[0] == stress_new.shape[0] else x,
-                                         state_new))
+            first = np.cumsum([0] + [s.shape[0] for s in stress_new])
+            b = int(np.searchsorted(first, watch, side="right")) - 1
+            k = watch - int(first[b])
+            ys = (t1 * time_scale + t_off, strain_new[b][k], stress_new[b][k],
+                  jax.tree_util.tree_map(lambda x: x[k] if x.ndim and x.shape[0] == stress_new[b].shape[0] else x,
+                                         state_new[b]))
         return new, ys
 
     carry, ys = jax.lax.scan(step, carry, None, length=steps)
@@ -131,7 +148,7 @@ def _chunk(dt, damping, time_scale, t_off, material, specimen, carry, mass, pres
     t, q, v, state, f_int, w_ext, w_int, w_damp, strain, stress = carry
     obs = jnp.sum(f_int[obs_f_idx[..., 0], obs_f_idx[..., 1]] * obs_f_w, axis=-1) + jnp.sum(
         q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1)
-    e_el = elastic_energy(specimen, stress, k_el)
+    e_el = sum(elastic_energy(b, s, k) for b, s, k in zip(blocks, stress, k_el))
     # kinetic energy at the time of q (velocity-Verlet half kick): v_{n+1/2} alone would
     # lag the elastic energy by dt/2
     v_now = jnp.where(held, velocity_of(t), v - 0.5 * dt * (f_int + drag_of(v)) * inv_mass)
@@ -182,6 +199,10 @@ class ExplicitDynamics(Integrator):
         snapshot_times: physical times (s) at which the strut strains and stresses are kept
             (at the first recorded row at or after each), returned with the final ones as
             ``snapshots`` [(time_s, strain, stress)].
+        blocks: number of strut blocks the step is split into (``integrators.blocks``: XLA's
+            CPU backend then runs the blocks on its threads side by side; results equal to
+            rounding); None (default): ``blocks.block_count`` of the struts, 1 on a GPU.  A
+            specimen without ``split`` (one that is not a lattice) always runs as one block.
     """
 
     dt: float | None = None
@@ -193,6 +214,7 @@ class ExplicitDynamics(Integrator):
     failure_dir: str | None = None
     snapshot_times: tuple = ()
     retime: bool = False
+    blocks: int | None = None
 
     def __check_init__(self):
         if not 0 < self.safety <= 1:
@@ -204,10 +226,21 @@ class ExplicitDynamics(Integrator):
         if self.record_every is not None:
             check_count("record_every", self.record_every)
         check_count("rows", self.rows)
+        if self.blocks is not None:
+            check_count("blocks", self.blocks)
 
     def describe(self) -> dict:
         return {"kind": "explicit-central-difference", "dt_s": self.dt, "safety": self.safety,
-                "damping_per_s": self.damping, "record_every": self.record_every, "time_scale": self.time_scale}
+                "damping_per_s": self.damping, "record_every": self.record_every, "time_scale": self.time_scale,
+                "blocks": self.blocks}
+
+    def strut_blocks(self, specimen) -> tuple:
+        """(blocks, bounds): the specimen's struts split as the step runs them."""
+        n = specimen.struts.n
+        split = getattr(specimen, "split", None)
+        k = (block_count(n) if self.blocks is None else self.blocks) if split is not None else 1
+        bounds = block_bounds(n, k)
+        return (split(bounds) if k > 1 else (specimen,)), bounds
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         """``protocol`` provides: ``mass`` (p, 6); ``prescribed`` (k, 2) (particle, dof) pairs
@@ -249,15 +282,15 @@ class ExplicitDynamics(Integrator):
         q_idx, q_w = stack(2, 3, padq)
         traced = as_traced(material)
         p = mass.shape[0]
-        n_s = specimen.struts.n
+        blocks, bounds = self.strut_blocks(specimen)
         q0 = jnp.zeros((p, 6))
-        f0, state, _, _ = internal_forces(specimen, traced, state, q0, 0.0, 0.0)
+        f0, state, _, _ = block_forces(blocks, traced, split_struts(state, bounds), q0, 0.0, 0.0)
         zero = jnp.asarray(0.0)
-        # (time, q, v, law state, internal forces, external work, internal work per DOF,
-        #  damping work per DOF, strains, stresses)
+        # (time, q, v, law states, internal forces, external work, internal work per DOF,
+        #  damping work per DOF, strains, stresses); per-strut entries are tuples over the blocks
         carry = (zero, q0, jnp.zeros((p, 6)), state, f0, zero, jnp.zeros((p, 6)), jnp.zeros((p, 6)),
-                 jnp.zeros((n_s, 3)), jnp.zeros((n_s, 3)))
-        k_el = material.elastic_stiffness(specimen.struts)
+                 *(tuple(jnp.zeros((b.struts.n, 3)) for b in blocks) for _ in range(2)))
+        k_el = split_struts(material.elastic_stiffness(specimen.struts), bounds)
         rows = {"time_s": [0.0], **{k: [0.0] for k in names}, **{k: [0.0] for k in ENERGIES}}
         presc = jnp.asarray(protocol.prescribed)
         mass_j = jnp.asarray(mass)
@@ -269,7 +302,7 @@ class ExplicitDynamics(Integrator):
 
         def run_chunk(index, c, steps, watch=None):
             _, scale, off = [e for e in schedule if e[0] <= index][-1]
-            return _chunk(dt, self.damping, scale, jnp.asarray(off), traced, specimen, c, mass_j, presc, v_p, *args,
+            return _chunk(dt, self.damping, scale, jnp.asarray(off), traced, blocks, c, mass_j, presc, v_p, *args,
                           steps, watch)
 
         show = (n_chunks > 10 and sys.stderr.isatty()) if progress is None else progress
@@ -295,7 +328,7 @@ class ExplicitDynamics(Integrator):
                 for k, e in zip(ENERGIES, np.asarray(en)):
                     rows[k].append(float(e))
                 if len(snapshots) < len(self.snapshot_times) and rows["time_s"][-1] >= self.snapshot_times[len(snapshots)]:
-                    snapshots.append((rows["time_s"][-1], np.asarray(carry[8]), np.asarray(carry[9])))
+                    snapshots.append((rows["time_s"][-1], *(np.asarray(merge_struts(a, bounds)) for a in carry[8:10])))
                 bar.update(steps)
                 factor = jump(rows) if jump is not None and len(schedule) == 1 else None
                 if factor is not None:
@@ -314,8 +347,7 @@ class ExplicitDynamics(Integrator):
         out["steps"] = done
         out["time_scales"] = [(e[1], e[2]) for e in schedule]
         out["final_q"] = np.asarray(carry[1])
-        out["final_state"] = carry[3]
-        out["final_strain"] = np.asarray(carry[8])
-        out["final_stress"] = np.asarray(carry[9])
+        out["final_state"] = merge_struts(carry[3], bounds)
+        out["final_strain"], out["final_stress"] = (np.asarray(merge_struts(a, bounds)) for a in carry[8:10])
         out["snapshots"] = snapshots + [(out["time_s"][-1], out["final_strain"], out["final_stress"])]
         return out

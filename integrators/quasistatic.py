@@ -111,7 +111,11 @@ class LoadStepping(Integrator):
         presc = np.asarray(protocol.prescribed)
         pdof = 6 * presc[:, 0] + presc[:, 1]
         free = np.setdiff1d(np.arange(6 * p), pdof)
-        solve = spla.splu(K[free][:, free]).solve
+        # K is symmetric positive definite: a symmetric fill-reducing ordering without pivoting
+        # leaves 30 % fewer nonzeros in L + U than the default COLAMD, and stepped's iterations
+        # are mostly this solve (benchmarks/stepped_solve.py: 38.8 -> 31.9 ms at the paper's prism)
+        solve = spla.splu(K[free][:, free], permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                          options={"SymmetricMode": True}).solve
         v_p = np.asarray(protocol.prescribed_velocity, dtype=float)
         names = list(protocol.observations)
         control = getattr(protocol, "control", None)

@@ -165,3 +165,24 @@ def test_kinematics_forms_agree():
     for a, b in zip(strut_forces(sigma, area, ends, x, c, frames, len(x)),
                     kinematics_forms.lever_arm_forces(sigma, area, ends, x, c, frames, len(x))):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=0, atol=1e-13 * float(jnp.max(jnp.abs(b))))
+
+
+def test_nested_dissection_orders_every_node_with_separators_last():
+    """benchmarks/stepped_solve.py's ordering of a 12 x 12 grid graph: a permutation, and
+    the last nodes (the top separator) split the rest into two halves with no edge between."""
+    import scipy.sparse as sp
+    import stepped_solve
+
+    m = 12
+    xy = np.array([(i, j, 0.0) for i in range(m) for j in range(m)], dtype=float)
+    idx = np.arange(m * m).reshape(m, m)
+    edges = np.concatenate([np.c_[idx[:-1].ravel(), idx[1:].ravel()], np.c_[idx[:, :-1].ravel(), idx[:, 1:].ravel()]])
+    g = sp.coo_matrix((np.ones(len(edges)), tuple(edges.T)), shape=(m * m, m * m))
+    g = (g + g.T).tocsr()
+    order = stepped_solve.nested_dissection(g, xy, leaf=8)
+    assert np.array_equal(np.sort(order), np.arange(m * m))
+    sep = order[-m:]  # a straight cut of the grid: one column of m nodes
+    assert np.ptp(xy[sep, 0]) == 0.0
+    rest = np.setdiff1d(np.arange(m * m), sep)
+    left, right = rest[xy[rest, 0] < xy[sep[0], 0]], rest[xy[rest, 0] > xy[sep[0], 0]]
+    assert len(left) + len(right) == len(rest) and g[left][:, right].nnz == 0

@@ -73,6 +73,14 @@ def test_set_overrides_reach_the_law(tmp_path, capsys):
     assert "KEY=NUMBER" in capsys.readouterr().err
 
 
+def test_python_m_cslbench_is_the_command():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "cslbench", "--help"], capture_output=True, text=True, check=True)
+    assert "lattice" in out.stdout
+
+
 def test_help_explains_options():
     out = subprocess.run([sys.executable, "-m", "cslbench.cli", "strut", "--help"], capture_output=True, text=True)
     assert out.returncode == 0

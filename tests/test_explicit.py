@@ -1,5 +1,6 @@
 """Explicit dynamics of a lattice: wave arrival, energy balance, stable step."""
 
+import jax
 import numpy as np
 import pytest
 
@@ -37,13 +38,17 @@ def test_elastic_wave_arrives_at_L_over_c(bar):
     assert np.max(np.abs(out["dissipated_energy_Nmm"])) < 1e-9 * W.max()  # elastic: nothing dissipated
 
 
-def test_energy_balance_through_fracture(bar, tmp_path):
+@pytest.mark.parametrize("blocks", [None, 3])
+def test_energy_balance_through_fracture(bar, tmp_path, blocks):
     """Tension to rupture with the rate-dependent CSL law: external work = elastic +
     kinetic + dissipated.  Measured: within 0.5 % of the current external work once it
-    exceeds 0.1 % of its final value (2.3 % at the first row, 10 steps into the start)."""
+    exceeds 0.1 % of its final value (2.3 % at the first row, 10 steps into the start).
+    The same with the struts in 3 blocks (``integrators.blocks``; None: the automatic
+    count, 1 for this bar)."""
     data, spec = bar
     law = materials.RateCSL(materials.load_parameters().csl)
-    out = ExplicitDynamics(record_every=10).integrate(spec, law, uniaxial(data, 2.0, 2e-4, gauge=60.0, ramp=2e-5))
+    out = ExplicitDynamics(record_every=10, blocks=blocks).integrate(spec, law, uniaxial(data, 2.0, 2e-4, gauge=60.0,
+                                                                                        ramp=2e-5))
     W, bal = _balance(out)
     late = W > 1e-3 * W.max()
     assert np.max(np.abs(bal[late]) / W[late]) < 1e-2
@@ -62,6 +67,35 @@ def test_energy_balance_through_fracture(bar, tmp_path):
 
     m = meshio.read(write_vtk(data, tmp_path / "cracks.vtu", strut_fields={"crack_opening_mm": w}))
     np.testing.assert_allclose(m.cell_data["crack_opening_mm"][1], w)
+
+
+@pytest.mark.parametrize("law_name", ["elastic", "csl-rate"])
+def test_strut_blocks_give_the_unsplit_run(bar, law_name):
+    """Split into 3 strut blocks, the explicit run is the unsplit one to rounding (only the
+    order of each particle's force sum changes): every row and energy, and (elastic law) the
+    final strains and stresses, to 1e-12 of their largest values.  With the rate-dependent CSL
+    law that holds only until struts start to soften (rounding then decides whether a strut
+    at its boundary softens this step, and the differences grow: measured 5e-5 of the peak
+    stress a few rows later), so there the rows before any energy is dissipated are
+    compared (measured differences <= 1e-16).  The final state comes back joined, one row
+    per strut."""
+    data, spec = bar
+    law = materials.LAWS[law_name].from_parameters(materials.load_parameters())
+    one, three = (ExplicitDynamics(record_every=2, blocks=b).integrate(spec, law, uniaxial(data, 2.0, 3e-5, gauge=60.0,
+                                                                                          ramp=2e-5))
+                  for b in (1, 3))
+    elastic = one["dissipated_energy_Nmm"] <= 1e-12 * one["external_work_Nmm"].max()
+    assert elastic.sum() >= 5 and one["sigma_A_MPa"][elastic].max() > 0.1  # loaded while elastic
+    for k in ("sigma_A_MPa", "sigma_R_MPa", "gauge_strain", *ENERGIES[:3]):
+        np.testing.assert_allclose(three[k][elastic], one[k][elastic], rtol=0, atol=1e-12 * np.abs(one[k]).max(),
+                                   err_msg=k)
+    for a, b in zip(jax.tree_util.tree_leaves(one["final_state"]), jax.tree_util.tree_leaves(three["final_state"])):
+        assert a.shape == b.shape and a.shape[0] == spec.struts.n
+    assert three["final_strain"].shape == (spec.struts.n, 3)
+    if law_name == "elastic":
+        assert elastic.all()
+        for a, b in [(one["final_strain"], three["final_strain"]), (one["final_stress"], three["final_stress"])]:
+            np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
 
 
 def test_long_struts_with_reduced_strength_in_balance(bar):

@@ -91,14 +91,16 @@ class Breaks(materials.Material):
                                                                                                new.sigma))
 
 
-def test_failure_names_the_strut_and_its_reproducer_replays(bar, tmp_path):
+@pytest.mark.parametrize("blocks", [None, 3])
+def test_failure_names_the_strut_and_its_reproducer_replays(bar, tmp_path, blocks):
     """A strut that turns non-finite stops the explicit run with its id, step, time and
     state; the single-strut driver, fed the written history, fails at the same step
-    with the same stress before it."""
+    with the same stress before it.  With the struts in 3 blocks the id is still the
+    lattice's own strut number (the history is that strut's)."""
     data, spec = bar
     law = Breaks(materials.RateCSL(materials.load_parameters().csl), 4e-5)
     with pytest.raises(NonFiniteStateError, match=r"strut \d+ became non-finite at step \d+") as info:
-        ExplicitDynamics(record_every=25, failure_dir=str(tmp_path)).integrate(spec, law, _load(data))
+        ExplicitDynamics(record_every=25, failure_dir=str(tmp_path), blocks=blocks).integrate(spec, law, _load(data))
     err = info.value
     rep = json.loads(err.reproducer.read_text())
     assert rep["strut"] == err.strut and rep["strain"][0] > 4e-5

@@ -2,12 +2,12 @@
 
 from .elastic import stiffness_matrix, uniaxial_elastic
 from .geometry import PlacementError, Shape, place_particles, surface_nodes
-from .lattice import LatticeData, LatticeSpecimen, build_lattice
+from .lattice import LatticeData, LatticeSpecimen, StrutBlock, build_lattice
 from .mix import MixDesign
 from .specimens import (face_nodes, gauge_strain, load_displacement, nominal_stresses, notched, prism,
                         supports)
 from .vtk import write_vtk
 
-__all__ = ["LatticeData", "LatticeSpecimen", "MixDesign", "PlacementError", "Shape", "build_lattice",
+__all__ = ["LatticeData", "LatticeSpecimen", "MixDesign", "PlacementError", "Shape", "StrutBlock", "build_lattice",
            "face_nodes", "gauge_strain", "load_displacement", "nominal_stresses", "supports", "notched", "place_particles", "prism", "stiffness_matrix", "surface_nodes",
            "uniaxial_elastic", "write_vtk"]

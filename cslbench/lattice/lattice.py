@@ -7,6 +7,7 @@ import time
 from dataclasses import dataclass, field
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -193,3 +194,35 @@ class LatticeSpecimen(Specimen):
         s = self.data.statistics()
         return {"kind": "lattice", **{k: s[k] for k in ("specimen_size_mm", "notches_mm", "seed", "particles",
                                                          "surface_nodes", "struts")}}
+
+    def split(self, bounds) -> tuple["StrutBlock", ...]:
+        """The struts ``bounds[b] <= i < bounds[b + 1]`` of each block b as a ``StrutBlock``
+        over all particles (``integrators.blocks``: the explicit step's strut blocks)."""
+        return tuple(StrutBlock(self.positions, jax.tree_util.tree_map(lambda a: a[lo:hi], self.struts),
+                                self.frames[lo:hi], self.centres[lo:hi], self.ends[lo:hi], lo)
+                     for lo, hi in zip(bounds[:-1], bounds[1:]))
+
+
+class StrutBlock(Specimen):
+    """A contiguous range of a lattice's struts, acting on all of its particles: the
+    same kinematics as ``LatticeSpecimen`` for struts ``first`` … ``first + struts.n - 1``.
+    Its forces are those struts' share of the lattice's; the blocks' shares add up to
+    the lattice's forces.  Made by ``LatticeSpecimen.split``."""
+
+    positions: jnp.ndarray
+    struts: StrutGeometry
+    frames: jnp.ndarray
+    centres: jnp.ndarray
+    ends: np.ndarray
+    first: int = eqx.field(static=True)
+
+    def strain(self, u, theta):
+        return strut_strains(u, theta, self.ends, self.positions, self.centres, self.frames, self.struts.l)
+
+    def forces(self, stress):
+        return strut_forces(stress, self.struts.area, self.ends, self.positions, self.centres, self.frames,
+                            self.positions.shape[0])
+
+    def describe(self) -> dict:
+        return {"kind": "strut-block", "first_strut": self.first, "struts": self.struts.n,
+                "particles": int(self.positions.shape[0])}
