@@ -1,10 +1,11 @@
 """Where an explicit lattice step spends its time: XLA's own op timings, per step.
 
     python benchmarks/lattice_step_profile.py [--particles 20000] [--steps 200] [--law csl-rate]
-                                              [--top 25] [--json FILE]
+                                              [--blocks K] [--top 25] [--json FILE]
 
 Builds the same cube as ``lattice_step.py`` (Dilger mix, pulled at 1/s), compiles one chunk of
-``--steps`` steps of ``integrators.ExplicitDynamics`` (``lattice_step.chunk_call``), times it,
+``--steps`` steps of ``integrators.ExplicitDynamics`` (``lattice_step.chunk_call``; ``--blocks``
+strut blocks, default the automatic count, so each block's ops appear once per step), times it,
 runs it again under ``jax.profiler`` and prints, for the busiest XLA ops of that chunk, the
 thread time per step (ms; ops that XLA splits over threads count once per thread, so the column
 can sum to more than the wall time), how often the op ran per step, its output shape and the
@@ -43,13 +44,13 @@ def _op_sources(hlo_text: str) -> dict:
     return out
 
 
-def profile(particles=20_000, steps=200, law_name="csl-rate", seed=0, top=25):
+def profile(particles=20_000, steps=200, law_name="csl-rate", seed=0, top=25, blocks=None):
     ps = materials.load_parameters()
     law = materials.LAWS[law_name](ps.csl)
     data = cube(particles, seed)
     spec = LatticeSpecimen.from_data(data)
     dt = explicit_dt(spec, law, data)
-    run, chunk, args = chunk_call(spec, law, data, dt, steps)  # compiled; the same call integrate makes
+    run, chunk, args = chunk_call(spec, law, data, dt, steps, blocks)  # compiled; the same call integrate makes
     t = time.perf_counter()
     run()
     wall = (time.perf_counter() - t) / steps
@@ -86,9 +87,10 @@ def main(argv=None):
     ap.add_argument("--law", default="csl-rate", choices=sorted(materials.LAWS))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--top", type=int, default=25)
+    ap.add_argument("--blocks", type=int, default=None, help="strut blocks (default: the automatic count)")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    rec = profile(args.particles, args.steps, args.law, args.seed, args.top)
+    rec = profile(args.particles, args.steps, args.law, args.seed, args.top, args.blocks)
     print(f"{rec['particles']} particles, {rec['struts']} struts, {rec['law']}: wall {rec['wall_s_per_step'] * 1e3:.2f} "
           f"ms/step, XLA op thread time {rec['thread_ms_per_step']:.2f} ms/step")
     print(f"{'thread ms/step':>15}{'calls':>7}  {'op':<32}{'shape':<28}from")
