@@ -26,11 +26,9 @@ def _residual(material, specimen, state, q, t, dt):
     return f, new_state, stress, _all_finite((f, new_state))
 
 
-@eqx.filter_jit
-def _stored_energy(material, specimen, state, q, t, dt, k_el):
-    """Elastic energy (N·mm) of the struts at DOFs q with the law stepped from ``state``
-    over dt (the accepted step's stresses, evaluated once more)."""
-    return elastic_energy(specimen, internal_forces(specimen, material, state, q, t, dt)[3], k_el)
+_stored_energy = eqx.filter_jit(elastic_energy)
+"""``elastic_energy`` compiled: of an accepted iterate's strut stresses, kept on the device
+with its state (no second law evaluation)."""
 
 
 @eqx.filter_jit
@@ -90,18 +88,21 @@ class LoadStepping(Integrator):
         """Equilibrium of the free DOFs with the prescribed ones fixed at ``trial`` (6p,),
         ``solve`` the factorised elastic K of the free DOFs, ``peak_scale`` the largest
         ``_load`` of the steps so far (N): (status "ok"|"nonfinite"|"stalled", q, f,
-        new state, iterations, max |free force|, max |reaction|)."""
+        (new state, strut stresses) as ``_evaluate`` gives them, iterations, max |free force|,
+        max |reaction|)."""
 
     def _evaluate(self, traced, specimen, state, trial, t1, dt, free, pdof, p):
         """Forces at ``trial`` with the law from ``state`` over dt: (f (6p,) or None where
-        non-finite, new state, max |free force|, max |reaction|, converged to ``rtol``)."""
-        f, new_state, _, finite = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
+        non-finite, (new state, strut stresses), max |free force|, max |reaction|, converged
+        to ``rtol``).  The stresses stay on the device until an iterate is accepted (its
+        elastic energy)."""
+        f, new_state, stress, finite = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
         if not bool(finite):
             return None, None, math.nan, math.nan, False
         f = np.asarray(f).ravel()
         r = np.abs(f[free]).max()
         scale = max(np.abs(f[pdof]).max(), 1e-300)
-        return f, new_state, r, scale, r <= self.rtol * scale + 1e-9
+        return f, (new_state, stress), r, scale, r <= self.rtol * scale + 1e-9
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         state = material.init_state(specimen.struts)
@@ -173,7 +174,7 @@ class LoadStepping(Integrator):
                     else:
                         res, u1, slope1 = self._load_step(lambda v: equilibrium(v, t1, dt), measure,
                                                           control[1](t1), u, slope)
-                    status, trial, f, new_state, it, r, scale = res
+                    status, trial, f, committed, it, r, scale = res
                     if status == "ok":
                         break
                     dt *= 0.5
@@ -190,8 +191,8 @@ class LoadStepping(Integrator):
                         {k: np.asarray(v) for k, v in rows.items()})
                 work = 0.5 * (f_old + f) * (trial - q)
                 w_ext, w_int = w_ext + work[pdof].sum(), w_int + work.sum()
-                e_el = float(_stored_energy(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)),
-                                            jnp.asarray(t1, dtype=float), jnp.asarray(dt, dtype=float), k_el))
+                new_state, stress = committed
+                e_el = float(_stored_energy(specimen, stress, k_el))
                 q, state, t, u, f_old = trial, new_state, t1, u1, f
                 peak_scale = max(peak_scale, _load(f, pdof))
                 if control is not None:
@@ -290,13 +291,13 @@ class QuasiStatic(LoadStepping):
         r = scale = math.nan
         it = 0
         for it in range(1, self.max_iter + 1):
-            f, new_state, r1, scale1, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
+            f, committed, r1, scale1, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
             if f is None:
                 # a wild iterate, not a state: cut the step (an error after max_cuts)
                 return "nonfinite", trial, None, None, it, r, scale
             r, scale = r1, scale1
             if converged:
-                return "ok", trial, f, new_state, it, r, scale
+                return "ok", trial, f, committed, it, r, scale
             if it < self.switch_after:
                 trial[free] -= solve(f[free])
             else:
@@ -387,22 +388,22 @@ class SteppedRelaxation(LoadStepping):
         v = np.zeros(free.size)
         best = None  # (misfit, q, f, state, iteration, r, scale)
         for it in range(self.max_iter + 1):
-            f, new_state, r, scale, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
+            f, committed, r, scale, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
             if f is None:
                 return "nonfinite", trial, None, None, it, r, scale
             if converged:
-                return "ok", trial, f, new_state, it, r, scale
+                return "ok", trial, f, committed, it, r, scale
             m = self._misfit(f, r, free, pdof, peak_scale)
             if best is None or m < best[0]:
-                best = (m, trial.copy(), f, new_state, it, r, scale)
+                best = (m, trial.copy(), f, committed, it, r, scale)
             elif it - best[4] >= self.patience and best[0] <= 1.0:
                 break  # chatter at an acceptable level; a snap-back (ends out of balance) runs on
             if it == self.max_iter:
                 break  # the next iterate would not be evaluated: no solve for it
             v = self.momentum * v - solve(f[free])
             trial[free] += v
-        m, q, f, new_state, _, r, scale = best
-        return ("ok" if m <= 1.0 else "stalled"), q, f, new_state, it, r, scale
+        m, q, f, committed, _, r, scale = best
+        return ("ok" if m <= 1.0 else "stalled"), q, f, committed, it, r, scale
 
     def _misfit(self, f, r, free, pdof, peak_scale) -> float:
         """max(net force on the free DOFs / (accept · load), max |free force| / (accept_local ·
