@@ -32,6 +32,28 @@ import materials  # noqa: E402
 from cslbench.lattice import LatticeSpecimen  # noqa: E402
 
 
+def alternate_calls(runs, finals, calls, steps):
+    """Time the compiled chunks ``runs`` (key -> run) in turn, one call each, ``calls`` times, so
+    that the machine's drift reaches all alike; one row per key (in order): fastest and median
+    s/step, their ratios to the first key, and the largest difference of ``finals`` (key -> final
+    displacements) from the first key's, relative to its largest."""
+    times = {k: [] for k in runs}
+    for _ in range(calls):
+        for k, run in runs.items():
+            t = time.perf_counter()
+            run()
+            times[k].append((time.perf_counter() - t) / steps)
+    ref = next(iter(runs))
+    rows = []
+    for k in runs:
+        a = np.asarray(times[k])
+        rows.append({"fastest_s_per_step": float(a.min()), "median_s_per_step": float(np.median(a)),
+                     "speedup_fastest": float(np.min(times[ref]) / a.min()),
+                     "speedup_median": float(np.median(times[ref]) / np.median(a)),
+                     "q_difference": float(np.abs(finals[k] - finals[ref]).max() / np.abs(finals[ref]).max())})
+    return rows
+
+
 def compare(particles=20_000, blocks=(1, 2, 4, 8), steps=20, calls=30, seed=0):
     law = materials.RateCSL(materials.load_parameters().csl)
     data = cube(particles, seed)
@@ -42,20 +64,7 @@ def compare(particles=20_000, blocks=(1, 2, 4, 8), steps=20, calls=30, seed=0):
         run, chunk, args = chunk_call(spec, law, data, dt, steps, blocks=k)
         finals[k] = np.asarray(jax.block_until_ready(chunk(*args))[0][1])
         runs[k] = run
-    times = {k: [] for k in blocks}
-    for _ in range(calls):
-        for k in blocks:
-            t = time.perf_counter()
-            runs[k]()
-            times[k].append((time.perf_counter() - t) / steps)
-    ref = blocks[0]
-    rows = []
-    for k in blocks:
-        a = np.asarray(times[k])
-        rows.append({"blocks": k, "fastest_s_per_step": float(a.min()), "median_s_per_step": float(np.median(a)),
-                     "speedup_fastest": float(np.min(times[ref]) / a.min()),
-                     "speedup_median": float(np.median(times[ref]) / np.median(a)),
-                     "q_difference": float(np.abs(finals[k] - finals[ref]).max() / np.abs(finals[ref]).max())})
+    rows = [{"blocks": k, **r} for k, r in zip(blocks, alternate_calls(runs, finals, calls, steps))]
     return {"particles": int(data.n_aggregate), "struts": int(len(data.ends)), "steps": steps, "calls": calls,
             "device": device_name(), "rows": rows}
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from .elementary import atan_ratio
+
 
 def effective_strain(strain, alpha):
     """Effective strain and coupling angle of ``(n, 3)`` strains (N, M, L).
@@ -27,15 +29,10 @@ def effective_strain(strain, alpha):
 
 
 def coupling_angle(e_n, sa_et):
-    """ω = atan2(ε_N, √α ε_T) for √α ε_T >= 0, in [-π/2, π/2].
-
-    Written as atan(ε_N/(√α ε_T)) (±π/2 where the shear strain is zero): the same angle
-    to rounding, and on XLA's CPU backend a third of the cost of atan2 as a separate op
-    (0.8 vs 2.4 ms for 186 137 values); inside the fused law of a lattice step ω costs
-    at most about 7 % of the law's time (measured by dropping it).
-    """
-    shear = sa_et > 0.0
-    return jnp.where(shear, jnp.arctan(e_n / jnp.where(shear, sa_et, 1.0)), jnp.sign(e_n) * (0.5 * jnp.pi))
+    """ω = atan2(ε_N, √α ε_T) for √α ε_T >= 0, in [-π/2, π/2] (±π/2 where the shear strain
+    is zero), by ``elementary.atan_ratio``: not ``jnp.arctan``, which jaxlib 0.10.2 computes
+    wrongly on the CPU on some machines (see ``materials.elementary``)."""
+    return atan_ratio(e_n, sa_et)
 
 
 def stress_components(sigma, strain, eps, alpha):

@@ -186,3 +186,23 @@ def test_nested_dissection_orders_every_node_with_separators_last():
     rest = np.setdiff1d(np.arange(m * m), sep)
     left, right = rest[xy[rest, 0] < xy[sep[0], 0]], rest[xy[rest, 0] > xy[sep[0], 0]]
     assert len(left) + len(right) == len(rest) and g[left][:, right].nnz == 0
+
+
+def test_angle_forms_time_the_same_motion(tmp_path):
+    """``angle_forms.py`` on a small cube: both ω forms move the lattice the same (its elastic
+    start, 20 steps), the swap is undone, and the library's form is within 2 ulp of NumPy at
+    both vector widths it reports."""
+    import json
+
+    import angle_forms
+    import integrators.explicit as explicit
+    import materials.effective as effective
+
+    before, chunk = effective.coupling_angle, explicit._chunk
+    rec = angle_forms.main(["--particles", "300", "--calls", "2", "--json", str(tmp_path / "a.json")])
+    assert json.loads((tmp_path / "a.json").read_text()) == rec
+    assert [r["form"] for r in rec["rows"]] == ["atan_ratio", "jnp.arctan"]
+    assert rec["rows"][1]["q_difference"] < 1e-12 and rec["rows"][1]["fastest_s_per_step"] > 0
+    assert rec["angle_errors"]["atan_ratio/default"]["max_ulp"] <= 2
+    assert rec["angle_errors"]["atan_ratio/width_512"]["max_ulp"] <= 2
+    assert effective.coupling_angle is before and explicit._chunk is chunk

@@ -1,0 +1,129 @@
+"""What computing the coupling angle ω without ``jnp.arctan`` costs the explicit lattice step,
+and how wrong ``jnp.arctan`` is at the vector width where this machine's jaxlib breaks it.
+
+    python benchmarks/angle_forms.py [--particles 20000] [--steps 20] [--calls 20] [--blocks K]
+                                     [--json FILE]
+
+The CSL laws compute ω = atan2(ε_N, √α ε_T) with ``materials.elementary.atan_ratio``
+(arithmetic and selects only), because jaxlib 0.10.2 gets ``jnp.arctan`` wrong on the CPU on
+some machines (jax-ml/jax#39352).  Here the previous form, atan(ε_N/(√α ε_T)) by ``jnp.arctan``
+(±π/2 at zero shear), is swapped into ``materials.effective.coupling_angle`` while one chunk is
+traced, and the library's chunk is traced as it is.  Both are ``--steps``-step chunks of
+``ExplicitDynamics`` (``lattice_step.chunk_call``, the benchmark's cube pulled at 1/s; ``--blocks``
+strut blocks, default the automatic count), called in turn ``--calls`` times in one process
+(``strut_blocks.alternate_calls``).  Reported: fastest and median ms/step of each form, their
+ratios, the final displacements' difference, and for 10⁵ angles (``_pairs``) the largest error in
+ulp of NumPy's arctan2 of each form, compiled with XLA's default options and with
+``xla_cpu_prefer_vector_width=512``, where this machine's ``jnp.arctan`` is wrong in most
+elements (measured, not asserted here; ``tests/test_elementary.py`` asserts the library's form).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import sys
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from lattice_step import chunk_call, cube, device_name, explicit_dt  # noqa: E402
+from strut_blocks import alternate_calls  # noqa: E402
+
+import integrators.explicit as explicit  # noqa: E402
+import materials  # noqa: E402
+import materials.effective as effective  # noqa: E402
+from cslbench.lattice import LatticeSpecimen  # noqa: E402
+
+WIDE = {"xla_cpu_prefer_vector_width": 512}
+
+
+def arctan_angle(e_n, sa_et):
+    """The previous coupling angle: atan(ε_N/(√α ε_T)) by ``jnp.arctan``, ±π/2 at zero shear."""
+    shear = sa_et > 0.0
+    return jnp.where(shear, jnp.arctan(e_n / jnp.where(shear, sa_et, 1.0)), jnp.sign(e_n) * (0.5 * jnp.pi))
+
+
+FORMS = {"atan_ratio": effective.coupling_angle, "jnp.arctan": arctan_angle}
+
+
+@contextlib.contextmanager
+def angle_form(name):
+    """``materials.effective.coupling_angle`` replaced by ``FORMS[name]`` while tracing; restored."""
+    saved = effective.coupling_angle
+    effective.coupling_angle = FORMS[name]
+    try:
+        yield
+    finally:
+        effective.coupling_angle = saved
+
+
+def angle_errors(n=100_000, seed=2):
+    """Largest error (ulp of NumPy's arctan2) of each form over n (y, x >= 0) pairs, compiled with
+    the default options and with ``WIDE``; and the fraction of elements off by more than 4 ulp."""
+    rng = np.random.default_rng(seed)
+    y = rng.normal(size=n) * 10.0 ** rng.uniform(-5, 5, n)
+    x = np.abs(rng.normal(size=n)) * 10.0 ** rng.uniform(-5, 5, n)
+    want = np.arctan2(y, x)
+    out = {}
+    for name, fn in FORMS.items():
+        for label, opts in (("default", None), ("width_512", WIDE)):
+            got = np.asarray(jax.jit(fn, compiler_options=opts)(y, x))
+            ulps = np.abs(got - want) / np.spacing(np.abs(want))
+            out[f"{name}/{label}"] = {"max_ulp": float(ulps.max()), "fraction_wrong": float(np.mean(ulps > 4))}
+    return out
+
+
+def compare(particles=20_000, steps=20, calls=20, blocks=None, seed=0):
+    law = materials.RateCSL(materials.load_parameters().csl)
+    data = cube(particles, seed)
+    spec = LatticeSpecimen.from_data(data)
+    dt = explicit_dt(spec, law, data)
+    orig, runs, finals = explicit._chunk, {}, {}
+    raw = orig.__wrapped__
+    for name in FORMS:
+        # a fresh jit wrapper per form: JAX caches traces per function, and the swap acts at trace time
+        explicit._chunk = eqx.filter_jit(lambda *a, **k: raw(*a, **k))
+        try:
+            with angle_form(name):
+                run, chunk, args = chunk_call(spec, law, data, dt, steps, blocks)
+                finals[name] = np.asarray(jax.block_until_ready(chunk(*args))[0][1])
+        finally:
+            explicit._chunk = orig
+        runs[name] = run
+    rows = [{"form": k, **r} for k, r in zip(FORMS, alternate_calls(runs, finals, calls, steps))]
+    return {"particles": int(data.n_aggregate), "struts": int(len(data.ends)), "steps": steps, "calls": calls,
+            "blocks": blocks, "device": device_name(), "rows": rows, "angle_errors": angle_errors()}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--particles", type=int, default=20_000)
+    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--calls", type=int, default=20)
+    ap.add_argument("--blocks", type=int, default=None)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    rec = compare(args.particles, args.steps, args.calls, args.blocks, args.seed)
+    print(f"{rec['particles']} particles, {rec['struts']} struts, {rec['device']}, {args.calls} alternating calls "
+          f"of {args.steps} steps, blocks {args.blocks or 'auto'}")
+    print(f"{'form':>12}{'fastest ms':>12}{'median ms':>11}{'x fastest':>11}{'x median':>10}{'q diff':>10}")
+    for r in rec["rows"]:
+        print(f"{r['form']:>12}{r['fastest_s_per_step'] * 1e3:>12.2f}{r['median_s_per_step'] * 1e3:>11.2f}"
+              f"{r['speedup_fastest']:>11.3f}{r['speedup_median']:>10.3f}{r['q_difference']:>10.1e}")
+    print("ω of 10⁵ pairs against NumPy's arctan2:")
+    for k, e in rec["angle_errors"].items():
+        print(f"  {k:22s} max {e['max_ulp']:.3g} ulp, {100 * e['fraction_wrong']:.1f} % off by > 4 ulp")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rec, indent=2) + "\n")
+    return rec
+
+
+if __name__ == "__main__":
+    sys.exit(main() and 0)

@@ -1,0 +1,98 @@
+"""The elementary functions of ``materials.elementary``, and a check of the installed jaxlib's
+own elementwise kernels that the laws use."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import materials  # noqa: F401  (float64)
+from materials.effective import coupling_angle
+from materials.elementary import atan_ratio
+
+WIDE = {"xla_cpu_prefer_vector_width": 512}
+"""The compiler option under which this machine's jaxlib 0.10.2 gets most elements of
+``jnp.arctan`` wrong (jax-ml/jax#39352 reports it at the default options on other machines)."""
+
+
+def _ulps(got, want):
+    """|got − want| in units of the last place of want."""
+    return np.abs(got - want) / np.spacing(np.abs(want))
+
+
+def _pairs(n=10**6, seed=1):
+    """(y, x >= 0): magnitudes spread over 10^±10 in both, and a dense sweep through ±π/4."""
+    rng = np.random.default_rng(seed)
+    y = np.concatenate([rng.normal(size=n) * 10.0 ** rng.uniform(-10, 10, n), np.linspace(-3, 3, n)])
+    x = np.concatenate([np.abs(rng.normal(size=n)) * 10.0 ** rng.uniform(-10, 10, n), np.ones(n)])
+    return y, x
+
+
+def test_atan_ratio_within_two_ulp_of_numpy():
+    y, x = _pairs()
+    want = np.arctan2(y, x)
+    got = np.asarray(jax.jit(atan_ratio)(y, x))
+    ok = want != 0
+    assert np.max(_ulps(got[ok], want[ok])) <= 2.0
+    assert np.all(got[~ok] == 0)
+
+
+def test_atan_ratio_special_values():
+    y = np.array([0.0, 3.0, -3.0, 0.0, 2.0, -2.0, 1e300, np.inf, np.nan, 1.0])
+    x = np.array([0.0, 0.0, 0.0, 5.0, 2.0, 2.0, 1e-300, 1.0, 1.0, np.nan])
+    got = np.asarray(atan_ratio(jnp.asarray(y), jnp.asarray(x)))
+    np.testing.assert_array_equal(got[:8], np.arctan2(y[:8], x[:8]))
+    assert np.all(np.isnan(got[8:]))
+
+
+@pytest.mark.parametrize("y, x", [(0.0, 2.0), (1.5, 1.5), (-1.5, 1.5), (0.3, 2.0), (-0.3, 2.0), (1.9, 2.0), (5.0, 2.0),
+                                  (-5.0, 2.0), (4.0, 0.0), (-4.0, 1e-3), (1e-8, 3.0)])
+def test_atan_ratio_derivatives(y, x):
+    """∂ω/∂y = x/(x² + y²), ∂ω/∂x = −y/(x² + y²) in every branch, at y = 0 and at the tie
+    |y| = x (the tangent of the mixed-control Newton goes through here)."""
+    dy, dx = jax.grad(atan_ratio, argnums=(0, 1))(jnp.asarray(y), jnp.asarray(x))
+    r2 = x * x + y * y
+    assert float(dy) == pytest.approx(x / r2, rel=1e-14, abs=1e-300)
+    assert float(dx) == pytest.approx(-y / r2, rel=1e-14, abs=1e-300)
+
+
+def test_coupling_angle_right_at_the_vector_width_that_breaks_jnp_arctan():
+    """ω of 10⁵ struts compiled with ``WIDE`` equals NumPy's arctan2 (and the default
+    compilation).  With ``jnp.arctan`` in its place this fails on this project's machine."""
+    y, x = _pairs(50_000, seed=2)
+    want = np.arctan2(y, x)
+    wide = np.asarray(jax.jit(coupling_angle, compiler_options=WIDE)(y, x))
+    plain = np.asarray(jax.jit(coupling_angle)(y, x))
+    ok = want != 0
+    assert np.max(_ulps(wide[ok], want[ok])) <= 2.0
+    np.testing.assert_array_equal(wide, plain)
+
+
+_X = np.random.default_rng(3).uniform(-3.0, 3.0, 100_003)
+KERNELS = {
+    "sqrt": (jnp.sqrt, np.sqrt, np.abs(_X)),
+    "exp": (jnp.exp, np.exp, _X),
+    "expm1": (jnp.expm1, np.expm1, _X),
+    "log": (jnp.log, np.log, np.abs(_X) + 1e-3),
+    "log1p": (jnp.log1p, np.log1p, np.abs(_X)),
+    "sin": (jnp.sin, np.sin, _X),
+    "cos": (jnp.cos, np.cos, _X),
+    "sinh": (jnp.sinh, np.sinh, _X),
+    "cosh": (jnp.cosh, np.cosh, _X),
+    "tanh": (jnp.tanh, np.tanh, _X),
+}
+"""XLA's elementwise kernels that the laws and integrators call (``grep jnp.`` over materials/,
+integrators/, cslbench/), with arguments in their domains."""
+
+
+@pytest.mark.parametrize("name", sorted(KERNELS))
+def test_installed_jaxlib_kernels_agree_with_numpy(name):
+    """A check of the installation, not of our code: each kernel over 10⁵ float64 values (long
+    enough for the vector loops that jax-ml/jax#39352 broke for atan) within 4 ulp of NumPy's
+    libm (the two libms' rounding differs by a few ulp; that bug's errors are O(1))."""
+    jf, nf, arg = KERNELS[name]
+    got, want = np.asarray(jax.jit(jf)(arg)), nf(arg)
+    ok = want != 0
+    assert np.max(_ulps(got[ok], want[ok])) <= 4.0, name
