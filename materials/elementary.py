@@ -41,8 +41,8 @@ def atan_ratio(y, x):
     of the swapped pair), and t > 0.66 takes π/4 + atan((min − max)/(min + max)), so one
     division gives the reduced argument.  Below π/4 and 0.66 the ratio y/x keeps its sign,
     so dω/dy = 1/x at y = 0 needs no convention for the derivative of |y| there (Newton
-    differentiates through ω), and
-    ties |y| = x take the mid branch with both arguments in it (no min/max tie rule).
+    differentiates through ω), and ties |y| = x take the mid branch with both arguments in
+    it (no min/max tie rule).
     """
     a = jnp.abs(y)
     swap = a > x
