@@ -13,7 +13,9 @@ from cslbench.sweep import cache_key, run_sweep
 @pytest.fixture(scope="module")
 def small_dif(tmp_path_factory):
     out = tmp_path_factory.mktemp("dif")
-    res = dif.dif_study(mode="tension", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, out=out)
+    # two workers (threads): the three runs are independent; 62 vs 86 s on the 2-core machine, same table
+    res = dif.dif_study(mode="tension", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, workers=2,
+                        out=out)
     return out, res
 
 
@@ -77,7 +79,8 @@ def test_notched_study_command(tmp_path):
     from cslbench.cli import main
 
     out = tmp_path / "notched"
-    assert main(["study", "notched", "--size", "small", "--out", str(out)]) == 0
+    # two worker processes (the CLI's --workers): 29 vs 37 s on the 2-core machine
+    assert main(["study", "notched", "--size", "small", "--workers", "2", "--out", str(out)]) == 0
     t = pd.read_csv(out / "notched.csv").set_index("case")
     assert {"peak_load_N", "fracture_energy_N_per_m"} <= set(t) and set(t.index) == {"slow", "fast", "jump_up",
                                                                                      "jump_down"}
