@@ -59,15 +59,16 @@ def test_atan_ratio_derivatives(y, x):
 
 
 def test_coupling_angle_right_at_the_vector_width_that_breaks_jnp_arctan():
-    """ω of 10⁵ struts compiled with ``WIDE`` equals NumPy's arctan2 (and the default
-    compilation).  With ``jnp.arctan`` in its place this fails on this project's machine."""
+    """ω of 10⁵ struts compiled with ``WIDE`` and with the default options is NumPy's
+    arctan2 to 2 ulp.  With ``jnp.arctan`` in its place this fails on this project's machine.
+    (The two compilations agree bit for bit here; that is not asserted, since another CPU's
+    code generator may contract a multiply-add differently at the two widths.)"""
     y, x = _pairs(50_000, seed=2)
     want = np.arctan2(y, x)
-    wide = np.asarray(jax.jit(coupling_angle, compiler_options=WIDE)(y, x))
-    plain = np.asarray(jax.jit(coupling_angle)(y, x))
     ok = want != 0
-    assert np.max(_ulps(wide[ok], want[ok])) <= 2.0
-    np.testing.assert_array_equal(wide, plain)
+    for opts in (WIDE, None):
+        got = np.asarray(jax.jit(coupling_angle, compiler_options=opts)(y, x))
+        assert np.max(_ulps(got[ok], want[ok])) <= 2.0, opts
 
 
 _X = np.random.default_rng(3).uniform(-3.0, 3.0, 100_003)
