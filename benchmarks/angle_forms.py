@@ -24,20 +24,19 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import json
 import sys
 from pathlib import Path
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lattice_step import chunk_call, cube, device_name, explicit_dt  # noqa: E402
-from strut_blocks import alternate_calls  # noqa: E402
+from lattice_step import cube, device_name, explicit_dt  # noqa: E402
+from strut_blocks import alternate_calls, traced_forms  # noqa: E402
 
-import integrators.explicit as explicit  # noqa: E402
 import materials  # noqa: E402
 import materials.effective as effective  # noqa: E402
 from materials.elementary import _ATAN_P, _ATAN_Q, _horner  # noqa: E402
@@ -122,18 +121,7 @@ def compare(particles=20_000, steps=20, calls=20, blocks=None, seed=0):
     data = cube(particles, seed)
     spec = LatticeSpecimen.from_data(data)
     dt = explicit_dt(spec, law, data)
-    orig, runs, finals = explicit._chunk, {}, {}
-    raw = orig.__wrapped__
-    for name in FORMS:
-        # a fresh jit wrapper per form: JAX caches traces per function, and the swap acts at trace time
-        explicit._chunk = eqx.filter_jit(lambda *a, **k: raw(*a, **k))
-        try:
-            with angle_form(name):
-                run, chunk, args = chunk_call(spec, law, data, dt, steps, blocks)
-                finals[name] = np.asarray(jax.block_until_ready(chunk(*args))[0][1])
-        finally:
-            explicit._chunk = orig
-        runs[name] = run
+    runs, finals = traced_forms(spec, law, data, dt, steps, blocks, {k: functools.partial(angle_form, k) for k in FORMS})
     rows = [{"form": k, **r} for k, r in zip(FORMS, alternate_calls(runs, finals, calls, steps))]
     return {"particles": int(data.n_aggregate), "struts": int(len(data.ends)), "steps": steps, "calls": calls,
             "blocks": blocks, "device": device_name(), "rows": rows, "angle_errors": angle_errors()}

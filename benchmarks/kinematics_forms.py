@@ -31,21 +31,27 @@ FORMS = ("lever-arm", "w")
 
 
 def lever_arm_strains(u, theta, ends, x, c, frames, l):
-    """The previous ``strut_strains``: u + θ × (c - x) at each end."""
+    """The previous ``strut_strains``: u + θ × (c - x) at each end (with the library's frame
+    product, so that only the kinematics differ)."""
     import jax.numpy as jnp
+
+    from cslbench.kinematics import jump_strains
 
     i, j = ends[:, 0], ends[:, 1]
     uc1 = u[i] + jnp.cross(theta[i], c - x[i])
     uc2 = u[j] + jnp.cross(theta[j], c - x[j])
-    return jnp.einsum("sab,sb->sa", frames, uc2 - uc1) / l[:, None]
+    return jump_strains(frames, l, uc2 - uc1)
 
 
 def lever_arm_forces(stress, area, ends, x, c, frames, n_particles: int):
-    """The previous ``strut_forces``: four chained scatter-adds of t and (c - x) × t."""
+    """The previous ``strut_forces``: four chained scatter-adds of t and (c - x) × t (t by the
+    library's frame product)."""
     import jax.numpy as jnp
 
+    from cslbench.kinematics import force_vectors
+
     i, j = ends[:, 0], ends[:, 1]
-    t = jnp.einsum("sba,sb->sa", frames, area[:, None] * stress)
+    t = force_vectors(frames, area, stress)
     f = jnp.zeros((n_particles, 3)).at[j].add(t).at[i].add(-t)
     m = jnp.zeros((n_particles, 3)).at[j].add(jnp.cross(c - x[j], t)).at[i].add(-jnp.cross(c - x[i], t))
     return f, m

@@ -22,12 +22,14 @@ import sys
 import time
 from pathlib import Path
 
+import equinox as eqx
 import jax
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from lattice_step import chunk_call, cube, device_name, explicit_dt  # noqa: E402
 
+import integrators.explicit as explicit  # noqa: E402
 import materials  # noqa: E402
 from cslbench.lattice import LatticeSpecimen  # noqa: E402
 
@@ -52,6 +54,26 @@ def alternate_calls(runs, finals, calls, steps):
                      "speedup_median": float(np.median(times[ref]) / np.median(a)),
                      "q_difference": float(np.abs(finals[k] - finals[ref]).max() / np.abs(finals[ref]).max())})
     return rows
+
+
+def traced_forms(spec, law, data, dt, steps, blocks, forms):
+    """(runs, finals) for ``alternate_calls``: for each name -> context manager factory of
+    ``forms``, one ``steps``-step explicit chunk (``lattice_step.chunk_call``) traced while that
+    context is active, and its final displacements.  Each form gets a fresh jit wrapper of
+    ``integrators.explicit._chunk``: JAX caches traces per function, and a context that swaps
+    module functions acts at trace time."""
+    orig, runs, finals = explicit._chunk, {}, {}
+    raw = orig.__wrapped__
+    for name, form in forms.items():
+        explicit._chunk = eqx.filter_jit(lambda *a, **k: raw(*a, **k))
+        try:
+            with form():
+                run, chunk, args = chunk_call(spec, law, data, dt, steps, blocks)
+                finals[name] = np.asarray(jax.block_until_ready(chunk(*args))[0][1])
+        finally:
+            explicit._chunk = orig
+        runs[name] = run
+    return runs, finals
 
 
 def compare(particles=20_000, blocks=(1, 2, 4, 8), steps=20, calls=30, seed=0):

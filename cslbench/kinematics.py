@@ -52,7 +52,7 @@ def strut_strains(u, theta, ends, x, c, frames, l):
     wt = jnp.concatenate([u - jnp.cross(theta, x), theta], axis=1)
     jump = wt[ends[:, 1]] - wt[ends[:, 0]]
     d = jump[:, :3] + jnp.cross(jump[:, 3:], c)
-    return jnp.einsum("sab,sb->sa", frames, d) / l[:, None]
+    return jump_strains(frames, l, d)
 
 
 def strut_forces(stress, area, ends, x, c, frames, n_particles: int):
@@ -65,8 +65,62 @@ def strut_forces(stress, area, ends, x, c, frames, n_particles: int):
     # subtracts it from particle 1, and a particle's moment about its centre is then
     # Σ c × t - x × Σ t.  Two separate segment sums: on XLA's CPU backend a chain of
     # .at[].add() into one array costs about twice as much
-    t = jnp.einsum("sba,sb->sa", frames, area[:, None] * stress)
+    t = force_vectors(frames, area, stress)
     tc = jnp.concatenate([t, jnp.cross(c, t)], axis=1)
     s = jax.ops.segment_sum(tc, ends[:, 1], n_particles) - jax.ops.segment_sum(tc, ends[:, 0], n_particles)
     f = s[:, :3]
     return f, s[:, 3:] - jnp.cross(x, f)
+
+
+def jump_strains(frames, l, d):
+    """Local strains R d / l (n, 3) of the struts' displacement jumps d (n, 3) in mm at their
+    interaction points; ``frames`` (n, 3, 3), lengths ``l`` (n,) mm (``fenced``)."""
+    return fenced(_jump_strains, frames, l, d)
+
+
+def force_vectors(frames, area, stress):
+    """Global strut forces t = Rᵀ A σ (n, 3) in N of local stresses ``stress`` (n, 3) MPa on
+    cross-sections ``area`` (n,) mm² (``fenced``)."""
+    return fenced(_force_vectors, frames, area, stress)
+
+
+def _jump_strains(frames, l, d):
+    return to_local(frames, d) / l[:, None]
+
+
+def _force_vectors(frames, area, stress):
+    return to_global(frames, area[:, None] * stress)
+
+
+def to_local(frames, v):
+    """R v per strut: the (n, 3) components along the frame rows (n, m, ℓ) of global vectors
+    ``v`` (n, 3); ``frames`` (n, 3, 3).  Written as three products with the frame's columns
+    (slices of the (n, 9) rows), which XLA compiles to one streaming loop; see ``fenced``."""
+    f = frames.reshape(-1, 9)
+    return f[:, 0::3] * v[:, 0:1] + f[:, 1::3] * v[:, 1:2] + f[:, 2::3] * v[:, 2:3]
+
+
+def to_global(frames, v):
+    """Rᵀ v per strut: the global (n, 3) vectors of local components ``v`` (n, 3)."""
+    f = frames.reshape(-1, 9)
+    return f[:, 0:3] * v[:, 0:1] + f[:, 3:6] * v[:, 1:2] + f[:, 6:9] * v[:, 2:3]
+
+
+def fenced(fn, probe, *args):
+    """``fn(probe, *args)``, on XLA's CPU backend evaluated inside a conditional whose two
+    branches are both ``fn``, so that XLA's fusion can neither merge it with the operations
+    around it nor copy it into several consumers; elsewhere (GPU) just ``fn(probe, *args)``.
+
+    The predicate, ``probe``'s first element equal to itself, is unknown at compile time
+    (false only for NaN, which takes the same ``fn``), so the conditional stays.  Why: the
+    frame products as elementwise loops are cheaper than XLA's batched ``dot`` (1.25 vs 0.8–0.95
+    ms for 186 137 struts alone), but left to fuse freely XLA builds their input in a transposed
+    layout and copies the strains into three of the law's fusions, which made the step 0.65x as
+    fast; fenced, the explicit lattice step is faster than with the ``dot``
+    (``benchmarks/frame_products.py``, README Performance).  ``probe`` should be an argument that
+    is not batched (the frames): under ``vmap`` a batched predicate turns the conditional into
+    a select of both branches, which is still right but computes ``fn`` twice."""
+    if jax.default_backend() != "cpu":
+        return fn(probe, *args)
+    first = jnp.ravel(probe)[0]
+    return jax.lax.cond(first == first, fn, fn, probe, *args)

@@ -188,6 +188,26 @@ def test_nested_dissection_orders_every_node_with_separators_last():
     assert len(left) + len(right) == len(rest) and g[left][:, right].nnz == 0
 
 
+def test_frame_products_time_the_same_motion(tmp_path):
+    """``frame_products.py`` on a small cube: the three forms of the frame products move the
+    lattice the same (20 steps of its elastic start) and the swap is undone."""
+    import json
+
+    import frame_products
+
+    import cslbench.kinematics as kinematics
+    import integrators.explicit as explicit
+
+    before = {k: getattr(kinematics, k) for k in ("to_local", "to_global", "fenced")}
+    chunk = explicit._chunk
+    rec = frame_products.main(["--particles", "300", "--calls", "2", "--json", str(tmp_path / "f.json")])
+    assert json.loads((tmp_path / "f.json").read_text()) == rec
+    assert [r["form"] for r in rec["rows"]] == ["fenced columns", "batched dot", "unfenced columns"]
+    for row in rec["rows"][1:]:
+        assert row["q_difference"] < 1e-12 and row["fastest_s_per_step"] > 0
+    assert {k: getattr(kinematics, k) for k in before} == before and explicit._chunk is chunk
+
+
 def test_angle_forms_time_the_same_motion(tmp_path):
     """``angle_forms.py`` on a small cube: the three ω forms move the lattice the same (its
     elastic start, 20 steps), the swap is undone, and the library's form is within 4 ulp of

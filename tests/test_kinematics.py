@@ -1,12 +1,22 @@
 """Rigid-particle kinematics: rigid-body motion, the paper's 2-D formulas, virtual work."""
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
 from cslbench import SingleStrut
-from cslbench.kinematics import strut_forces, strut_frames, strut_strains
+from cslbench.kinematics import (
+    fenced,
+    force_vectors,
+    jump_strains,
+    strut_forces,
+    strut_frames,
+    strut_strains,
+    to_global,
+    to_local,
+)
 
 vec = st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(np.array)
 
@@ -69,3 +79,61 @@ def test_forces_are_the_transpose_of_strains(seed):
     internal = np.sum(area * l * np.sum(sigma * eps, axis=1))
     np.testing.assert_allclose(external, internal, rtol=1e-12)
     np.testing.assert_allclose(f.sum(axis=0), 0.0, atol=1e-12 * np.abs(f).max())  # equilibrium
+
+
+def _frame_case(seed, n=200):
+    """Random (n, 3, 3) matrices (not only rotations: the products must not rely on
+    orthonormality), vectors, lengths and areas."""
+    rng = np.random.default_rng(seed)
+    return (rng.normal(size=(n, 3, 3)), rng.normal(size=(n, 3)), rng.uniform(1, 20, n), rng.uniform(1, 50, n))
+
+
+def test_frame_products_are_the_matrix_products():
+    frames, v, l, area = _frame_case(0)
+    scale = np.abs(frames).max() * np.abs(v).max()
+    np.testing.assert_allclose(np.asarray(to_local(frames, v)), np.einsum("sab,sb->sa", frames, v), rtol=0,
+                               atol=4e-16 * scale)
+    np.testing.assert_allclose(np.asarray(to_global(frames, v)), np.einsum("sba,sb->sa", frames, v), rtol=0,
+                               atol=4e-16 * scale)
+    np.testing.assert_allclose(np.asarray(jump_strains(frames, l, v)), np.einsum("sab,sb->sa", frames, v) / l[:, None],
+                               rtol=0, atol=4e-16 * scale)
+    np.testing.assert_allclose(np.asarray(force_vectors(frames, area, v)),
+                               np.einsum("sba,sb->sa", frames, area[:, None] * v), rtol=0,
+                               atol=4e-16 * scale * area.max())
+
+
+def test_fence_is_a_conditional_that_returns_the_product_in_both_branches():
+    """On the CPU the fenced product compiles to an XLA conditional (the fusion boundary the
+    explicit step's speed relies on); both branches are the product, so a NaN in the probe
+    (the predicate's false branch) changes nothing but the strain it enters."""
+    frames, v, l, _ = _frame_case(1)
+    f = jax.jit(jump_strains)
+    hlo = f.lower(frames, l, v).compile().as_text()
+    if jax.default_backend() == "cpu":
+        assert "conditional(" in hlo
+    want = np.einsum("sab,sb->sa", frames, v) / l[:, None]
+    bad = frames.copy()
+    bad[0, 0, 0] = np.nan
+    got = np.array(f(bad, l, v))
+    assert np.isnan(got[0, 0]) and np.isfinite(got).sum() == got.size - 1
+    got[0, 0] = want[0, 0]
+    np.testing.assert_allclose(got, want, rtol=0, atol=4e-16 * np.abs(want).max())
+    assert np.asarray(fenced(lambda a, b: a + b, 2.0, 3.0)) == 5.0
+
+
+def test_fenced_products_differentiate_transpose_and_vmap():
+    """Forward and reverse derivatives through the conditional are the linear maps
+    themselves (R/l and its transpose); ``vmap`` over the vectors gives the per-vector results."""
+    frames, v, l, area = _frame_case(2, n=50)
+    dv = np.random.default_rng(3).normal(size=v.shape)
+    _, tangent = jax.jvp(lambda d: jump_strains(frames, l, d), (jnp.asarray(v),), (jnp.asarray(dv),))
+    np.testing.assert_allclose(np.asarray(tangent), np.einsum("sab,sb->sa", frames, dv) / l[:, None], rtol=1e-14,
+                               atol=1e-15)
+    g = jax.grad(lambda s: jnp.vdot(force_vectors(frames, area, s), jnp.asarray(dv)))(jnp.asarray(v))
+    np.testing.assert_allclose(np.asarray(g), area[:, None] * np.einsum("sab,sb->sa", frames, dv), rtol=1e-14,
+                               atol=1e-13)
+    batch = np.stack([v, dv])
+    out = jax.vmap(lambda d: jump_strains(frames, l, d))(jnp.asarray(batch))
+    for k in range(2):
+        np.testing.assert_allclose(np.asarray(out[k]), np.einsum("sab,sb->sa", frames, batch[k]) / l[:, None],
+                                   rtol=1e-14, atol=1e-15)

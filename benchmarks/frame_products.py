@@ -1,0 +1,113 @@
+"""What each form of the struts' frame products costs the explicit lattice step.
+
+    python benchmarks/frame_products.py [--particles 20000] [--steps 20] [--calls 20] [--blocks K]
+                                        [--seed 0] [--json FILE]
+
+Every step turns each strut's displacement jump into local strains, ε = R d / l, and its local
+stresses into a global force, t = Rᵀ A σ, with R the strut's frame (rows n, m, ℓ).  Three forms
+are traced into one ``--steps``-step chunk each of ``ExplicitDynamics`` (``lattice_step.chunk_call``,
+the benchmark's cube pulled at 1/s; ``--blocks`` strut blocks, default the automatic count) and
+called in turn ``--calls`` times in one process (``strut_blocks.alternate_calls``):
+
+- ``fenced columns``, the library's (``cslbench.kinematics``, since 2026-12-17): each product as
+  three elementwise products with the frame's columns or rows, inside ``kinematics.fenced``, a
+  conditional that XLA's fusion cannot cross;
+- ``batched dot``, the form it replaced: ``jnp.einsum`` of the (n, 3, 3) frames, which XLA
+  compiles to a batched ``dot``;
+- ``unfenced columns``: the library's products without the conditional, left to XLA's fusion.
+
+The two others are swapped into ``cslbench.kinematics`` (its ``to_local``, ``to_global`` and
+``fenced``) while their chunk is traced.  Reported: fastest and median ms/step of each form, the
+ratios to the library's form and the final displacements' difference.  The forms differ only by
+rounding.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import functools
+import json
+import sys
+from pathlib import Path
+
+import jax.numpy as jnp
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from lattice_step import cube, device_name, explicit_dt  # noqa: E402
+from strut_blocks import alternate_calls, traced_forms  # noqa: E402
+
+import cslbench.kinematics as kinematics  # noqa: E402
+import materials  # noqa: E402
+from cslbench.lattice import LatticeSpecimen  # noqa: E402
+
+
+def _unfenced(fn, *args):
+    return fn(*args)
+
+
+def _dot_local(frames, v):
+    return jnp.einsum("sab,sb->sa", frames, v)
+
+
+def _dot_global(frames, v):
+    return jnp.einsum("sba,sb->sa", frames, v)
+
+
+FORMS = {
+    "fenced columns": {},
+    "batched dot": {"to_local": _dot_local, "to_global": _dot_global, "fenced": _unfenced},
+    "unfenced columns": {"fenced": _unfenced},
+}
+
+
+@contextlib.contextmanager
+def frame_form(name):
+    """``cslbench.kinematics``' functions replaced by ``FORMS[name]``'s while tracing; restored."""
+    saved = {k: getattr(kinematics, k) for k in FORMS[name]}
+    for k, fn in FORMS[name].items():
+        setattr(kinematics, k, fn)
+    try:
+        yield
+    finally:
+        for k, fn in saved.items():
+            setattr(kinematics, k, fn)
+
+
+def compare(particles=20_000, steps=20, calls=20, blocks=None, seed=0):
+    law = materials.RateCSL(materials.load_parameters().csl)
+    data = cube(particles, seed)
+    spec = LatticeSpecimen.from_data(data)
+    dt = explicit_dt(spec, law, data)
+    runs, finals = traced_forms(spec, law, data, dt, steps, blocks, {k: functools.partial(frame_form, k) for k in FORMS})
+    rows = [{"form": k, **r} for k, r in zip(FORMS, alternate_calls(runs, finals, calls, steps))]
+    return {"particles": int(data.n_aggregate), "struts": int(len(data.ends)), "steps": steps, "calls": calls,
+            "blocks": blocks, "device": device_name(), "rows": rows}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--particles", type=int, default=20_000)
+    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--calls", type=int, default=20)
+    ap.add_argument("--blocks", type=int, default=None)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    for name in ("particles", "steps", "calls"):
+        if getattr(args, name) < 1:
+            ap.error(f"--{name} = {getattr(args, name)} must be >= 1")
+    rec = compare(args.particles, args.steps, args.calls, args.blocks, args.seed)
+    print(f"{rec['particles']} particles, {rec['struts']} struts, {rec['device']}, {args.calls} alternating calls "
+          f"of {args.steps} steps, blocks {args.blocks or 'auto'}")
+    print(f"{'form':>18}{'fastest ms':>12}{'median ms':>11}{'x fastest':>11}{'x median':>10}{'q diff':>10}")
+    for r in rec["rows"]:
+        print(f"{r['form']:>18}{r['fastest_s_per_step'] * 1e3:>12.2f}{r['median_s_per_step'] * 1e3:>11.2f}"
+              f"{r['speedup_fastest']:>11.3f}{r['speedup_median']:>10.3f}{r['q_difference']:>10.1e}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rec, indent=2) + "\n")
+    return rec
+
+
+if __name__ == "__main__":
+    sys.exit(main() and 0)
