@@ -116,11 +116,11 @@ def fenced(fn, probe, *args):
     frame products as elementwise loops are cheaper than XLA's batched ``dot`` (1.25 vs 0.8–0.95
     ms for 186 137 struts alone), but left to fuse freely XLA builds their input in a transposed
     layout and copies the strains into three of the law's fusions, which made the step 0.65x as
-    fast; fenced, the explicit lattice step is faster than with the ``dot``
+    fast; fenced, the explicit lattice step is 1.13x faster than with the ``dot``
     (``benchmarks/frame_products.py``, README Performance).  ``probe`` should be an argument that
     is not batched (the frames): under ``vmap`` a batched predicate turns the conditional into
     a select of both branches, which is still right but computes ``fn`` twice."""
-    if jax.default_backend() != "cpu":
+    if jax.default_backend() != "cpu" or jnp.size(probe) == 0:
         return fn(probe, *args)
     first = jnp.ravel(probe)[0]
     return jax.lax.cond(first == first, fn, fn, probe, *args)

@@ -119,6 +119,7 @@ def test_fence_is_a_conditional_that_returns_the_product_in_both_branches():
     got[0, 0] = want[0, 0]
     np.testing.assert_allclose(got, want, rtol=0, atol=4e-16 * np.abs(want).max())
     assert np.asarray(fenced(lambda a, b: a + b, 2.0, 3.0)) == 5.0
+    assert jump_strains(np.zeros((0, 3, 3)), np.zeros(0), np.zeros((0, 3))).shape == (0, 3)  # no probe element
 
 
 def test_fenced_products_differentiate_transpose_and_vmap():
