@@ -24,10 +24,8 @@ rounding.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import functools
-import json
 import sys
 from pathlib import Path
 
@@ -35,7 +33,7 @@ import jax.numpy as jnp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from lattice_step import cube, device_name, explicit_dt  # noqa: E402
-from strut_blocks import alternate_calls, traced_forms  # noqa: E402
+from strut_blocks import alternate_calls, forms_main, traced_forms  # noqa: E402
 
 import cslbench.kinematics as kinematics  # noqa: E402
 import materials  # noqa: E402
@@ -86,27 +84,7 @@ def compare(particles=20_000, steps=20, calls=20, blocks=None, seed=0):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--particles", type=int, default=20_000)
-    ap.add_argument("--steps", type=int, default=20)
-    ap.add_argument("--calls", type=int, default=20)
-    ap.add_argument("--blocks", type=int, default=None)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--json", default=None)
-    args = ap.parse_args(argv)
-    for name in ("particles", "steps", "calls"):
-        if getattr(args, name) < 1:
-            ap.error(f"--{name} = {getattr(args, name)} must be >= 1")
-    rec = compare(args.particles, args.steps, args.calls, args.blocks, args.seed)
-    print(f"{rec['particles']} particles, {rec['struts']} struts, {rec['device']}, {args.calls} alternating calls "
-          f"of {args.steps} steps, blocks {args.blocks or 'auto'}")
-    print(f"{'form':>18}{'fastest ms':>12}{'median ms':>11}{'x fastest':>11}{'x median':>10}{'q diff':>10}")
-    for r in rec["rows"]:
-        print(f"{r['form']:>18}{r['fastest_s_per_step'] * 1e3:>12.2f}{r['median_s_per_step'] * 1e3:>11.2f}"
-              f"{r['speedup_fastest']:>11.3f}{r['speedup_median']:>10.3f}{r['q_difference']:>10.1e}")
-    if args.json:
-        Path(args.json).write_text(json.dumps(rec, indent=2) + "\n")
-    return rec
+    return forms_main(__doc__, compare, argv)
 
 
 if __name__ == "__main__":

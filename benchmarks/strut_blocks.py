@@ -76,6 +76,36 @@ def traced_forms(spec, law, data, dt, steps, blocks, forms):
     return runs, finals
 
 
+def forms_main(doc, compare, argv=None, report=None):
+    """The command line of a form benchmark (``angle_forms.py``, ``frame_products.py``):
+    ``--particles --steps --calls --blocks --seed --json``; runs ``compare(particles, steps,
+    calls, blocks, seed)``, prints its rows (one per form) and then ``report(rec)`` if given,
+    writes the record to ``--json`` and returns it."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--particles", type=int, default=20_000)
+    ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--calls", type=int, default=20)
+    ap.add_argument("--blocks", type=int, default=None)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--json", default=None)
+    args = ap.parse_args(argv)
+    for name in ("particles", "steps", "calls"):
+        if getattr(args, name) < 1:
+            ap.error(f"--{name} = {getattr(args, name)} must be >= 1")
+    rec = compare(args.particles, args.steps, args.calls, args.blocks, args.seed)
+    print(f"{rec['particles']} particles, {rec['struts']} struts, {rec['device']}, {args.calls} alternating calls "
+          f"of {args.steps} steps, blocks {args.blocks or 'auto'}")
+    print(f"{'form':>18}{'fastest ms':>12}{'median ms':>11}{'x fastest':>11}{'x median':>10}{'q diff':>10}")
+    for r in rec["rows"]:
+        print(f"{r['form']:>18}{r['fastest_s_per_step'] * 1e3:>12.2f}{r['median_s_per_step'] * 1e3:>11.2f}"
+              f"{r['speedup_fastest']:>11.3f}{r['speedup_median']:>10.3f}{r['q_difference']:>10.1e}")
+    if report is not None:
+        report(rec)
+    if args.json:
+        Path(args.json).write_text(json.dumps(rec, indent=2) + "\n")
+    return rec
+
+
 def compare(particles=20_000, blocks=(1, 2, 4, 8), steps=20, calls=30, seed=0):
     law = materials.RateCSL(materials.load_parameters().csl)
     data = cube(particles, seed)
