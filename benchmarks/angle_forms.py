@@ -23,7 +23,6 @@ elements (measured, not asserted here; ``tests/test_elementary.py`` asserts the 
 from __future__ import annotations
 
 import contextlib
-import functools
 import sys
 from pathlib import Path
 
@@ -32,13 +31,10 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lattice_step import cube, device_name, explicit_dt  # noqa: E402
-from strut_blocks import alternate_calls, forms_main, traced_forms  # noqa: E402
+from strut_blocks import compare_forms, forms_main  # noqa: E402
 
-import materials  # noqa: E402
 import materials.effective as effective  # noqa: E402
 from materials.elementary import _ATAN_P, _ATAN_Q, _horner  # noqa: E402
-from cslbench.lattice import LatticeSpecimen  # noqa: E402
 
 WIDE = {"xla_cpu_prefer_vector_width": 512}
 
@@ -115,14 +111,8 @@ def angle_errors(n=100_000, seed=2):
 
 
 def compare(particles=20_000, steps=20, calls=20, blocks=None, seed=0):
-    law = materials.RateCSL(materials.load_parameters().csl)
-    data = cube(particles, seed)
-    spec = LatticeSpecimen.from_data(data)
-    dt = explicit_dt(spec, law, data)
-    runs, finals = traced_forms(spec, law, data, dt, steps, blocks, {k: functools.partial(angle_form, k) for k in FORMS})
-    rows = [{"form": k, **r} for k, r in zip(FORMS, alternate_calls(runs, finals, calls, steps))]
-    return {"particles": int(data.n_aggregate), "struts": int(len(data.ends)), "steps": steps, "calls": calls,
-            "blocks": blocks, "device": device_name(), "rows": rows, "angle_errors": angle_errors()}
+    rec = compare_forms(tuple(FORMS), angle_form, particles, steps, calls, blocks, seed)
+    return {**rec, "angle_errors": angle_errors()}
 
 
 def _report_errors(rec):

@@ -25,19 +25,15 @@ rounding.
 from __future__ import annotations
 
 import contextlib
-import functools
 import sys
 from pathlib import Path
 
 import jax.numpy as jnp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lattice_step import cube, device_name, explicit_dt  # noqa: E402
-from strut_blocks import alternate_calls, forms_main, traced_forms  # noqa: E402
+from strut_blocks import compare_forms, forms_main  # noqa: E402
 
 import cslbench.kinematics as kinematics  # noqa: E402
-import materials  # noqa: E402
-from cslbench.lattice import LatticeSpecimen  # noqa: E402
 
 
 def _unfenced(fn, *args):
@@ -73,14 +69,7 @@ def frame_form(name):
 
 
 def compare(particles=20_000, steps=20, calls=20, blocks=None, seed=0):
-    law = materials.RateCSL(materials.load_parameters().csl)
-    data = cube(particles, seed)
-    spec = LatticeSpecimen.from_data(data)
-    dt = explicit_dt(spec, law, data)
-    runs, finals = traced_forms(spec, law, data, dt, steps, blocks, {k: functools.partial(frame_form, k) for k in FORMS})
-    rows = [{"form": k, **r} for k, r in zip(FORMS, alternate_calls(runs, finals, calls, steps))]
-    return {"particles": int(data.n_aggregate), "struts": int(len(data.ends)), "steps": steps, "calls": calls,
-            "blocks": blocks, "device": device_name(), "rows": rows}
+    return compare_forms(tuple(FORMS), frame_form, particles, steps, calls, blocks, seed)
 
 
 def main(argv=None):

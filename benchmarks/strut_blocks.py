@@ -17,6 +17,7 @@ particle's force sum changes).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 import time
@@ -74,6 +75,21 @@ def traced_forms(spec, law, data, dt, steps, blocks, forms):
             explicit._chunk = orig
         runs[name] = run
     return runs, finals
+
+
+def compare_forms(names, form, particles=20_000, steps=20, calls=20, blocks=None, seed=0):
+    """The record of a form benchmark: the benchmark's cube of about ``particles`` pulled at
+    1/s with the rate-dependent CSL law, one chunk traced under ``form(name)`` (a context
+    manager factory) for each of ``names`` (``traced_forms``), timed by ``alternate_calls``;
+    one row per form, in order, the first the reference."""
+    law = materials.RateCSL(materials.load_parameters().csl)
+    data = cube(particles, seed)
+    spec = LatticeSpecimen.from_data(data)
+    dt = explicit_dt(spec, law, data)
+    runs, finals = traced_forms(spec, law, data, dt, steps, blocks, {k: functools.partial(form, k) for k in names})
+    rows = [{"form": k, **r} for k, r in zip(names, alternate_calls(runs, finals, calls, steps))]
+    return {"particles": int(data.n_aggregate), "struts": int(len(data.ends)), "steps": steps, "calls": calls,
+            "blocks": blocks, "device": device_name(), "rows": rows}
 
 
 def forms_main(doc, compare, argv=None, report=None):
