@@ -12,21 +12,17 @@ shared by all struts, so the diffrax solver's cost is amortised over the batch.
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 import time
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
+import record
+from strut_laws import _time, random_batch
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from strut_laws import _time, random_batch  # noqa: E402
-
-import cslbench  # noqa: E402
-import materials  # noqa: E402
-from cslbench import protocols  # noqa: E402
-from integrators import StrutControl  # noqa: E402
+import cslbench
+import materials
+from cslbench import protocols
+from integrators import StrutControl
 
 DAY = 86400.0
 
@@ -52,20 +48,25 @@ def bench_batch(key, law, n):
 
 def bench_history(key, ps, per_decade=20):
     pr = protocols.creep(2.0, 1e4 * DAY, per_decade=per_decade)
-    law = cslbench.compare.build_law(key[0], ps, pr, solver=key[1])
+    law = cslbench.registry.build_law(key[0], ps, pr, solver=key[1])
     strut = cslbench.SingleStrut()
     cslbench.run(strut, law, StrutControl(), pr)  # compile
     t = time.perf_counter()
     res = cslbench.run(strut, law, StrutControl(), pr)
     sec = time.perf_counter() - t
-    return {"law": key[0], "solver": key[1], "struts": 1, "history": "creep 1e4 days",
-            "steps": pr.n_steps, "wall_s": sec, "strut_steps_per_s": pr.n_steps / sec,
-            "final_compliance_per_MPa": float(res.data["strain_N"].iloc[-1] / 2.0)}
+    return {
+        "law": key[0],
+        "solver": key[1],
+        "struts": 1,
+        "history": "creep 1e4 days",
+        "steps": pr.n_steps,
+        "wall_s": sec,
+        "strut_steps_per_s": pr.n_steps / sec,
+        "final_compliance_per_MPa": float(res.data["strain_N"].iloc[-1] / 2.0),
+    }
 
 
 def main(argv=None):
-    import cslbench.compare  # noqa: F401
-
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", type=int, nargs="+", default=[1_000, 100_000])
     ap.add_argument("--per-decade", type=int, default=20, help="steps per decade of the creep history")
@@ -82,7 +83,7 @@ def main(argv=None):
         extra = f"  ({r['history']}: {r['steps']} steps, {r['wall_s']:.2f} s)" if "history" in r else ""
         print(f"{r['law']:<8}{r['solver']:<13}{r['struts']:>8}{r['strut_steps_per_s']:>12.3e}{ratio:>12.3f}{extra}")
     if args.json:
-        Path(args.json).write_text(json.dumps(records, indent=2) + "\n")
+        records = record.write(args.json, records)
     return records
 
 

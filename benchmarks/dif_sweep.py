@@ -7,10 +7,11 @@ the scale-out efficiency t1 / (2 t2), and the size of the cache.
 from __future__ import annotations
 
 import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
+
+import record
 
 from cslbench.studies import dif_study
 
@@ -29,17 +30,28 @@ def main(argv=None):
             t = time.perf_counter()
             res = dif_study(mode=args.mode, n_rates=args.rates, size=args.size, workers=w, out=Path(tmp))
             wall = time.perf_counter() - t
-            records.append({"workers": w, "wall_s": wall, "runs": len(res["records"]), "failed": len(res["failed"]),
-                            "cache_bytes": res["cache_bytes"], "mode": args.mode, "rates": args.rates,
-                            "size": args.size})
-        print(f"workers {w}: {wall:.1f} s for {len(res['records'])} runs, cache {res['cache_bytes'] / 1e6:.2f} MB",
-              flush=True)
+            records.append(
+                {
+                    "workers": w,
+                    "wall_s": wall,
+                    "runs": len(res["records"]),
+                    "failed": len(res["failed"]),
+                    "cache_bytes": res["cache_bytes"],
+                    "mode": args.mode,
+                    "rates": args.rates,
+                    "size": args.size,
+                }
+            )
+        print(
+            f"workers {w}: {wall:.1f} s for {len(res['records'])} runs, cache {res['cache_bytes'] / 1e6:.2f} MB",
+            flush=True,
+        )
     base = records[0]["wall_s"] * records[0]["workers"]
     for r in records:
         r["efficiency"] = base / (r["wall_s"] * r["workers"])
         print(f"workers {r['workers']}: scale-out efficiency {r['efficiency']:.2f}")
     if args.json:
-        Path(args.json).write_text(json.dumps(records, indent=2) + "\n")
+        records = record.write(args.json, records)
     return records
 
 

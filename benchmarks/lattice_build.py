@@ -8,16 +8,12 @@ of each stage fitted over the sizes (time ∝ particles^k).
 from __future__ import annotations
 
 import argparse
-import json
-import sys
-from pathlib import Path
 
 import numpy as np
+import record
+from lattice_step import cube_side
 
 from cslbench.lattice import MixDesign, Shape, build_lattice
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from lattice_step import cube_side  # noqa: E402
 
 STAGES = ("placement", "delaunay", "tessellation", "masses_and_frames")
 
@@ -35,8 +31,15 @@ def main(argv=None):
         data = build_lattice(Shape((side, side, side)), mix, seed=args.seed)
         sizes.append(data.n_aggregate)
         for stage in STAGES:
-            records.append({"stage": stage, "particles": data.n_aggregate, "seconds": data.timings_s[stage],
-                            "struts": int(len(data.ends)), "side_mm": side})
+            records.append(
+                {
+                    "stage": stage,
+                    "particles": data.n_aggregate,
+                    "seconds": data.timings_s[stage],
+                    "struts": int(len(data.ends)),
+                    "side_mm": side,
+                }
+            )
     print(f"{'stage':<20}" + "".join(f"{n:>12}" for n in sizes) + f"{'exponent':>10}")
     for stage in STAGES:
         t = [r["seconds"] for r in records if r["stage"] == stage]
@@ -46,7 +49,7 @@ def main(argv=None):
                 r["growth_exponent"] = k
         print(f"{stage:<20}" + "".join(f"{v:>11.3f}s" for v in t) + f"{k:>10.2f}")
     if args.json:
-        Path(args.json).write_text(json.dumps(records, indent=2) + "\n")
+        records = record.write(args.json, records)
     return records
 
 

@@ -14,7 +14,7 @@ central-difference step (sparse strain operator B, forces Bᵀ(Vσ), the NumPy C
 JAX step, which uses both cores, swung between 14 and 25 ms/step at 19 999 particles within
 one day while the single-threaded NumPy step held at 51-55 ms; alternating exposes both to
 the same contention, and the per-round ratios are kept in the record (``speedup_rounds``).
-Quasi-static: ``DynamicRelaxation`` costs the explicit step times its steps; ``QuasiStatic``
+Quasi-static: ``DynamicRelaxation`` costs the explicit step times its steps; ``Newton``
 (Newton) is timed per load step on the elastic branch (sizes up to ``--newton-max``).
 Records: particles, struts, strut_updates_per_s, baseline_strut_updates_per_s, device, plus
 the per-step times.
@@ -23,24 +23,21 @@ the per-step times.
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 import time
-from pathlib import Path
 
 import jax
 import numpy as np
+import numpy_laws
+import record
 import scipy.sparse as sp
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import numpy_laws  # noqa: E402
-
-import materials  # noqa: E402
-from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice  # noqa: E402
-from cslbench.lattice.elastic import strain_operator  # noqa: E402
-from cslbench.lattice.loading import uniaxial  # noqa: E402
-import integrators.explicit as explicit  # noqa: E402
-from integrators import ExplicitDynamics, QuasiStatic, stable_time_step  # noqa: E402
+import integrators.explicit as explicit
+import materials
+from cslbench.lattice import MixDesign, Shape, build_lattice
+from cslbench.protocols.lattice import uniaxial
+from cslbench.specimens import LatticeSpecimen
+from cslbench.specimens.lattice import strain_operator
+from integrators import ExplicitDynamics, Newton, stable_time_step
 
 RATE = 1.0  # 1/s, tension
 
@@ -62,7 +59,7 @@ def pull(data, duration):
 
 def explicit_dt(spec, law, data):
     """0.8 × the stable explicit step of the cube (s), as ``ExplicitDynamics`` picks it."""
-    return 0.8 * stable_time_step(spec, law, np.asarray(pull(data, 1.0).mass))
+    return 0.8 * stable_time_step(spec, law, np.asarray(spec.mass))
 
 
 def cube(particles, seed=0, mix=None):
@@ -87,7 +84,7 @@ def numpy_step_time(data, loading, params, dt, steps):
     l = data.length
     l_a = 0.5 * (data.diameters[data.ends[:, 0]] + data.diameters[data.ends[:, 1]])
     l_c = np.maximum(l - l_a, 0.0)
-    mass = np.asarray(loading.mass).ravel()
+    mass = np.asarray(LatticeSpecimen.from_data(data).mass).ravel()
     presc = 6 * loading.prescribed[:, 0] + loading.prescribed[:, 1]
     v_p = loading.prescribed_velocity
     q, v = np.zeros(6 * p), np.zeros(6 * p)
@@ -133,7 +130,8 @@ def chunk_call(spec, law, data, dt, steps, blocks=None):
     explicit._chunk = spy
     try:
         ExplicitDynamics(dt=dt, record_every=steps, blocks=blocks).integrate(
-            spec, law, pull(data, steps * dt * (1 - 1e-9)), progress=False)
+            spec, law, pull(data, steps * dt * (1 - 1e-9)), progress=False
+        )
     finally:
         explicit._chunk = chunk
     args = captured[0]
@@ -153,9 +151,9 @@ def jax_step_time(run, steps, repeats=3):
 
 def newton_step_time(spec, law, data, steps=4):
     load = pull(data, 2e-5)  # elastic branch
-    QuasiStatic(steps=1).integrate(spec, law, pull(data, 1e-6), progress=False)  # compile
+    Newton(steps=1).integrate(spec, law, pull(data, 1e-6), progress=False)  # compile
     t = time.perf_counter()
-    QuasiStatic(steps=steps).integrate(spec, law, load, progress=False)
+    Newton(steps=steps).integrate(spec, law, load, progress=False)
     return (time.perf_counter() - t) / steps
 
 
@@ -163,7 +161,12 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles", type=int, nargs="+", default=[2_000, 20_000, 100_000])
     ap.add_argument("--steps", type=int, default=200, help="steps per timing (default: 200)")
-    ap.add_argument("--newton-max", type=int, default=5_000, help="largest size (particles) for the Newton timing (default: 5000; its sparse LU at 2e4 particles needs ~10 GB)")
+    ap.add_argument(
+        "--newton-max",
+        type=int,
+        default=5_000,
+        help="largest size (particles) for the Newton timing (default: 5000; its sparse LU at 2e4 particles needs ~10 GB)",
+    )
     ap.add_argument("--rounds", type=int, default=3, help="alternating JAX/NumPy timings, fastest kept (default: 3)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default=None)
@@ -175,8 +178,10 @@ def main(argv=None):
     mix = MixDesign.from_toml()
     device = device_name()
     records = []
-    print(f"{'particles':>10}{'struts':>10}{'JAX s/step':>12}{'NumPy s/step':>14}{'JAX upd/s':>12}"
-          f"{'NumPy upd/s':>13}{'ratio':>7}{'Newton s/step':>15}")
+    print(
+        f"{'particles':>10}{'struts':>10}{'JAX s/step':>12}{'NumPy s/step':>14}{'JAX upd/s':>12}"
+        f"{'NumPy upd/s':>13}{'ratio':>7}{'Newton s/step':>15}"
+    )
     for n in args.particles:
         for seed in range(args.seed, args.seed + 10):
             # the CSL law refuses struts longer than l_t, l_s (snap-back): in a large cube a
@@ -191,22 +196,37 @@ def main(argv=None):
         load = pull(data, 1.0)
         dt = explicit_dt(spec, law, data)
         run = chunk_call(spec, law, data, dt, args.steps)[0]
-        rounds = [(jax_step_time(run, args.steps), numpy_step_time(data, load, ps.csl, dt, args.steps))
-                  for _ in range(args.rounds)]
+        rounds = [
+            (jax_step_time(run, args.steps), numpy_step_time(data, load, ps.csl, dt, args.steps))
+            for _ in range(args.rounds)
+        ]
         t_jax, t_np = min(r[0] for r in rounds), min(r[1] for r in rounds)
         t_newton = newton_step_time(spec, law, data) if data.n_aggregate <= args.newton_max else None
         s = len(data.ends)
-        rec = {"particles": int(data.n_aggregate), "nodes": int(data.n_particles), "struts": int(s),
-               "strut_updates_per_s": s / t_jax, "baseline_strut_updates_per_s": s / t_np, "device": device,
-               "jax_seconds_per_step": t_jax, "numpy_seconds_per_step": t_np, "speedup": t_np / t_jax,
-               "newton_seconds_per_load_step": t_newton, "dt_s": dt, "seed": seed,
-               "strut_blocks": len(ExplicitDynamics().strut_blocks(spec)[0]),
-               "speedup_rounds": [b / a for a, b in rounds], "jax_seconds_per_step_rounds": [a for a, _ in rounds],
-               "numpy_seconds_per_step_rounds": [b for _, b in rounds]}
+        rec = {
+            "particles": int(data.n_aggregate),
+            "nodes": int(data.n_particles),
+            "struts": int(s),
+            "strut_updates_per_s": s / t_jax,
+            "baseline_strut_updates_per_s": s / t_np,
+            "device": device,
+            "jax_seconds_per_step": t_jax,
+            "numpy_seconds_per_step": t_np,
+            "speedup": t_np / t_jax,
+            "newton_seconds_per_load_step": t_newton,
+            "dt_s": dt,
+            "seed": seed,
+            "strut_blocks": len(ExplicitDynamics().strut_blocks(spec)[0]),
+            "speedup_rounds": [b / a for a, b in rounds],
+            "jax_seconds_per_step_rounds": [a for a, _ in rounds],
+            "numpy_seconds_per_step_rounds": [b for _, b in rounds],
+        }
         records.append(rec)
-        print(f"{rec['particles']:>10}{s:>10}{t_jax:>12.3e}{t_np:>14.3e}{s / t_jax:>12.3e}{s / t_np:>13.3e}"
-              f"{t_np / t_jax:>7.2f}{'' if t_newton is None else f'{t_newton:.3g}':>15}"
-              f"   per round: {' '.join(f'{x:.2f}' for x in rec['speedup_rounds'])}")
+        print(
+            f"{rec['particles']:>10}{s:>10}{t_jax:>12.3e}{t_np:>14.3e}{s / t_jax:>12.3e}{s / t_np:>13.3e}"
+            f"{t_np / t_jax:>7.2f}{'' if t_newton is None else f'{t_newton:.3g}':>15}"
+            f"   per round: {' '.join(f'{x:.2f}' for x in rec['speedup_rounds'])}"
+        )
     if len(records) > 1:
         for key in ("jax_seconds_per_step", "numpy_seconds_per_step"):
             k = float(np.polyfit(np.log([r["struts"] for r in records]), np.log([r[key] for r in records]), 1)[0])
@@ -214,7 +234,7 @@ def main(argv=None):
             for r in records:
                 r[f"exponent_{key}"] = k
     if args.json:
-        Path(args.json).write_text(json.dumps(records, indent=2) + "\n")
+        records = record.write(args.json, records)
     return records
 
 

@@ -12,20 +12,17 @@ they agree), so the ratio is a like-for-like speed-up measured in one run.
 from __future__ import annotations
 
 import argparse
-import json
 import platform
-import sys
 import time
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+import numpy_laws
+import record
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import numpy_laws  # noqa: E402
-
-import materials  # noqa: E402
+import materials
+from cslbench import registry
 
 
 def random_batch(n, seed=0):
@@ -57,7 +54,7 @@ def bench(law_name, n, params):
     struts, old, new = random_batch(n)
     l, l_a, l_c = (np.asarray(a) for a in (struts.l, struts.l_a, struts.l_c))
     dt = 1e-2
-    law = materials.LAWS[law_name](params)
+    law = registry.laws.get(law_name)(params)
     state = law.init_state(struts)
     if law_name != "elastic":
         _, state = law.update(state, jnp.asarray(old), 0.0, dt, struts)
@@ -72,8 +69,13 @@ def bench(law_name, n, params):
         eps_old = numpy_laws.effective(old, params)
         np_fn = lambda: numpy_laws.csl(new, eps_old, sigma_old, dt, l, l_a, l_c, params, rate)
     np_s = _time(np_fn)
-    return {"law": law_name, "struts": n, "strut_updates_per_s": n / jax_s,
-            "baseline_strut_updates_per_s": n / np_s, "speedup": np_s / jax_s}
+    return {
+        "law": law_name,
+        "struts": n,
+        "strut_updates_per_s": n / jax_s,
+        "baseline_strut_updates_per_s": n / np_s,
+        "speedup": np_s / jax_s,
+    }
 
 
 def main(argv=None):
@@ -86,12 +88,16 @@ def main(argv=None):
     records = [bench(law, n, params) for law in args.laws for n in args.sizes]
     print(f"{'law':<10}{'struts':>10}{'jax upd/s':>14}{'numpy upd/s':>14}{'ratio':>8}")
     for r in records:
-        print(f"{r['law']:<10}{r['struts']:>10}{r['strut_updates_per_s']:>14.3e}"
-              f"{r['baseline_strut_updates_per_s']:>14.3e}{r['speedup']:>8.2f}")
-    print(f"device: {jax.devices()[0].device_kind}, jax {jax.__version__}, numpy {np.__version__}, "
-          f"{platform.processor() or platform.machine()}")
+        print(
+            f"{r['law']:<10}{r['struts']:>10}{r['strut_updates_per_s']:>14.3e}"
+            f"{r['baseline_strut_updates_per_s']:>14.3e}{r['speedup']:>8.2f}"
+        )
+    print(
+        f"device: {jax.devices()[0].device_kind}, jax {jax.__version__}, numpy {np.__version__}, "
+        f"{platform.processor() or platform.machine()}"
+    )
     if args.json:
-        Path(args.json).write_text(json.dumps(records, indent=2) + "\n")
+        records = record.write(args.json, records)
     return records
 
 

@@ -1,14 +1,18 @@
-"""The ``cslbench`` command line.
+"""The ``cslbench`` command line: thin, every choice read from the registries.
 
     cslbench demo  [--out DIR]                       the main job: single-strut law comparison
     cslbench strut --law NAME --direction D --rate R [R ...] --out DIR
+    cslbench laws                                    every registered law and its parameters
+
+Law, integrator and specimen names come from the entry-point groups of ``cslbench.registry``,
+so a law installed from another package is a choice here like the built-in ones.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -21,14 +25,41 @@ DIRECTION_HELP = (
 )
 
 
-LAW_NAMES = ["elastic", "csl", "csl-rate", "maxwell", "ms"]
-LAW_HELP = ("elastic | csl (rate-independent) | csl-rate (rate-dependent cohesion, Eqs 9-10) | maxwell "
-            "(Maxwell creep simplification, E*_c and eta*_c from the loading duration, Eq 21) | ms (full "
-            "Microprestress-Solidification creep, Eqs 11-20)")
+BUILT_IN_LAWS = {
+    "elastic": "elastic",
+    "csl": "rate-independent",
+    "csl-rate": "rate-dependent cohesion, Eqs 9-10",
+    "maxwell": "Maxwell creep simplification, E*_c and eta*_c from the loading duration, Eq 21",
+    "ms": "full Microprestress-Solidification creep, Eqs 11-20",
+}
+"""One-line descriptions of the built-in laws for the help texts (plugins are listed by name)."""
 
 
-SET_HELP = ("override one parameter of the set, e.g. csl.long_strut_margin=0.99 (a value in [0, 1) reduces "
-            "the strengths of struts longer than l_t or l_s instead of refusing them); repeatable")
+def law_names() -> list[str]:
+    """Every registered law (``cslbench.registry.laws``)."""
+    from . import registry
+
+    return registry.laws.names()
+
+
+def law_help() -> str:
+    parts = [f"{n} ({BUILT_IN_LAWS[n]})" if n in BUILT_IN_LAWS else n for n in law_names()]
+    return " | ".join(parts) + "; `cslbench laws` lists them with their parameters"
+
+
+SET_HELP = (
+    "override one parameter of the set, e.g. csl.long_strut_margin=0.99 (a value in [0, 1) reduces "
+    "the strengths of struts longer than l_t or l_s instead of refusing them); repeatable"
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that reads every negative number as a value, scientific notation
+    included (``--rate -1e-3``), where argparse's own pattern knows only ``-1`` and ``-0.5``."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
 
 def _set_option(s):
@@ -45,7 +76,11 @@ def _parameter_set(args, **extra):
     """The ``ParameterSet`` of ``--params`` with the ``--set`` overrides (and ``extra``) applied."""
     import materials
 
-    return materials.parameter_set(args.params, **{**_overrides(args.overrides), **extra})
+    from . import registry
+
+    return materials.parameter_set(
+        args.params, sections=registry.law_sections(), **{**_overrides(args.overrides), **extra}
+    )
 
 
 def _overrides(items) -> dict:
@@ -65,12 +100,22 @@ def _overrides(items) -> dict:
 
 def _strut_options(s, defaults):
     """Strut geometry and output options shared by strut and compare."""
-    s.add_argument("--strut-length", type=float, default=defaults.DEFAULT_LENGTH_MM, metavar="MM",
-                   help=f"centre distance l, mm (default: {defaults.DEFAULT_LENGTH_MM:g})")
-    s.add_argument("--diameters", type=float, nargs=2,
-                   default=(defaults.DEFAULT_DIAMETER_MM, defaults.DEFAULT_DIAMETER_MM),
-                   metavar=("D1", "D2"), help=f"particle diameters, mm (default: {defaults.DEFAULT_DIAMETER_MM:g} "
-                   f"{defaults.DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2")
+    s.add_argument(
+        "--strut-length",
+        type=float,
+        default=defaults.DEFAULT_LENGTH_MM,
+        metavar="MM",
+        help=f"centre distance l, mm (default: {defaults.DEFAULT_LENGTH_MM:g})",
+    )
+    s.add_argument(
+        "--diameters",
+        type=float,
+        nargs=2,
+        default=(defaults.DEFAULT_DIAMETER_MM, defaults.DEFAULT_DIAMETER_MM),
+        metavar=("D1", "D2"),
+        help=f"particle diameters, mm (default: {defaults.DEFAULT_DIAMETER_MM:g} "
+        f"{defaults.DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2",
+    )
     _output_options(s)
 
 
@@ -82,15 +127,25 @@ def _output_options(s):
 
 
 def _parser() -> argparse.ArgumentParser:
-    from . import protocols
+    from . import protocols, registry
     from .specimens import strut as strut_defaults
 
-    p = argparse.ArgumentParser(
+    LAW_NAMES, LAW_HELP = law_names(), law_help()
+    lattice_integrators = registry.lattice_integrator_names()
+    specimen_names = registry.specimens.names()
+
+    p = _Parser(
         prog="cslbench",
         description="A bench for meso-scale concrete strut laws (CSL with rate effects). Units: N, mm, s, MPa.",
     )
     sub = p.add_subparsers(dest="command", required=True)
 
+    sub.add_parser(
+        "laws",
+        help="list every registered law (built-in and plugin) with its parameters",
+        description="One line per law registered in the entry-point group cslbench.laws: name, class, "
+        "the parameter table it reads and its parameters.",
+    )
     d = sub.add_parser(
         "demo",
         help="run the main job: single-strut law comparison (table + figure)",
@@ -110,24 +165,53 @@ def _parser() -> argparse.ArgumentParser:
         "block per rate, column rate_per_s), DIR/meta.json and DIR/curves.png.",
     )
     s.add_argument("--law", required=True, choices=LAW_NAMES, help=LAW_HELP)
-    s.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"],
-                   help="creep ODE solver of the ms law (default: exponential)")
+    s.add_argument(
+        "--solver",
+        default="exponential",
+        choices=["exponential", "diffrax"],
+        help="creep ODE solver of the ms law (default: exponential)",
+    )
     s.add_argument("--direction", default=None, help=DIRECTION_HELP + " (required unless --history)")
-    s.add_argument("--rate", type=float, nargs="+", default=None, metavar="PER_S",
-                   help="effective strain rate(s), 1/s; several give one run each (required unless --history)")
-    s.add_argument("--history", default=None, metavar="FILE",
-                   help="CSV with time_s and, per component X in N, M, L, either strain_X (strain-controlled) "
-                   "or stress_X_MPa (stress-controlled); the first row must be zero")
-    s.add_argument("--steps-per-segment", type=int, default=100,
-                   help="steps between consecutive rows of --history (default: 100)")
-    s.add_argument("--control", default="strain,strain,strain", metavar="N,M,L",
-                   help="with --direction: 'strain' or 'stress' per component N,M,L; stress-controlled "
-                   "components are held at zero stress, e.g. strain,stress,stress = tension with free "
-                   "shear (default: strain,strain,strain)")
-    s.add_argument("--max-strain", type=float, default=protocols.DEFAULT_MAX_STRAIN, metavar="X",
-                   help=f"end effective strain, - (default: {protocols.DEFAULT_MAX_STRAIN:g})")
-    s.add_argument("--strain-step", type=float, default=protocols.DEFAULT_STRAIN_STEP, metavar="X",
-                   help=f"effective strain per step, - (default: {protocols.DEFAULT_STRAIN_STEP:g})")
+    s.add_argument(
+        "--rate",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="PER_S",
+        help="effective strain rate(s), 1/s; several give one run each (required unless --history)",
+    )
+    s.add_argument(
+        "--history",
+        default=None,
+        metavar="FILE",
+        help="CSV with time_s and, per component X in N, M, L, either strain_X (strain-controlled) "
+        "or stress_X_MPa (stress-controlled); the first row must be zero",
+    )
+    s.add_argument(
+        "--steps-per-segment", type=int, default=100, help="steps between consecutive rows of --history (default: 100)"
+    )
+    s.add_argument(
+        "--control",
+        default="strain,strain,strain",
+        metavar="N,M,L",
+        help="with --direction: 'strain' or 'stress' per component N,M,L; stress-controlled "
+        "components are held at zero stress, e.g. strain,stress,stress = tension with free "
+        "shear (default: strain,strain,strain)",
+    )
+    s.add_argument(
+        "--max-strain",
+        type=float,
+        default=protocols.DEFAULT_MAX_STRAIN,
+        metavar="X",
+        help=f"end effective strain, - (default: {protocols.DEFAULT_MAX_STRAIN:g})",
+    )
+    s.add_argument(
+        "--strain-step",
+        type=float,
+        default=protocols.DEFAULT_STRAIN_STEP,
+        metavar="X",
+        help=f"effective strain per step, - (default: {protocols.DEFAULT_STRAIN_STEP:g})",
+    )
     _strut_options(s, strut_defaults)
     s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
@@ -139,14 +223,23 @@ def _parser() -> argparse.ArgumentParser:
         "builds its Kelvin chain for the protocol's time range. Writes DIR/results.csv (long format, column "
         "law, the strut columns of `cslbench strut`), DIR/summary.csv, DIR/meta.json, DIR/comparison.png.",
     )
-    c.add_argument("--laws", default="csl-rate,maxwell,ms", help="comma-separated law names (default: "
-                   "csl-rate,maxwell,ms); " + LAW_HELP)
+    c.add_argument(
+        "--laws",
+        default="csl-rate,maxwell,ms",
+        help="comma-separated law names (default: csl-rate,maxwell,ms); " + LAW_HELP,
+    )
     c.add_argument("--direction", default="compression", help=DIRECTION_HELP + " (default: compression)")
-    c.add_argument("--rate", type=float, default=3.3e-5, metavar="PER_S",
-                   help="effective strain rate, 1/s (default: 3.3e-5, Dilger's slowest)")
+    c.add_argument(
+        "--rate",
+        type=float,
+        default=3.3e-5,
+        metavar="PER_S",
+        help="effective strain rate, 1/s (default: 3.3e-5, Dilger's slowest)",
+    )
     c.add_argument("--max-strain", type=float, default=2e-3, metavar="X", help="end effective strain (default: 2e-3)")
-    c.add_argument("--strain-step", type=float, default=1e-5, metavar="X",
-                   help="effective strain per step (default: 1e-5)")
+    c.add_argument(
+        "--strain-step", type=float, default=1e-5, metavar="X", help="effective strain per step (default: 1e-5)"
+    )
     c.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"], help="ms creep solver")
     _strut_options(c, strut_defaults)
 
@@ -157,12 +250,21 @@ def _parser() -> argparse.ArgumentParser:
         "after loading. Writes DIR/results.csv (time_after_loading_d, strain_N, compliance_per_MPa, "
         "b3_compliance_per_MPa, ...), DIR/meta.json and DIR/compliance.png (against the strut-level B3 curve).",
     )
-    k.add_argument("--law", default="ms", choices=["ms", "maxwell", "csl-rate"], help="creep law (default: ms)")
-    k.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"],
-                   help="ms creep solver (default: exponential)")
+    k.add_argument("--law", default="ms", choices=LAW_NAMES, help="creep law (default: ms): " + LAW_HELP)
+    k.add_argument(
+        "--solver",
+        default="exponential",
+        choices=["exponential", "diffrax"],
+        help="ms creep solver (default: exponential)",
+    )
     k.add_argument("--age-days", type=float, default=28.0, metavar="T0", help="age at loading, days (default: 28)")
-    k.add_argument("--stress-MPa", type=float, default=2.0, metavar="S",
-                   help="held normal stress, MPa; negative = compression (default: 2, elastic range)")
+    k.add_argument(
+        "--stress-MPa",
+        type=float,
+        default=2.0,
+        metavar="S",
+        help="held normal stress, MPa; negative = compression (default: 2, elastic range)",
+    )
     k.add_argument("--duration-days", type=float, default=1e4, metavar="D", help="days after loading (default: 1e4)")
     k.add_argument("--per-decade", type=int, default=20, help="steps per decade of time (default: 20)")
     k.add_argument("--l-a", type=float, default=6.0, metavar="MM", help="aggregate length l_a, mm (default: 6)")
@@ -186,9 +288,13 @@ def _parser() -> argparse.ArgumentParser:
         "nu, E0_MPa (mean strut modulus) and alpha.",
     )
     for q in (b, e):
-        q.add_argument("--specimen", default="prism", choices=["prism", "notched"],
-                       help="prism: 60 x 60 x 240 mm (Dilger); notched: 100 x 40 x 100 mm with two 12.5 mm side "
-                       "notches (default: prism)")
+        q.add_argument(
+            "--specimen",
+            default="prism",
+            choices=specimen_names,
+            help="prism: 60 x 60 x 240 mm (Dilger); notched: 100 x 40 x 100 mm with two 12.5 mm side "
+            "notches (default: prism)",
+        )
         q.add_argument("--mix", default=None, metavar="FILE", help="mix-design TOML (default: the Dilger mix)")
         q.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
         q.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -201,43 +307,89 @@ def _parser() -> argparse.ArgumentParser:
         "DIR/meta.json, DIR/stress_strain.png and DIR/vtk/cracks_NNN.vtu (crack openings, ParaView). A strut "
         "that turns non-finite stops the run with its single-strut reproducer in DIR/failure/.",
     )
-    rn.add_argument("--specimen", default="prism", choices=["prism", "notched"], help="specimen (default: prism)")
-    rn.add_argument("--mode", default=None, choices=["compression", "tension"],
-                    help="loading mode; with it --rate is a magnitude (default: the sign of --rate)")
+    rn.add_argument("--specimen", default="prism", choices=specimen_names, help="specimen (default: prism)")
+    rn.add_argument(
+        "--mode",
+        default=None,
+        choices=["compression", "tension"],
+        help="loading mode; with it --rate is a magnitude (default: the sign of --rate)",
+    )
     rn.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help=LAW_HELP)
-    rn.add_argument("--rate", type=float, default=-0.2, metavar="PER_S",
-                    help="nominal strain rate, 1/s; without --mode negative = compression (default: -0.2)")
-    rn.add_argument("--max-strain", type=float, default=None, metavar="X",
-                    help="nominal end strain (default: 5e-3 compression, 1e-3 tension)")
-    rn.add_argument("--integrator", default="explicit", choices=["explicit", "quasistatic", "quasi-static", "stepped", "newton"],
-                    help="explicit (inertia) | quasistatic (no inertia: dynamic relaxation, the law at the physical "
-                    "rate, follows the descending branch) | stepped (no inertia: relaxation per load step, the law at "
-                    "each step's rate, follows the descending branch) | newton (no inertia, Newton per load step; fails where "
-                    "the descending branch snaps back) (default: explicit)")
+    rn.add_argument(
+        "--rate",
+        type=float,
+        default=-0.2,
+        metavar="PER_S",
+        help="nominal strain rate, 1/s; without --mode negative = compression (default: -0.2)",
+    )
+    rn.add_argument(
+        "--max-strain",
+        type=float,
+        default=None,
+        metavar="X",
+        help="nominal end strain (default: 5e-3 compression, 1e-3 tension)",
+    )
+    rn.add_argument(
+        "--integrator",
+        default="explicit",
+        choices=lattice_integrators,
+        help="explicit (inertia) | quasistatic (the recommended inertia-free integrator: dynamic "
+        "relaxation, the law at the physical rate, follows the descending branch) | dynamic-relaxation "
+        "(the same) | stepped-relaxation (no inertia: relaxation per load step, the law at each step's "
+        "rate, follows the descending branch; the one for rate-dependent peaks) | newton (no inertia, "
+        "Newton per load step; fails where the descending branch snaps back) (default: explicit)",
+    )
     rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
-    rn.add_argument("--ramp-fraction", type=float, default=0.1,
-                    help="fraction of the run over which the end velocity starts smoothly (default: 0.1)")
-    rn.add_argument("--stop-post-peak", "--stop-fraction", dest="stop_fraction", type=float, default=None,
-                    metavar="F", help="stop on the descending branch when |sigma_A| < F x peak (e.g. 0.5); "
-                    "default: run to --max-strain")
-    rn.add_argument("--particles-scale", type=float, default=1.0, metavar="X",
-                    help="scale the specimen (and gauge) dimensions by X^(1/3): about X times the particles "
-                    "(default: 1, the paper's specimen)")
+    rn.add_argument(
+        "--ramp-fraction",
+        type=float,
+        default=0.1,
+        help="fraction of the run over which the end velocity starts smoothly (default: 0.1)",
+    )
+    rn.add_argument(
+        "--stop-post-peak",
+        "--stop-fraction",
+        dest="stop_fraction",
+        type=float,
+        default=None,
+        metavar="F",
+        help="stop on the descending branch when |sigma_A| < F x peak (e.g. 0.5); default: run to --max-strain",
+    )
+    rn.add_argument(
+        "--particles-scale",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="scale the specimen (and gauge) dimensions by X^(1/3): about X times the particles "
+        "(default: 1, the paper's specimen)",
+    )
     rn.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
-    rn.add_argument("--record-every", type=int, default=None,
-                    help="explicit steps per recorded row (default: about 400 rows over the run)")
-    rn.add_argument("--periods", type=float, default=50.0,
-                    help="quasistatic: drive time in loading-mode periods (default: 50)")
-    rn.add_argument("--steps", type=int, default=200, help="stepped, newton: load steps (default: 200)")
-    rn.add_argument("--rtol", type=float, default=None,
-                    help="stepped, newton: equilibrium when max |residual| <= RTOL x max |reaction| (default: "
-                         "stepped 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
-                         "near 1.3e-6 once struts soften)")
+    rn.add_argument(
+        "--record-every",
+        type=int,
+        default=None,
+        help="explicit steps per recorded row (default: about 400 rows over the run)",
+    )
+    rn.add_argument(
+        "--periods", type=float, default=50.0, help="quasistatic: drive time in loading-mode periods (default: 50)"
+    )
+    rn.add_argument("--steps", type=int, default=200, help="stepped-relaxation, newton: load steps (default: 200)")
+    rn.add_argument(
+        "--rtol",
+        type=float,
+        default=None,
+        help="stepped-relaxation, newton: equilibrium when max |residual| <= RTOL x max |reaction| "
+        "(default: stepped-relaxation 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
+        "near 1.3e-6 once struts soften)",
+    )
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     _params_options(rn)
     rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    st = sub.add_parser("study", help="the paper's studies: DIF vs strain rate (with and without inertia), the "
-                        "notched specimen's rate jumps, lattice creep")
+    st = sub.add_parser(
+        "study",
+        help="the paper's studies: DIF vs strain rate (with and without inertia), the "
+        "notched specimen's rate jumps, lattice creep",
+    )
     ssub = st.add_subparsers(dest="study_command", required=True)
     df = ssub.add_parser(
         "dif",
@@ -250,14 +402,26 @@ def _parser() -> argparse.ArgumentParser:
     df.add_argument("--mode", required=True, choices=["compression", "tension"])
     df.add_argument("--rates", type=int, default=5, metavar="N", help="number of rates (default: 5)")
     df.add_argument("--seeds", type=int, default=1, metavar="K", help="placement seeds per rate (default: 1)")
-    df.add_argument("--static", default="stepped", choices=["stepped", "quasistatic"],
-                    help="inertia-free integrator: stepped (load-stepped relaxation, the law at each step's rate) | "
-                    "quasistatic (dynamic relaxation; its rate-law peaks are a few %% low in tension) "
-                    "(default: stepped)")
-    df.add_argument("--size", default="small", choices=["small", "paper"],
-                    help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)")
-    df.add_argument("--law", default="maxwell", choices=LAW_NAMES,
-                    help="strut law (default: maxwell, the paper's section 6 combination)")
+    df.add_argument(
+        "--static",
+        default="stepped-relaxation",
+        choices=["stepped-relaxation", "quasistatic"],
+        help="inertia-free integrator: stepped-relaxation (load-stepped relaxation, the law at each "
+        "step's rate) | quasistatic (dynamic relaxation; its rate-law peaks are a few %% low in tension) "
+        "(default: stepped-relaxation)",
+    )
+    df.add_argument(
+        "--size",
+        default="small",
+        choices=["small", "paper"],
+        help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)",
+    )
+    df.add_argument(
+        "--law",
+        default="maxwell",
+        choices=LAW_NAMES,
+        help="strut law (default: maxwell, the paper's section 6 combination)",
+    )
     _set_option(df)
     nt = ssub.add_parser(
         "notched",
@@ -267,8 +431,12 @@ def _parser() -> argparse.ArgumentParser:
         "(quasistatic). Writes DIR/notched.csv (case, peak_load_N, fracture_energy_N_per_m), DIR/notched.png and "
         "DIR/report.md; runs cached under DIR/cache.",
     )
-    nt.add_argument("--size", default="small", choices=["small", "paper"],
-                    help="small: ~300 particles; paper: the full specimen (default: small)")
+    nt.add_argument(
+        "--size",
+        default="small",
+        choices=["small", "paper"],
+        help="small: ~300 particles; paper: the full specimen (default: small)",
+    )
     nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
     cr = ssub.add_parser(
         "creep",
@@ -279,10 +447,15 @@ def _parser() -> argparse.ArgumentParser:
         "coefficient must equal the strut's B3 curve). Writes DIR/creep.csv, DIR/creep.png and DIR/report.md; "
         "runs cached under DIR/cache.",
     )
-    cr.add_argument("--size", default="small", choices=["small", "paper"],
-                    help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)")
-    cr.add_argument("--stress-fraction", type=float, default=0.3,
-                    help="held stress / measured strength, in (0, 1) (default: 0.3)")
+    cr.add_argument(
+        "--size",
+        default="small",
+        choices=["small", "paper"],
+        help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)",
+    )
+    cr.add_argument(
+        "--stress-fraction", type=float, default=0.3, help="held stress / measured strength, in (0, 1) (default: 0.3)"
+    )
     cr.add_argument("--duration-days", type=float, default=1e4, help="days under load (default: 1e4)")
     cr.add_argument("--age-days", type=float, default=28.0, help="age at loading, days (default: 28)")
     cr.add_argument("--per-decade", type=int, default=5, help="time steps per decade (default: 5)")
@@ -320,12 +493,10 @@ def _strut(args) -> int:
 
     from integrators import StrutControl
 
-    from . import protocols
+    from . import protocols, registry
     from .driver import run
-    from .results import _json_default
+    from .io.results import write_json
     from .specimens import SingleStrut
-
-    from .compare import build_law
 
     ps = _parameter_set(args)
     specimen = SingleStrut(args.strut_length, *args.diameters)
@@ -340,13 +511,14 @@ def _strut(args) -> int:
         direction = _direction(args.direction)
         runs = []
         for r in args.rate:
-            pr = protocols.monotonic(direction, r, max_strain=args.max_strain, alpha=ps.csl.alpha,
-                                     strain_step=args.strain_step)
+            pr = protocols.monotonic(
+                direction, r, max_strain=args.max_strain, alpha=ps.csl.alpha, strain_step=args.strain_step
+            )
             runs.append((r, protocols.hold_stress(pr, control)))
     frames, metas = [], []
     for rate, pr in runs:
-        law = build_law(args.law, ps, pr, solver=args.solver)
-        res = run(specimen, law, StrutControl(), pr, progress=False if args.no_progress else None)
+        law = registry.build_law(args.law, ps, pr, option="--law", solver=args.solver)
+        res = run(specimen, law, StrutControl(), pr, progress=False if args.no_progress else None, law_name=args.law)
         frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
         metas.append({"rate_per_s": rate, **res.meta})
     out = Path(args.out)
@@ -354,9 +526,9 @@ def _strut(args) -> int:
     data = pd.concat(frames, ignore_index=True)
     data.to_csv(out / "results.csv", index=False, float_format="%.10g")
     meta = {"command": "strut", "law": args.law, "parameters": ps.to_dict(), "runs": metas}
-    (out / "meta.json").write_text(json.dumps(meta, indent=2, default=_json_default) + "\n")
+    write_json(out / "meta.json", meta)
     if not args.no_figure:
-        from .results import Result
+        from .io.results import Result
 
         fig = None
         for (rate, _), frame, m in zip(runs, frames, metas):
@@ -375,7 +547,7 @@ def _strut(args) -> int:
 
 
 def _demo(args) -> int:
-    from .compare import demo
+    from .jobs.compare import demo
 
     res = demo(args.out, parameter_set=_parameter_set(args), figure=not args.no_figure)
     summary = res["summary"]
@@ -386,95 +558,164 @@ def _demo(args) -> int:
 
 
 def _compare(args) -> int:
-    from . import protocols
-    from .compare import Case, build_law, comparison_figure, run_cases, write_comparison
+    from . import protocols, registry
+    from .jobs.compare import Case, comparison_figure, run_cases, write_comparison
     from .specimens import SingleStrut
 
     ps = _parameter_set(args)
     names = [n.strip() for n in args.laws.split(",") if n.strip()]
     for n in names:
-        if n not in LAW_NAMES:
-            raise ValueError(f"--laws entry {n!r} must be one of {LAW_NAMES}")
+        registry.laws.check(n, "--laws entry")
     direction = _direction(args.direction)
-    pr = protocols.monotonic(direction, args.rate, max_strain=args.max_strain, alpha=ps.csl.alpha,
-                             strain_step=args.strain_step)
+    pr = protocols.monotonic(
+        direction, args.rate, max_strain=args.max_strain, alpha=ps.csl.alpha, strain_step=args.strain_step
+    )
     label = args.direction
-    cases = [Case(n, build_law(n, ps, pr, solver=args.solver), label, args.rate, pr) for n in names]
+    cases = [
+        Case(n, registry.build_law(n, ps, pr, option="--laws entry", solver=args.solver), label, args.rate, pr)
+        for n in names
+    ]
     specimen = SingleStrut(args.strut_length, *args.diameters)
     curves, summary, metas = run_cases(cases, specimen)
-    paths = write_comparison(args.out, curves, summary, {"command": "compare", "laws": names,
-                                                           "parameters": ps.to_dict(), "runs": metas})
+    paths = write_comparison(
+        args.out, curves, summary, {"command": "compare", "laws": names, "parameters": ps.to_dict(), "runs": metas}
+    )
     if not args.no_figure:
-        comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), paths["results"].parent / "comparison.png")
-    print(summary[["label", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]]
-          .to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+        comparison_figure(
+            curves, summary, ps.csl, float(specimen.struts.l[0]), paths["results"].parent / "comparison.png"
+        )
+    print(
+        summary[["label", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]].to_string(
+            index=False, float_format=lambda v: f"{v:.4g}"
+        )
+    )
     return 0
 
 
 def _creep(args) -> int:
-    from .creep import creep_test
+    from .jobs.strut_creep import creep_test
 
     overrides = _overrides(args.overrides)
     if overrides and args.params is not None:
         # the age at loading is applied on top of the file, which a built set no longer allows
         raise ValueError("--set cannot be combined with --params FILE for creep: put the overrides in the file")
-    res = creep_test(args.law, stress_MPa=args.stress_MPa, age_days=args.age_days, duration_days=args.duration_days,
-                     l_a=args.l_a, l_c=args.l_c, solver=args.solver, per_decade=args.per_decade,
-                     params=overrides or args.params)
+    res = creep_test(
+        args.law,
+        stress_MPa=args.stress_MPa,
+        age_days=args.age_days,
+        duration_days=args.duration_days,
+        l_a=args.l_a,
+        l_c=args.l_c,
+        solver=args.solver,
+        per_decade=args.per_decade,
+        params=overrides or args.params,
+    )
     out = res.save(args.out)
     if not args.no_figure:
-        from .creep import compliance_figure
+        from .jobs.strut_creep import compliance_figure
 
         compliance_figure([res], out / "compliance.png")
     d = res.data
-    print(f"compliance at {d['time_after_loading_d'].iloc[-1]:.4g} days: {d['compliance_per_MPa'].iloc[-1]:.5g} /MPa "
-          f"(B3 {d['b3_compliance_per_MPa'].iloc[-1]:.5g}); wrote {out / 'results.csv'}")
+    print(
+        f"compliance at {d['time_after_loading_d'].iloc[-1]:.4g} days: {d['compliance_per_MPa'].iloc[-1]:.5g} /MPa "
+        f"(B3 {d['b3_compliance_per_MPa'].iloc[-1]:.5g}); wrote {out / 'results.csv'}"
+    )
     return 0
 
 
 def _lattice(args) -> int:
-    from . import lattice as L
-    from .results import _json_default
+    from . import registry
+    from .io import write_vtk
+    from .io.results import write_json
+    from .lattice import MixDesign
 
     if args.lattice_command == "run":
-        from .lattice.run import lattice_run
+        from .jobs.lattice import lattice_run
 
         params = _parameter_set(args)
-        res = lattice_run(specimen=args.specimen, law=args.law, rate=args.rate, mode=args.mode,
-                          max_strain=args.max_strain, integrator=args.integrator, seed=args.seed, params=params,
-                          end=args.end, record_every=args.record_every, steps=args.steps, rtol=args.rtol,
-                          periods=args.periods,
-                          ramp_fraction=args.ramp_fraction, stop_fraction=args.stop_fraction,
-                          particles_scale=args.particles_scale, snapshots=args.snapshots, out=args.out)
-        d = res["data"]
+        res = lattice_run(
+            specimen=args.specimen,
+            law=args.law,
+            rate=args.rate,
+            mode=args.mode,
+            max_strain=args.max_strain,
+            integrator=args.integrator,
+            seed=args.seed,
+            params=params,
+            end=args.end,
+            record_every=args.record_every,
+            steps=args.steps,
+            rtol=args.rtol,
+            periods=args.periods,
+            ramp_fraction=args.ramp_fraction,
+            stop_fraction=args.stop_fraction,
+            particles_scale=args.particles_scale,
+            snapshots=args.snapshots,
+            out=args.out,
+        )
+        d = res.data
         k = int(np.argmax(np.abs(d["sigma_A_MPa"])))
-        print(f"peak |sigma_A| = {abs(d['sigma_A_MPa'].iloc[k]):.3f} MPa at gauge strain {d['gauge_strain'].iloc[k]:.4g}; "
-              f"wrote {args.out}/results.csv")
+        print(
+            f"peak |sigma_A| = {abs(d['sigma_A_MPa'].iloc[k]):.3f} MPa at gauge strain "
+            f"{d['gauge_strain'].iloc[k]:.4g}; wrote {args.out}/results.csv"
+        )
         return 0
-    mix = L.MixDesign.from_toml(args.mix)
-    data = getattr(L, args.specimen)(args.seed, mix=mix)
+    mix = MixDesign.from_toml(args.mix)
+    data = registry.specimens.get(args.specimen, "--specimen").geometry(args.seed, mix=mix)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stats = data.statistics()
     if args.lattice_command == "build":
-        L.write_vtk(data, out / "lattice.vtu")
-        (out / "lattice.json").write_text(json.dumps(stats, indent=2, default=_json_default) + "\n")
-        for key in ("particles", "particles_per_size", "surface_nodes", "struts", "struts_by_kind", "volume_mm3",
-                    "strut_volume_mm3", "aggregate_volume_fraction", "mass_t", "strut_length_mm"):
+        write_vtk(data, out / "lattice.vtu")
+        write_json(out / "lattice.json", stats)
+        for key in (
+            "particles",
+            "particles_per_size",
+            "surface_nodes",
+            "struts",
+            "struts_by_kind",
+            "volume_mm3",
+            "strut_volume_mm3",
+            "aggregate_volume_fraction",
+            "mass_t",
+            "strut_length_mm",
+        ):
             print(f"{key:>26}: {stats[key]}")
         print(f"wrote {out / 'lattice.vtu'} and {out / 'lattice.json'}")
         return 0
     import materials
 
+    from .analysis import uniaxial_elastic
+    from .specimens import LatticeSpecimen
+
     ps = _parameter_set(args, **({} if args.alpha is None else {"csl.alpha": args.alpha}))
-    spec = L.LatticeSpecimen.from_data(data)
+    spec = LatticeSpecimen.from_data(data)
     k = np.asarray(materials.Elastic(ps.csl).elastic_stiffness(spec.struts))
-    res = L.uniaxial_elastic(data, k)
-    res.update({"alpha": ps.csl.alpha, "E0_MPa": float(k[:, 0].mean()), "seed": args.seed,
-                "specimen": args.specimen, "lattice": {key: stats[key] for key in ("particles", "struts")}})
-    (out / "elastic.json").write_text(json.dumps(res, indent=2, default=_json_default) + "\n")
-    print(f"E = {res['E_MPa']:.0f} MPa, nu = {res['nu']:.4f} (alpha = {ps.csl.alpha:g}, mean E0 = "
-          f"{res['E0_MPa']:.0f} MPa); wrote {out / 'elastic.json'}")
+    res = uniaxial_elastic(data, k)
+    res.update(
+        {
+            "alpha": ps.csl.alpha,
+            "E0_MPa": float(k[:, 0].mean()),
+            "seed": args.seed,
+            "specimen": args.specimen,
+            "lattice": {key: stats[key] for key in ("particles", "struts")},
+        }
+    )
+    write_json(out / "elastic.json", res)
+    print(
+        f"E = {res['E_MPa']:.0f} MPa, nu = {res['nu']:.4f} (alpha = {ps.csl.alpha:g}, mean E0 = "
+        f"{res['E0_MPa']:.0f} MPa); wrote {out / 'elastic.json'}"
+    )
+    return 0
+
+
+def _laws(args) -> int:
+    from . import registry
+
+    for name, source in registry.laws.sources().items():
+        cls = registry.laws.get(name)
+        params = ", ".join(cls.parameter_names())
+        print(f"{name:<12} {source:<34} [{cls.parameter_section}] {params}")
     return 0
 
 
@@ -483,16 +724,27 @@ def _study(args) -> int:
 
     if args.study_command == "creep":
         try:
-                res = creep_study(size=args.size, stress_fraction=args.stress_fraction, duration_days=args.duration_days,
-                              age_days=args.age_days, per_decade=args.per_decade, seed=args.seed, law=args.law,
-                              scheduler=args.scheduler, workers=args.workers, out=args.out)
+            res = creep_study(
+                size=args.size,
+                stress_fraction=args.stress_fraction,
+                duration_days=args.duration_days,
+                age_days=args.age_days,
+                per_decade=args.per_decade,
+                seed=args.seed,
+                law=args.law,
+                scheduler=args.scheduler,
+                workers=args.workers,
+                out=args.out,
+            )
         except RuntimeError as err:  # a failed run of the study, reported with its inputs
             print(f"cslbench study creep: {err}", file=sys.stderr)
             return 3
         t = res["table"]
-        print(f"strength {res['strength_MPa']:.2f} MPa, held {-res['stress_MPa']:.2f} MPa; creep coefficient at "
-              f"{t['time_after_loading_d'].iloc[-1]:g} d: lattice {t['creep_coefficient'].iloc[-1]:.4f}, uniform "
-              f"{t['creep_coefficient_uniform'].iloc[-1]:.4f}, B3 strut {t['b3_creep_coefficient'].iloc[-1]:.4f}")
+        print(
+            f"strength {res['strength_MPa']:.2f} MPa, held {-res['stress_MPa']:.2f} MPa; creep coefficient at "
+            f"{t['time_after_loading_d'].iloc[-1]:g} d: lattice {t['creep_coefficient'].iloc[-1]:.4f}, uniform "
+            f"{t['creep_coefficient_uniform'].iloc[-1]:.4f}, B3 strut {t['b3_creep_coefficient'].iloc[-1]:.4f}"
+        )
         print(f"wrote {args.out}/creep.csv, creep.png, report.md")
         return 0
     if args.study_command == "notched":
@@ -500,12 +752,23 @@ def _study(args) -> int:
         print(res["table"][["case", "peak_load_N", "fracture_energy_N_per_m"]].to_string(index=False))
         print(f"wrote {args.out}/notched.csv, notched.png, report.md")
         return 0 if res["table"]["failed"].fillna("").eq("").all() else 3
-    res = dif_study(mode=args.mode, n_rates=args.rates, seeds=args.seeds, size=args.size, law=args.law,
-                    params=_overrides(args.overrides) or None, scheduler=args.scheduler, workers=args.workers,
-                    static=args.static, out=args.out)
+    res = dif_study(
+        mode=args.mode,
+        n_rates=args.rates,
+        seeds=args.seeds,
+        size=args.size,
+        law=args.law,
+        params=_overrides(args.overrides) or None,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        static=args.static,
+        out=args.out,
+    )
     print(res["table"][["rate_per_s", "seed", "dif_inertia", "dif_no_inertia"]].to_string(index=False))
-    print(f"{res['computed']} runs computed, {len(res['records']) - res['computed'] - len(res['failed'])} cached, "
-          f"{len(res['failed'])} failed; wrote {args.out}/dif.csv, dif.png, report.md")
+    print(
+        f"{res['computed']} runs computed, {len(res['records']) - res['computed'] - len(res['failed'])} cached, "
+        f"{len(res['failed'])} failed; wrote {args.out}/dif.csv, dif.png, report.md"
+    )
     return 0 if not res["failed"] else 3
 
 
@@ -514,17 +777,23 @@ def main(argv=None) -> int:
 
     args = _parser().parse_args(argv)
     try:
-        return {"demo": _demo, "strut": _strut, "compare": _compare, "creep": _creep,
-                "lattice": _lattice, "study": _study}[args.command](args)
+        return {
+            "demo": _demo,
+            "strut": _strut,
+            "compare": _compare,
+            "creep": _creep,
+            "lattice": _lattice,
+            "study": _study,
+            "laws": _laws,
+        }[args.command](args)
     except ValueError as err:
         print(f"cslbench {args.command}: error: {err}", file=sys.stderr)
         return 2
     except IntegrationError as err:
         # the run started but could not go on: say where (step, time, strut), keep rc apart
         print(f"cslbench {args.command}: run stopped: {err}", file=sys.stderr)
-        if getattr(err, "result", None) is not None and getattr(args, "out", None):
-            print(f"cslbench {args.command}: the rows up to the last converged step are in {args.out}",
-                  file=sys.stderr)
+        if err.result is not None and getattr(args, "out", None):
+            print(f"cslbench {args.command}: the rows up to the last converged step are in {args.out}", file=sys.stderr)
         return 3
 
 

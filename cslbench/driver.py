@@ -1,4 +1,9 @@
-"""``run``: glue a specimen, a material, an integrator and a protocol into a ``Result``."""
+"""``run``: one specimen, one material, one integrator, one protocol -> one ``Result``.
+
+The same call drives a single strut (``SingleStrut`` + ``StrutControl`` + a strut protocol)
+and a lattice (``LatticeSpecimen`` + a lattice integrator + a lattice protocol); every
+command and study is a composition over it.
+"""
 
 from __future__ import annotations
 
@@ -10,9 +15,12 @@ from importlib import metadata
 import numpy as np
 import pandas as pd
 
-from materials.effective import effective_strain, effective_stress
+import materials
+from integrators import AbstractIntegrator, IntegrationError
+from integrators.interfaces import AbstractProtocol, AbstractSpecimen
 
-from .results import Result
+from .io.results import Result
+from .specimens import LatticeSpecimen
 
 _PACKAGES = ("cslbench", "jax", "jaxlib", "equinox", "diffrax", "numpy", "scipy", "pandas")
 
@@ -40,45 +48,29 @@ def _jsonable(value):
     return arr.item() if arr.ndim == 0 else (arr.tolist() if arr.size <= 1000 else f"array{arr.shape}")
 
 
-def describe_material(material) -> dict:
-    """Law name, class, and every field (parameters, chain, solver settings)."""
-    return {"name": getattr(material, "name", type(material).__name__), "class": type(material).__name__,
-            **_jsonable(material)}
+def describe_material(material, name: str | None = None) -> dict:
+    """Law name (the registered one when given, else the class's), class, and every field
+    (parameters, chain, solver settings)."""
+    return {"name": name or type(material).__name__, "class": type(material).__name__, **_jsonable(material)}
 
 
-def strut_frame(raw: dict, alpha) -> pd.DataFrame:
-    """Tidy table of a strut run: time, components, shear resultants, effective values."""
-    strain, stress = raw["strain"], raw["stress"]
-    eps, *_, omega = (np.asarray(a) for a in effective_strain(strain, alpha))
-    cols = {"time_s": raw["time_s"]}
-    for k, c in enumerate("NML"):
-        cols[f"strain_{c}"] = strain[:, k]
-    for k, c in enumerate("NML"):
-        cols[f"stress_{c}_MPa"] = stress[:, k]
-    cols["strain_T"] = np.hypot(strain[:, 1], strain[:, 2])
-    cols["stress_T_MPa"] = np.hypot(stress[:, 1], stress[:, 2])
-    cols["effective_strain"] = eps
-    cols["effective_stress_MPa"] = np.asarray(effective_stress(stress, alpha))
-    cols["omega_rad"] = omega
-    cols["newton_iterations"] = raw["newton_iterations"]
-    cols["residual_MPa"] = raw["residual_MPa"]
-    return pd.DataFrame(cols)
+def _check(specimen, material, integrator, protocol) -> None:
+    for arg, value, kind in (
+        ("specimen", specimen, AbstractSpecimen),
+        ("material", material, materials.AbstractMaterial),
+        ("integrator", integrator, AbstractIntegrator),
+        ("protocol", protocol, AbstractProtocol),
+    ):
+        if not isinstance(value, kind):
+            raise TypeError(
+                f"cslbench.run: {arg} must be a {kind.__module__}.{kind.__name__}, got {type(value).__name__}"
+            )
 
 
-def run(specimen, material, integrator, protocol, *, progress=None) -> Result:
-    """Run ``protocol`` on ``specimen`` with ``material`` advanced by ``integrator``.
-
-    Returns a ``Result`` whose metadata records the law and its parameters, the
-    specimen, the protocol, the integrator settings, package versions and wall time.
-    Integration errors propagate with the rows computed so far in ``err.partial``.
-    """
-    start = time.perf_counter()
-    raw = integrator.integrate(specimen, material, protocol, progress=progress)
-    wall = time.perf_counter() - start
-    alpha = getattr(getattr(material, "params", None), "alpha", 1.0)
-    data = strut_frame(raw, alpha)
+def _result(specimen, material, integrator, protocol, raw: dict, wall: float, law_name) -> Result:
+    data = pd.DataFrame(specimen.table(raw, material))
     meta = {
-        "law": describe_material(material),
+        "law": describe_material(material, law_name),
         "specimen": specimen.describe(),
         "protocol": protocol.describe(),
         "integrator": integrator.describe(),
@@ -86,4 +78,45 @@ def run(specimen, material, integrator, protocol, *, progress=None) -> Result:
         "wall_time_s": wall,
         "interrupted": bool(raw.get("interrupted", False)),
     }
-    return Result(data, meta)
+    for key in ("dt_s", "time_scale", "damping_per_s"):
+        if key in raw:
+            meta[key] = raw[key]
+    snapshots = []
+    if raw.get("snapshots"):
+        # per-strut fields at the snapshot times: the crack openings (EQUATIONS.md §3)
+        k = np.asarray(material.elastic_stiffness(specimen.struts))
+        length = np.asarray(specimen.struts.l)
+        snapshots = [
+            (float(t), {"crack_opening_mm": np.asarray(materials.crack_opening(e, s, k, length))})
+            for t, e, s in raw["snapshots"]
+        ]
+    lattice = specimen.data if isinstance(specimen, LatticeSpecimen) else None
+    return Result(data, meta, snapshots=snapshots, lattice=lattice)
+
+
+def run(specimen, material, integrator, protocol, *, progress=None, law_name: str | None = None) -> Result:
+    """Run ``protocol`` on ``specimen`` with ``material`` advanced by ``integrator``.
+
+    Returns a ``Result``: the tidy table (``specimen.table``), metadata recording the law
+    and its parameters, the specimen, the protocol, the integrator settings, package
+    versions and wall time, and the per-strut fields at the snapshot times where the
+    integrator records them.  ``TypeError`` names an argument of the wrong kind.  An
+    integration error propagates with the rows computed so far in ``err.partial`` and, when
+    there are at least two, as a ``Result`` in ``err.result``.
+    """
+    _check(specimen, material, integrator, protocol)
+    start = time.perf_counter()
+    try:
+        raw = integrator.integrate(specimen, material, protocol, progress=progress)
+    except IntegrationError as err:
+        partial = err.partial or {}
+        if len(partial.get("time_s", ())) >= 2:
+            try:
+                err.result = _result(
+                    specimen, material, integrator, protocol, partial, time.perf_counter() - start, law_name
+                )
+                err.result.meta["stopped"] = str(err)
+            except (KeyError, ValueError, TypeError):  # rows too incomplete for a table
+                pass
+        raise
+    return _result(specimen, material, integrator, protocol, raw, time.perf_counter() - start, law_name)

@@ -8,7 +8,7 @@ import argparse
 
 import numpy as np
 
-from cslbench.creep import compliance_figure, creep_test
+from cslbench.jobs.strut_creep import compliance_figure, creep_test
 
 
 def main(argv=None):
@@ -19,13 +19,16 @@ def main(argv=None):
     for t0 in (7.0, 28.0, 365.0):
         r = creep_test("ms", stress_MPa=2.0, age_days=t0, duration_days=1e4)
         err = np.max(np.abs(r.data["compliance_per_MPa"] / r.data["b3_compliance_per_MPa"] - 1))
-        print(f"t0 = {t0:5g} d: compliance at 1e4 d {r.data['compliance_per_MPa'].iloc[-1]:.4e} /MPa, "
-              f"max deviation from B3 over 1e-6..1e4 d: {100 * err:.3f} %")
+        print(
+            f"t0 = {t0:5g} d: compliance at 1e4 d {r.data['compliance_per_MPa'].iloc[-1]:.4e} /MPa, "
+            f"max deviation from B3 over 1e-6..1e4 d: {100 * err:.3f} %"
+        )
         results.append(r)
     fig = compliance_figure(results)
     for r in results[1:]:
-        fig.axes[0].semilogx(r.data["time_after_loading_d"], r.data["b3_compliance_per_MPa"] * 1e6,
-                             color="0.2", lw=3, alpha=0.35)
+        fig.axes[0].semilogx(
+            r.data["time_after_loading_d"], r.data["b3_compliance_per_MPa"] * 1e6, color="0.2", lw=3, alpha=0.35
+        )
     fig.savefig(args.out, dpi=120)
     print(f"wrote {args.out}")
 

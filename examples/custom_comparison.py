@@ -11,7 +11,7 @@ from pathlib import Path
 
 import materials
 from cslbench import SingleStrut, protocols
-from cslbench.compare import Case, comparison_figure, run_cases
+from cslbench.jobs.compare import Case, comparison_figure, run_cases
 
 
 def main(argv=None):

@@ -17,8 +17,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import materials
-from cslbench.lattice import LatticeSpecimen, MixDesign, Shape, build_lattice
-from cslbench.lattice.loading import uniaxial
+from cslbench.lattice import MixDesign, Shape, build_lattice
+from cslbench.protocols.lattice import uniaxial
+from cslbench.specimens import LatticeSpecimen
 from integrators import ExplicitDynamics
 from integrators.explicit import ENERGIES
 
@@ -35,9 +36,11 @@ def main(argv=None):
     loading = uniaxial(data, rate, end_strain / rate, gauge=40.0, ramp=0.1 * end_strain / rate, stop_fraction=0.5)
     out = ExplicitDynamics(record_every=10).integrate(spec, law, loading)
     k = int(np.argmax(out["sigma_A_MPa"]))
-    print(f"{data.n_aggregate} particles, {len(data.ends)} struts, dt = {out['dt_s']:.3g} s; peak sigma_A = "
-          f"{out['sigma_A_MPa'][k]:.3f} MPa at gauge strain {out['gauge_strain'][k]:.3g}; stopped at "
-          f"{out['sigma_A_MPa'][-1]:.3f} MPa")
+    print(
+        f"{data.n_aggregate} particles, {len(data.ends)} struts, dt = {out['dt_s']:.3g} s; peak sigma_A = "
+        f"{out['sigma_A_MPa'][k]:.3f} MPa at gauge strain {out['gauge_strain'][k]:.3g}; stopped at "
+        f"{out['sigma_A_MPa'][-1]:.3f} MPa"
+    )
     W = out["external_work_Nmm"]
     stored = sum(out[k] for k in ENERGIES[1:])
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
@@ -56,7 +59,9 @@ def main(argv=None):
     for a in (ax, ax2):
         a.grid(alpha=0.3)
     fig.savefig(args.out, dpi=120)
-    print(f"energy balance error at the end: {abs(W[-1] - stored[-1]) / W[-1]:.2e} of the external work; wrote {args.out}")
+    print(
+        f"energy balance error at the end: {abs(W[-1] - stored[-1]) / W[-1]:.2e} of the external work; wrote {args.out}"
+    )
 
 
 if __name__ == "__main__":

@@ -32,11 +32,18 @@ def main(argv=None):
         mx = cslbench.run(strut, materials.Maxwell.from_ms(ps, t_load), StrutControl(), pr).data
         rel = np.abs(mx["effective_stress_MPa"] - ms["effective_stress_MPa"])[1:] / ms["effective_stress_MPa"][1:]
         e_star, eta = materials.maxwell_equivalent(t_load, ps.ms)
-        print(f"t_load = {t_load:6g} s: E*_c = {e_star:.0f} MPa, eta*_c = {eta:.3e} MPa s; Maxwell vs MS: "
-              f"max {100 * rel.max():.2f} %, mean {100 * rel.mean():.2f} %, at the end {100 * rel.iloc[-1]:.3f} %")
-        line, = ax.plot(ms["effective_strain"] * 1e3, ms["effective_stress_MPa"], label=f"MS, {t_load:g} s")
-        ax.plot(mx["effective_strain"] * 1e3, mx["effective_stress_MPa"], "--", color=line.get_color(),
-                label=f"Maxwell, {t_load:g} s")
+        print(
+            f"t_load = {t_load:6g} s: E*_c = {e_star:.0f} MPa, eta*_c = {eta:.3e} MPa s; Maxwell vs MS: "
+            f"max {100 * rel.max():.2f} %, mean {100 * rel.mean():.2f} %, at the end {100 * rel.iloc[-1]:.3f} %"
+        )
+        (line,) = ax.plot(ms["effective_strain"] * 1e3, ms["effective_stress_MPa"], label=f"MS, {t_load:g} s")
+        ax.plot(
+            mx["effective_strain"] * 1e3,
+            mx["effective_stress_MPa"],
+            "--",
+            color=line.get_color(),
+            label=f"Maxwell, {t_load:g} s",
+        )
         ax2.semilogy(ms["effective_strain"][1:] * 1e3, 100 * rel, color=line.get_color(), label=f"{t_load:g} s")
     ax.set_xlabel("effective strain (‰)")
     ax.set_ylabel("effective stress (MPa)")

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from cslbench.lattice.run import lattice_run
+from cslbench.jobs import lattice_run
 from cslbench.studies.dif import STATIC
 from integrators import ConvergenceError
 
@@ -32,7 +32,7 @@ PAPER_DESIGN_STRENGTH_MPA = 22.0
 RATES = (3.3e-5, 3.3e-3, 0.2)
 """Dilger's nominal strain rates, 1/s."""
 MAX_STRAIN = {"compression": 6e-3, "tension": 5e-4}
-STATIC_INTEGRATOR = "stepped"
+STATIC_INTEGRATOR = "stepped-relaxation"
 """The inertia-free integrator (the DIF study's default, with its load steps)."""
 
 
@@ -43,8 +43,12 @@ def summary(df: pd.DataFrame, sign: float) -> dict:
     k = int(np.argmax(a))
     up = slice(0, k + 1)
     lo, hi = np.interp([0.1 * a[k], 0.4 * a[k]], a[up], e[up])
-    return {"strength_MPa": a[k], "strain_at_peak": e[k], "E_MPa": 0.3 * a[k] / (hi - lo),
-            "end_fraction_of_peak": a[-1] / a[k]}
+    return {
+        "strength_MPa": a[k],
+        "strain_at_peak": e[k],
+        "E_MPa": 0.3 * a[k] / (hi - lo),
+        "end_fraction_of_peak": a[-1] / a[k],
+    }
 
 
 def main(argv=None):
@@ -69,20 +73,43 @@ def main(argv=None):
     for mode, rate, integ, seed in runs:
         t0 = time.perf_counter()
         name = f"{mode}_{rate:g}_{integ}_seed{seed}"
-        steps = STATIC[integ]["steps"][mode] if integ == "stepped" else 200
+        steps = STATIC[integ]["steps"][mode] if integ == "stepped-relaxation" else 200
         try:
-            res, stopped = lattice_run(specimen="prism", mode=mode, rate=rate, integrator=integ, seed=seed,
-                                       particles_scale=scale, max_strain=MAX_STRAIN[mode], stop_fraction=0.5,
-                                       steps=steps, snapshots=3, out=out / name), ""
+            res, stopped = (
+                lattice_run(
+                    specimen="prism",
+                    mode=mode,
+                    rate=rate,
+                    integrator=integ,
+                    seed=seed,
+                    particles_scale=scale,
+                    max_strain=MAX_STRAIN[mode],
+                    stop_fraction=0.5,
+                    steps=steps,
+                    snapshots=3,
+                    out=out / name,
+                ),
+                "",
+            )
         except ConvergenceError as err:  # the rows up to the step that failed are the run's result
             res, stopped = err.result, str(err).split(":")[0]
         sign = -1.0 if mode == "compression" else 1.0
-        row = {"mode": mode, "rate_per_s": rate, "integrator": integ, "seed": seed, **summary(res["data"], sign),
-               "wall_s": time.perf_counter() - t0, "stopped": stopped}
+        row = {
+            "mode": mode,
+            "rate_per_s": rate,
+            "integrator": integ,
+            "seed": seed,
+            **summary(res.data, sign),
+            "wall_s": time.perf_counter() - t0,
+            "stopped": stopped,
+        }
         rows.append(row)
-        curves.append((name, sign * res["data"]["gauge_strain"], sign * res["data"]["sigma_A_MPa"]))
-        print(f"{name:<40} peak {row['strength_MPa']:7.3f} MPa at {row['strain_at_peak']:.3e}, E {row['E_MPa']:8.0f} "
-              f"MPa, ended at {row['end_fraction_of_peak']:.2f} of peak, {row['wall_s']:.0f} s {stopped}", flush=True)
+        curves.append((name, sign * res.data["gauge_strain"], sign * res.data["sigma_A_MPa"]))
+        print(
+            f"{name:<40} peak {row['strength_MPa']:7.3f} MPa at {row['strain_at_peak']:.3e}, E {row['E_MPa']:8.0f} "
+            f"MPa, ended at {row['end_fraction_of_peak']:.2f} of peak, {row['wall_s']:.0f} s {stopped}",
+            flush=True,
+        )
     table = pd.DataFrame(rows)
     comp = table["mode"] == "compression"
     table["vs_paper_22MPa"] = np.where(comp, table["strength_MPa"] / PAPER_DESIGN_STRENGTH_MPA - 1.0, np.nan)

@@ -37,8 +37,15 @@ def main(argv=None):
     for label, pr in cases.items():
         df = cslbench.run(strut, law, StrutControl(), pr).data
         jump = "->" in label
-        ax.plot(df["strain_N"] * 1e3, df["stress_N_MPa"], "-" if jump else "--", lw=1.2 if jump else 2.2,
-                color=None if jump else "0.6", zorder=1 if not jump else 2, label=label)
+        ax.plot(
+            df["strain_N"] * 1e3,
+            df["stress_N_MPa"],
+            "-" if jump else "--",
+            lw=1.2 if jump else 2.2,
+            color=None if jump else "0.6",
+            zorder=1 if not jump else 2,
+            label=label,
+        )
         print(f"{label:>24}: peak {df['stress_N_MPa'].max():.3f} MPa")
     ax.set_xlabel("ε_N (‰)")
     ax.set_ylabel("σ_N (MPa)")

@@ -26,8 +26,9 @@ def main(argv=None):
     ps = materials.load_parameters()
     strut = cslbench.SingleStrut()
     pr = protocols.relaxation(2e-5, 1e3 * DAY, per_decade=10)
-    ms = cslbench.run(strut, materials.MS.from_parameters(ps, (protocols.DEFAULT_CREEP_START_S, 1e3 * DAY)),
-                      StrutControl(), pr).data.iloc[1:]
+    ms = cslbench.run(
+        strut, materials.MS.from_parameters(ps, (protocols.DEFAULT_CREEP_START_S, 1e3 * DAY)), StrutControl(), pr
+    ).data.iloc[1:]
     mx_law = materials.Maxwell.from_ms(ps, 180.0)
     mx = cslbench.run(strut, mx_law, StrutControl(), pr).data.iloc[1:]
     tau = float(mx_law.modulus_and_time(strut.struts)[1][0])
@@ -39,8 +40,10 @@ def main(argv=None):
     ax.grid(alpha=0.3, which="both")
     ax.legend()
     fig.savefig(args.out, dpi=120)
-    print(f"MS: {ms['stress_N_MPa'].iloc[0]:.3f} -> {ms['stress_N_MPa'].iloc[-1]:.3f} MPa over 1000 days; "
-          f"Maxwell tau = {tau:.4g} s; wrote {args.out}")
+    print(
+        f"MS: {ms['stress_N_MPa'].iloc[0]:.3f} -> {ms['stress_N_MPa'].iloc[-1]:.3f} MPa over 1000 days; "
+        f"Maxwell tau = {tau:.4g} s; wrote {args.out}"
+    )
 
 
 if __name__ == "__main__":

@@ -1,13 +1,27 @@
-"""Time stepping: advance a specimen and a material along a loading protocol."""
+"""Time stepping: advance a specimen and a material along a loading protocol.
+
+One integrator per module, each named after what it does:
+
+- ``StrutControl`` (``strut_control``): a single strut, strain/stress/mixed control;
+- ``ExplicitDynamics`` (``explicit``): a lattice with inertia (central difference);
+- ``DynamicRelaxation`` (``dynamic_relaxation``): a lattice without inertia, by damped
+  pseudo-dynamics through the whole protocol;
+- ``SteppedRelaxation`` (``stepped_relaxation``): a lattice without inertia, each load step
+  relaxed with the elastic stiffness as mass;
+- ``Newton`` (``newton``): a lattice without inertia, Newton equilibrium per load step.
+"""
 
 import materials  # noqa: F401  (enables float64 before any array is made)
 
-from .base import Integrator
-from .errors import ConvergenceError, NonFiniteStateError
-from .explicit import ExplicitDynamics, stable_time_step
-from .quasistatic import LoadStepping, QuasiStatic, SteppedRelaxation
-from .relaxation import DynamicRelaxation, loading_frequency
-from .strut import StrutControl
-
-__all__ = ["ConvergenceError", "DynamicRelaxation", "ExplicitDynamics", "Integrator", "LoadStepping", "NonFiniteStateError", "QuasiStatic", "SteppedRelaxation", "StrutControl",
-           "loading_frequency", "stable_time_step"]
+from .base import AbstractIntegrator as AbstractIntegrator
+from .dynamic_relaxation import DynamicRelaxation as DynamicRelaxation
+from .dynamic_relaxation import loading_frequency as loading_frequency
+from .errors import ConvergenceError as ConvergenceError
+from .errors import IntegrationError as IntegrationError
+from .errors import NonFiniteStateError as NonFiniteStateError
+from .explicit import ExplicitDynamics as ExplicitDynamics
+from .explicit import stable_time_step as stable_time_step
+from .load_stepping import LoadStepping as LoadStepping
+from .newton import Newton as Newton
+from .stepped_relaxation import SteppedRelaxation as SteppedRelaxation
+from .strut_control import StrutControl as StrutControl

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import abc
+from typing import ClassVar
 
 import equinox as eqx
 
@@ -13,7 +14,20 @@ def check_count(name: str, value, minimum: int = 1) -> None:
         raise ValueError(f"{name} = {value!r} must be an integer >= {minimum}")
 
 
-class Integrator(eqx.Module):
+def check_inputs(specimen, material, protocol, specimen_type: type, protocol_type: type) -> None:
+    """Raise ``TypeError`` naming the argument unless each is of the type the integrator reads."""
+    from materials import AbstractMaterial
+
+    for name, value, kind in (
+        ("specimen", specimen, specimen_type),
+        ("material", material, AbstractMaterial),
+        ("protocol", protocol, protocol_type),
+    ):
+        if not isinstance(value, kind):
+            raise TypeError(f"{name} must be a {kind.__module__}.{kind.__name__}, got {type(value).__name__}")
+
+
+class AbstractIntegrator(eqx.Module):
     """Advances a specimen with a material along a loading protocol.
 
     Contract: ``integrate(specimen, material, protocol)`` returns a dict of NumPy
@@ -21,9 +35,26 @@ class Integrator(eqx.Module):
     ``strain`` and ``stress`` of the observed struts or specimen quantities, and
     raises an ``IntegrationError`` subclass, carrying the rows computed so far,
     when a step does not converge or the state turns non-finite.  Integrators know
-    the ``Material`` interface only, never which law they drive, and read the
+    the ``AbstractMaterial`` interface only, never which law they drive, and read the
     specimen and protocol through their documented attributes.
     """
+
+    specimen_type: ClassVar[type]
+    """The specimen interface it steps (``interfaces.AbstractSpecimen`` for a single strut,
+    ``interfaces.AbstractLatticeSpecimen`` for a lattice)."""
+    protocol_type: ClassVar[type]
+    """The protocol interface it reads."""
+
+    @classmethod
+    def from_options(cls, **options) -> AbstractIntegrator:
+        """The integrator set from a job's options: those named like one of its fields
+        (``steps``, ``rtol``, ``periods``, ``record_every``, ``failure_dir``,
+        ``snapshot_times``...) are passed as given; the others are not its own and are
+        ignored (a command line offers every integrator's options at once)."""
+        import dataclasses
+
+        own = {f.name for f in dataclasses.fields(cls)}
+        return cls(**{k: v for k, v in options.items() if k in own})
 
     @abc.abstractmethod
     def integrate(self, specimen, material, protocol, *, progress: bool | None = None) -> dict:

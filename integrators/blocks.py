@@ -5,15 +5,14 @@ runs *independent* operations at the same time.  An explicit step over all strut
 chain of dependent operations (gather, frame products, law, forces), so a second core
 finds almost nothing to do.  Split into k blocks, each with its own kinematics, law
 update and force sums, the step has k independent chains, which the executor spreads
-over its threads; the forces of the blocks are then added.  Measured at 19 999 particles
-on this project's 2-core machine (README, Performance): 2 blocks 1.3x faster than one; on
-one core 3 % slower, so the automatic count follows the CPUs the process may use.  The
-result differs from the unsplit step only by the order in which each particle's strut
+over its threads; the forces of the blocks are then added.  On one core the split only
+adds work, so the automatic count follows the CPUs the process may use
+(docs/notes/performance-decisions.md).  The result differs from the unsplit step only by the order in which each particle's strut
 forces are summed (rounding).
 
 Per-strut pytrees (law states, strains, stresses) travel as tuples of blocks:
 ``split_struts`` slices every leaf whose leading dimension is the struts (the
-``Material`` contract) and ``merge_struts`` joins them again.
+``AbstractMaterial`` contract) and ``merge_struts`` joins them again.
 """
 
 from __future__ import annotations
@@ -32,11 +31,7 @@ per-operation overhead of more, smaller operations outweighs the concurrency."""
 def block_count(n_struts: int, threads: int | None = None) -> int:
     """Automatic number of strut blocks: one per thread of XLA's CPU pool (``threads``,
     default the CPUs this process may use), at most one per ``MIN_BLOCK_STRUTS`` struts,
-    at least 1.  On other backends (GPU) 1: there each operation already runs in parallel.
-
-    Measured on the 2-core machine (``benchmarks/strut_blocks.py``, README Performance):
-    at 186 137 struts 2 blocks 1.28x faster than one, 3 blocks 1.23x, 4 1.19x, 6 1.07x;
-    at 22 741 struts 2 blocks 1.12-1.30x, 4 none; at 857 790 struts 2 blocks 1.16x, 4 1.08x."""
+    at least 1.  On other backends (GPU) 1: there each operation already runs in parallel."""
     if jax.default_backend() != "cpu":
         return 1
     if threads is None:
@@ -60,8 +55,10 @@ def split_struts(tree, bounds: tuple[int, ...]) -> tuple:
     any other leaf (a state variable shared by all struts, such as the MS law's
     microprestress) given whole to every block."""
     n = bounds[-1]
-    return tuple(jax.tree_util.tree_map(lambda a: a[lo:hi] if _per_strut(a, n) else a, tree)
-                 for lo, hi in zip(bounds[:-1], bounds[1:]))
+    return tuple(
+        jax.tree_util.tree_map(lambda a: a[lo:hi] if _per_strut(a, n) else a, tree)
+        for lo, hi in zip(bounds[:-1], bounds[1:])
+    )
 
 
 def merge_struts(trees: tuple, bounds: tuple[int, ...]):

@@ -2,11 +2,14 @@
 
 
 class IntegrationError(RuntimeError):
-    """Base class. ``partial`` holds the observations up to the last good step (a dict)."""
+    """Base class. ``partial`` holds the observations up to the last good step (a dict);
+    ``result`` the ``cslbench.Result`` of those rows once ``cslbench.run`` has made one
+    (None before, or when the rows are too few for a table)."""
 
     def __init__(self, message: str, partial: dict | None = None):
         super().__init__(message)
         self.partial = partial
+        self.result = None
 
 
 class ConvergenceError(IntegrationError):

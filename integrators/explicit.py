@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import sys
+from typing import ClassVar
 
 import equinox as eqx
 import jax
@@ -11,9 +12,10 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
-from .base import Integrator, check_count
+from .base import AbstractIntegrator, check_count, check_inputs
 from .blocks import block_bounds, block_count, merge_struts, split_struts
-from .strut import _all_finite, as_traced
+from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
+from .strut_control import _all_finite, as_traced
 
 
 def internal_forces(specimen, material, state, q, t, dt):
@@ -74,8 +76,26 @@ def _strut_bad(n, stress, state):
 
 
 @eqx.filter_jit
-def _chunk(dt, damping, time_scale, t_off, material, blocks, carry, mass, prescribed_idx, prescribed_v, t_ramp,
-           obs_f_idx, obs_f_w, obs_q_idx, obs_q_w, k_el, steps: int, watch=None):
+def _chunk(
+    dt,
+    damping,
+    time_scale,
+    t_off,
+    material,
+    blocks,
+    carry,
+    mass,
+    prescribed_idx,
+    prescribed_v,
+    t_ramp,
+    obs_f_idx,
+    obs_f_w,
+    obs_q_idx,
+    obs_q_w,
+    k_el,
+    steps: int,
+    watch=None,
+):
     """``steps`` (static) central-difference steps as one lax.scan (a chunk; the last,
     shorter chunk of a run compiles once more); returns the new carry and the observations and
     energies at the chunk's end.  The law sees steps × ``time_scale`` and times
@@ -113,8 +133,9 @@ def _chunk(dt, damping, time_scale, t_off, material, blocks, carry, mass, prescr
         a = -(f_int + drag_of(v_half)) * inv_mass if damping else -f_int * inv_mass
         v_new = jnp.where(held, velocity_of(t + 0.5 * dt), v_half + dt * a)
         q_new = q + dt * v_new
-        f_new, state_new, strain_new, stress_new = block_forces(blocks, material, state, q_new,
-                                                                t1 * time_scale + t_off, dt * time_scale)
+        f_new, state_new, strain_new, stress_new = block_forces(
+            blocks, material, state, q_new, t1 * time_scale + t_off, dt * time_scale
+        )
         # work of the supports: the reaction at a prescribed DOF is the internal force there
         # (plus the DOF's inertia, m a)
         inertia = at_supports(mass) * at_supports(v_new - v_half) / dt
@@ -137,9 +158,14 @@ def _chunk(dt, damping, time_scale, t_off, material, blocks, carry, mass, prescr
             first = np.cumsum([0] + [s.shape[0] for s in stress_new])
             b = int(np.searchsorted(first, watch, side="right")) - 1
             k = watch - int(first[b])
-            ys = (t1 * time_scale + t_off, strain_new[b][k], stress_new[b][k],
-                  jax.tree_util.tree_map(lambda x: x[k] if x.ndim and x.shape[0] == stress_new[b].shape[0] else x,
-                                         state_new[b]))
+            ys = (
+                t1 * time_scale + t_off,
+                strain_new[b][k],
+                stress_new[b][k],
+                jax.tree_util.tree_map(
+                    lambda x: x[k] if x.ndim and x.shape[0] == stress_new[b].shape[0] else x, state_new[b]
+                ),
+            )
         return new, ys
 
     carry, ys = jax.lax.scan(step, carry, None, length=steps)
@@ -147,7 +173,8 @@ def _chunk(dt, damping, time_scale, t_off, material, blocks, carry, mass, prescr
         return carry, ys
     t, q, v, state, f_int, w_ext, w_int, w_damp, strain, stress = carry
     obs = jnp.sum(f_int[obs_f_idx[..., 0], obs_f_idx[..., 1]] * obs_f_w, axis=-1) + jnp.sum(
-        q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1)
+        q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1
+    )
     e_el = sum(elastic_energy(b, s, k) for b, s, k in zip(blocks, stress, k_el))
     # kinetic energy at the time of q (velocity-Verlet half kick): v_{n+1/2} alone would
     # lag the elastic energy by dt/2
@@ -158,14 +185,19 @@ def _chunk(dt, damping, time_scale, t_off, material, blocks, carry, mass, prescr
     return carry, obs, energies, _all_finite((q, stress, state))
 
 
-ENERGIES = ("external_work_Nmm", "elastic_energy_Nmm", "kinetic_energy_Nmm", "dissipated_energy_Nmm",
-            "damping_energy_Nmm")
+ENERGIES = (
+    "external_work_Nmm",
+    "elastic_energy_Nmm",
+    "kinetic_energy_Nmm",
+    "dissipated_energy_Nmm",
+    "damping_energy_Nmm",
+)
 """Energy rows of a lattice run (N·mm = mJ): work of the supports, stored elastic energy
 (Σ V σ²/2k), kinetic energy, energy dissipated by the law (internal work − elastic), and
 work of the mass-proportional damping.  Balance: external = the other four."""
 
 
-class ExplicitDynamics(Integrator):
+class ExplicitDynamics(AbstractIntegrator):
     """Central-difference time stepping with lumped masses (translational mass and the
     diagonal of each particle's rotational inertia), prescribed velocities on the driven
     DOFs (zero on the held ones), optional mass-proportional damping.
@@ -205,6 +237,9 @@ class ExplicitDynamics(Integrator):
             specimen without ``split`` (one that is not a lattice) always runs as one block.
     """
 
+    specimen_type: ClassVar[type] = AbstractLatticeSpecimen
+    protocol_type: ClassVar[type] = AbstractLatticeProtocol
+
     dt: float | None = None
     safety: float = 0.8
     damping: float = 0.0
@@ -230,29 +265,37 @@ class ExplicitDynamics(Integrator):
             check_count("blocks", self.blocks)
 
     def describe(self) -> dict:
-        return {"kind": "explicit-central-difference", "dt_s": self.dt, "safety": self.safety,
-                "damping_per_s": self.damping, "record_every": self.record_every, "time_scale": self.time_scale,
-                "blocks": self.blocks}
+        return {
+            "kind": "explicit-central-difference",
+            "dt_s": self.dt,
+            "safety": self.safety,
+            "damping_per_s": self.damping,
+            "record_every": self.record_every,
+            "time_scale": self.time_scale,
+            "blocks": self.blocks,
+        }
 
     def strut_blocks(self, specimen) -> tuple:
         """(blocks, bounds): the specimen's struts split as the step runs them."""
         n = specimen.struts.n
-        split = getattr(specimen, "split", None)
-        k = (block_count(n) if self.blocks is None else self.blocks) if split is not None else 1
+        k = block_count(n) if self.blocks is None else self.blocks
         bounds = block_bounds(n, k)
-        return (split(bounds) if k > 1 else (specimen,)), bounds
+        return (specimen.split(bounds) if k > 1 else (specimen,)), bounds
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         """``protocol`` provides: ``mass`` (p, 6); ``prescribed`` (k, 2) (particle, dof) pairs
         and ``prescribed_velocity`` (k,) in mm/s (rad/s); ``duration`` (s); ``ramp`` (s);
         ``observations``: name -> (force_idx (j, 2), force_w (j,), disp_idx (j, 2), disp_w (j,));
         optionally ``stop(rows) -> bool``, checked after every recorded chunk."""
-        mass = np.asarray(protocol.mass, dtype=float)
+        check_inputs(specimen, material, protocol, self.specimen_type, self.protocol_type)
+        mass = np.asarray(specimen.mass, dtype=float)
         s = float(self.time_scale)
-        jump = getattr(protocol, "jump", None)
+        jump = protocol.jump
         if jump is not None and not self.retime:
-            raise ValueError("a rate jump needs the quasi-static integrator (DynamicRelaxation): with inertia the "
-                             "driven end would need a velocity step")
+            raise ValueError(
+                "a rate jump needs the quasi-static integrator (DynamicRelaxation): with inertia the "
+                "driven end would need a velocity step"
+            )
         # (first chunk, time scale, time offset): the law's time is t·scale + offset
         schedule = [(0, s, 0.0)]
         state = material.init_state(specimen.struts)
@@ -288,8 +331,17 @@ class ExplicitDynamics(Integrator):
         zero = jnp.asarray(0.0)
         # (time, q, v, law states, internal forces, external work, internal work per DOF,
         #  damping work per DOF, strains, stresses); per-strut entries are tuples over the blocks
-        carry = (zero, q0, jnp.zeros((p, 6)), state, f0, zero, jnp.zeros((p, 6)), jnp.zeros((p, 6)),
-                 *(tuple(jnp.zeros((b.struts.n, 3)) for b in blocks) for _ in range(2)))
+        carry = (
+            zero,
+            q0,
+            jnp.zeros((p, 6)),
+            state,
+            f0,
+            zero,
+            jnp.zeros((p, 6)),
+            jnp.zeros((p, 6)),
+            *(tuple(jnp.zeros((b.struts.n, 3)) for b in blocks) for _ in range(2)),
+        )
         k_el = split_struts(material.elastic_stiffness(specimen.struts), bounds)
         rows = {"time_s": [0.0], **{k: [0.0] for k in names}, **{k: [0.0] for k in ENERGIES}}
         presc = jnp.asarray(protocol.prescribed)
@@ -302,8 +354,9 @@ class ExplicitDynamics(Integrator):
 
         def run_chunk(index, c, steps, watch=None):
             _, scale, off = [e for e in schedule if e[0] <= index][-1]
-            return _chunk(dt, self.damping, scale, jnp.asarray(off), traced, blocks, c, mass_j, presc, v_p, *args,
-                          steps, watch)
+            return _chunk(
+                dt, self.damping, scale, jnp.asarray(off), traced, blocks, c, mass_j, presc, v_p, *args, steps, watch
+            )
 
         show = (n_chunks > 10 and sys.stderr.isatty()) if progress is None else progress
         bar = tqdm(total=n_total, unit="step", disable=not show, leave=False)
@@ -316,10 +369,21 @@ class ExplicitDynamics(Integrator):
                 prev = carry
                 carry, obs, en, finite = run_chunk(c, carry, steps)
                 if not bool(finite):
-                    from .failure import replay_failure
+                    from .failure import locate_failure
 
-                    raise replay_failure(run_chunk, first, prev, c, per_chunk, done, steps, specimen,
-                                         material, {k: np.asarray(v) for k, v in rows.items()}, self.failure_dir)
+                    raise locate_failure(
+                        run_chunk,
+                        first,
+                        prev,
+                        c,
+                        per_chunk,
+                        done,
+                        steps,
+                        specimen,
+                        material,
+                        {k: np.asarray(v) for k, v in rows.items()},
+                        self.failure_dir,
+                    )
                 done += steps
                 _, scale, off = schedule[-1]
                 rows["time_s"].append(float(carry[0]) * scale + off)
@@ -327,15 +391,17 @@ class ExplicitDynamics(Integrator):
                     rows[k].append(float(obs[r]))
                 for k, e in zip(ENERGIES, np.asarray(en)):
                     rows[k].append(float(e))
-                if len(snapshots) < len(self.snapshot_times) and rows["time_s"][-1] >= self.snapshot_times[len(snapshots)]:
+                if (
+                    len(snapshots) < len(self.snapshot_times)
+                    and rows["time_s"][-1] >= self.snapshot_times[len(snapshots)]
+                ):
                     snapshots.append((rows["time_s"][-1], *(np.asarray(merge_struts(a, bounds)) for a in carry[8:10])))
                 bar.update(steps)
                 factor = jump(rows) if jump is not None and len(schedule) == 1 else None
                 if factor is not None:
                     t_p = float(carry[0])
                     schedule.append((c + 1, scale / factor, t_p * scale + off - t_p * scale / factor))
-                stop = getattr(protocol, "stop", None)
-                if stop is not None and stop(rows):
+                if protocol.stop is not None and protocol.stop(rows):
                     break
         except KeyboardInterrupt:
             rows["interrupted"] = True

@@ -1,14 +1,17 @@
 """Strut constitutive laws of the Confinement-Shear Lattice (CSL) family.
 
 Importing this package enables JAX float64 once, for the whole bench
-(``integrators`` and ``cslbench`` import it first).
+(``integrators`` and ``cslbench`` import it first).  The laws are registered by name
+(``elastic``, ``csl``, ``csl-rate``, ``maxwell``, ``ms``) in the entry-point group
+``cslbench.laws`` of this distribution (``cslbench.registry``), the same way a law from
+another package is.
 """
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from .base import Material, StrutGeometry, elastic_modulus  # noqa: E402
+from .base import AbstractMaterial, LoadingSpan, StrutGeometry, elastic_modulus  # noqa: E402
 from .compliance import (  # noqa: E402
     b3_compliance,
     b3_compliance_rate,
@@ -17,8 +20,8 @@ from .compliance import (  # noqa: E402
     q_integral,
     strut_creep_compliance,
 )
-from .csl import CSL, CSLState, RateCSL  # noqa: E402
 from .creep_solvers import DiffraxCreep, Environment, ExponentialCreep  # noqa: E402
+from .csl import CSL, CSLState, RateCSL  # noqa: E402
 from .effective import crack_opening  # noqa: E402
 from .elastic import Elastic  # noqa: E402
 from .maxwell import Maxwell  # noqa: E402
@@ -38,9 +41,6 @@ from .strength import (  # noqa: E402
     strength_slope,
 )
 
-LAWS = {"elastic": Elastic, "csl": CSL, "csl-rate": RateCSL, "maxwell": Maxwell, "ms": MS}
-"""Command-line law names and their classes (each has ``from_parameters``)."""
-
 __all__ = [
     "CSL",
     "CSLParameters",
@@ -52,9 +52,9 @@ __all__ = [
     "MS",
     "MSState",
     "Maxwell",
-    "LAWS",
+    "LoadingSpan",
     "MSParameters",
-    "Material",
+    "AbstractMaterial",
     "ParameterSet",
     "RateCSL",
     "StrutGeometry",

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import abc
+from dataclasses import dataclass
+from dataclasses import fields as dataclass_fields
+from typing import ClassVar
 
 import equinox as eqx
 import jax.numpy as jnp
@@ -37,7 +40,7 @@ class StrutGeometry(eqx.Module):
         check_range("area", self.area, _Range(0.0, np.inf, "mm^2"))
 
     @classmethod
-    def from_diameters(cls, l, d1, d2, area=1.0) -> "StrutGeometry":
+    def from_diameters(cls, l, d1, d2, area=1.0) -> StrutGeometry:
         """Struts of length ``l`` (mm) between spheres of diameters ``d1``, ``d2`` (mm).
 
         Raises ``ValueError`` if the particles overlap (l < (d1 + d2)/2).
@@ -74,7 +77,33 @@ def diagonal_stiffness(E, alpha):
     return E[:, None] * jnp.array([1.0, alpha, alpha])
 
 
-class Material(eqx.Module):
+@dataclass(frozen=True)
+class LoadingSpan:
+    """What a law needs to know of the loading before a run, to set itself up.
+
+    - ``duration_s``: loading time, s (> 0): the Maxwell law takes E*_c, η*_c from it
+      (paper §5);
+    - ``shortest_step_s``: the shortest time step to resolve, s (> 0): the MS law fits its
+      Kelvin chain from it to the duration.
+
+    Every ``cslbench`` protocol gives its own with ``protocol.span()``.
+    """
+
+    duration_s: float
+    shortest_step_s: float
+
+    def __post_init__(self):
+        for name in ("duration_s", "shortest_step_s"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} = {v!r} s must be a finite number > 0")
+        if self.shortest_step_s > self.duration_s:
+            raise ValueError(
+                f"shortest_step_s = {self.shortest_step_s!r} s must not exceed duration_s = {self.duration_s!r} s"
+            )
+
+
+class AbstractMaterial(eqx.Module):
     """A strut constitutive law, batched over ``n`` struts.
 
     Contract:
@@ -91,7 +120,32 @@ class Material(eqx.Module):
 
     Parameters are pytree leaves, so a law can be ``jit``-ted, ``vmap``-ped over
     parameters and differentiated.
+
+    Building from a parameter set: ``build(parameter_set, span, **options)`` is how every
+    command and study makes a law by name (``cslbench.registry``); it reads the
+    ``parameter_section`` table of the set (``"csl"`` for the built-in laws) and may use the
+    loading's ``LoadingSpan``.  The default calls ``cls(parameter_set.section(...))``; a law
+    that needs more (the loading duration, a solver) overrides it.  ``options`` are the
+    command-line's law options (``solver``); a law ignores those it does not take.
     """
+
+    parameter_section: ClassVar[str] = "csl"
+    """The table of the parameter file this law reads (``[csl]`` for the built-in laws)."""
+
+    @classmethod
+    def parameter_names(cls) -> tuple[str, ...]:
+        """The parameters the law reads, ``section.field`` (for ``cslbench laws``): every
+        field of ``[csl]`` by default; a law with its own table lists its own."""
+        if cls.parameter_section != "csl":
+            return ()
+        from .parameters import CSLParameters
+
+        return tuple(f"csl.{f.name}" for f in dataclass_fields(CSLParameters))
+
+    @classmethod
+    def build(cls, parameter_set, span: LoadingSpan | None = None, **options) -> AbstractMaterial:
+        """The law from a ``ParameterSet`` for a loading of ``span`` (see the class docstring)."""
+        return cls(parameter_set.section(cls.parameter_section))
 
     @abc.abstractmethod
     def init_state(self, struts: StrutGeometry) -> PyTree:
@@ -107,6 +161,17 @@ class Material(eqx.Module):
         struts: StrutGeometry,
     ) -> tuple[Float[Array, "n 3"], PyTree]:
         """Stress at the end of a step reaching total ``strain``, and the new state."""
+
+    def check_times(self, times) -> None:
+        """Raise ``ValueError`` if the law cannot run through the step end ``times`` (s);
+        by default every time is fine (the MS law's Kelvin chain covers a bounded range)."""
+
+    @property
+    @abc.abstractmethod
+    def alpha(self):
+        """Shear-normal coupling α (-) of the law's effective strain ε = √(ε_N² + α ε_T²):
+        results report effective strains and stresses with it, and strut protocols
+        along a direction are built with it."""
 
     @abc.abstractmethod
     def elastic_stiffness(self, struts: StrutGeometry) -> Float[Array, "n 3"]:

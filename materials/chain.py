@@ -19,8 +19,7 @@ def micro_compliance(tau_days, n, lambda0_days=1.0):
     return np.log1p((np.asarray(tau_days, dtype=float) / lambda0_days) ** n)
 
 
-def fit_chain(t_lo_days: float, t_hi_days: float, n: float, lambda0_days: float = 1.0,
-              units_per_decade: float = 1.0):
+def fit_chain(t_lo_days: float, t_hi_days: float, n: float, lambda0_days: float = 1.0, units_per_decade: float = 1.0):
     """Retardation times τ_μ (days) and amplitudes A_μ (-) of the chain on [t_lo, t_hi].
 
     Returns ``(tau, amplitude, max_relative_error)`` where the error is measured on a

@@ -49,7 +49,7 @@ class Environment(eqx.Module):
             raise ValueError("age_days must be strictly increasing")
 
     @classmethod
-    def constant(cls, T_K: float = 293.15, h: float = 1.0) -> "Environment":
+    def constant(cls, T_K: float = 293.15, h: float = 1.0) -> Environment:
         return cls(jnp.array([0.0, 1.0]), jnp.array([T_K, T_K]), jnp.array([h, h]))
 
     def source(self, t_days):
@@ -190,16 +190,27 @@ class DiffraxCreep(CreepSolver):
             iv = inverse_v(t, ms)
             r = ms.k1 * env.source(t)
             decay = jnp.exp(-s * x)
-            return (s * x * decay * iv, -s * jnp.expm1(-s * x) * iv,
-                    s * dt_days * (r / S - ms.k0 * S * sig**2), s * dt_days * sig, s**2 * dt_days * sig)
+            return (
+                s * x * decay * iv,
+                -s * jnp.expm1(-s * x) * iv,
+                s * dt_days * (r / S - ms.k0 * S * sig**2),
+                s * dt_days * sig,
+                s**2 * dt_days * sig,
+            )
 
         iv0 = inverse_v(t_days, ms)
         P0, R0 = _unit_kernels(x * s_min)
         y0 = (P0 * iv0, s_min * R0 * iv0, jnp.ones(()), s_min * dt_days, 0.5 * s_min**2 * dt_days)
         sol = diffrax.diffeqsolve(
-            diffrax.ODETerm(rhs), diffrax.Tsit5(), jnp.log(s_min), 0.0, None, y0,
+            diffrax.ODETerm(rhs),
+            diffrax.Tsit5(),
+            jnp.log(s_min),
+            0.0,
+            None,
+            y0,
             stepsize_controller=diffrax.PIDController(rtol=self.rtol, atol=self.atol, pcoeff=0.3, icoeff=0.4),
-            max_steps=self.max_steps, adjoint=diffrax.ForwardMode(),
+            max_steps=self.max_steps,
+            adjoint=diffrax.ForwardMode(),
             saveat=diffrax.SaveAt(t1=True),
         )
         V1, V2, sig, I1, I2 = (a[-1] for a in sol.ys)

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
 from .effective import effective_strain, step_rate, stress_components
 from .parameters import CSLParameters
 from .strength import (
@@ -27,14 +27,13 @@ class CSLState(eqx.Module):
 
     The laws need the last strain only through its ε (the increment Δε of Eq 3 and the
     rate Δε/Δt), so ε is kept rather than the (n, 3) strain: a third of the state, and no
-    second effective-strain evaluation per step (an explicit lattice step 3–5 % faster on
-    two cores, 7–11 % on one; README, Performance)."""
+    second effective-strain evaluation per step."""
 
     eps: Float[Array, " n"]
     sigma: Float[Array, " n"]
 
     @classmethod
-    def virgin(cls, n: int) -> "CSLState":
+    def virgin(cls, n: int) -> CSLState:
         return cls(eps=jnp.zeros((n,)), sigma=jnp.zeros((n,)))
 
 
@@ -84,12 +83,16 @@ def _csl_step(p: CSLParameters, rate_dependent: bool, state: CSLState, strain, d
     return stress_components(sigma, strain, eps, p.alpha), CSLState(eps=eps, sigma=sigma)
 
 
-class _CSLFamily(Material):
+class _CSLFamily(AbstractMaterial):
     params: CSLParameters
 
     @classmethod
     def from_parameters(cls, parameter_set):
         return cls(parameter_set.csl)
+
+    @property
+    def alpha(self):
+        return self.params.alpha
 
     def elastic_stiffness(self, struts: StrutGeometry):
         E0 = elastic_modulus(struts, self.params.E_a, self.params.E_c)

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
 from .parameters import CSLParameters
 
 
-class Elastic(Material):
+class Elastic(AbstractMaterial):
     """σ_N = E0 ε_N, σ_{M,L} = α E0 ε_{M,L}, with E0 from Eq 2. Stateless (state ``()``).
 
     Arguments:
@@ -18,11 +18,19 @@ class Elastic(Material):
     name = "elastic"
 
     @classmethod
-    def from_parameters(cls, parameter_set) -> "Elastic":
+    def parameter_names(cls) -> tuple[str, ...]:
+        return ("csl.alpha", "csl.E_a", "csl.E_c")
+
+    @classmethod
+    def from_parameters(cls, parameter_set) -> Elastic:
         return cls(parameter_set.csl)
 
     def init_state(self, struts: StrutGeometry):
         return ()
+
+    @property
+    def alpha(self):
+        return self.params.alpha
 
     def elastic_stiffness(self, struts: StrutGeometry):
         E0 = elastic_modulus(struts, self.params.E_a, self.params.E_c)

@@ -1,11 +1,11 @@
 """Elementary functions the laws need, written in plain arithmetic.
 
 ``atan_from_hypot`` computes the coupling angle ω of every CSL-family law, in place of
-``jnp.arctan``: jaxlib 0.10.2 (the newest release as of 2026-12) computes ``jnp.arctan``
+``jnp.arctan``: jaxlib 0.10.2 computes ``jnp.arctan``
 wrongly on the CPU for arrays of more than a few dozen elements on some machines
 (jax-ml/jax#39352: most elements wrong, no error).  On this project's machine it is right with
 XLA's default vector width but wrong in most elements with ``xla_cpu_prefer_vector_width=512``
-(``tests/test_elementary.py`` checks both).  Multiplications, divisions, one square root and
+(``tests/unit/test_elementary.py`` checks both).  Multiplications, divisions, one square root and
 selects are all it uses, so XLA's own transcendental kernels never enter the laws' ω.
 """
 
@@ -16,10 +16,20 @@ import jax.numpy as jnp
 # Rational approximation atan(t) = t + t·z·P(z)/Q(z), z = t², for |t| <= 0.66, with the
 # coefficients of Cephes' atan.c (S. L. Moshier, Methods and Programs for Mathematical
 # Functions, 1989): relative error ~1e-16 on that range.  P highest degree first; Q is monic.
-_ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
-           -1.228866684490136173410e2, -6.485021904942025371773e1)
-_ATAN_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
-           4.853903996359136964868e2, 1.945506571482613964425e2)
+_ATAN_P = (
+    -8.750608600031904122785e-1,
+    -1.615753718733365076637e1,
+    -7.500855792314704667340e1,
+    -1.228866684490136173410e2,
+    -6.485021904942025371773e1,
+)
+_ATAN_Q = (
+    2.485846490142306297962e1,
+    1.650270098316988542046e2,
+    4.328810604912902668951e2,
+    4.853903996359136964868e2,
+    1.945506571482613964425e2,
+)
 
 
 def _horner(z, coefficients, monic=False):
@@ -39,10 +49,8 @@ def atan_from_hypot(y, x, r):
 
     The quarter-angle identity tan(ω/4) = y/(x + r + √(2r(x + r))) maps the half-plane onto
     |tan(ω/4)| <= tan(π/8) ≈ 0.414, inside the rational's range: no case split, one square root
-    and two divisions.  XLA compiles it into the law's own fusion; the case-split form it
-    replaced (``min/max`` swap and a π/4 shift) was cut into four more fusions per strut
-    block and made an explicit lattice step 6–13 % slower (``benchmarks/angle_forms.py``,
-    README).  The guards keep the derivative finite at r = 0 (Newton differentiates through
+    and two divisions, so XLA keeps it inside the law's own fusion, where a case split would
+    be cut into fusions of its own (docs/notes/performance-decisions.md).  The guards keep the derivative finite at r = 0 (Newton differentiates through
     ω at zero strain).
     """
     s = x + r

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
 from .compliance import maxwell_equivalent
 from .csl import CSLState, check_no_snapback, vertical_return
 from .effective import effective_strain, step_rate, stress_components
@@ -20,7 +20,7 @@ def relaxation_factors(x):
     return decay, jnp.where(x > 0.0, -jnp.expm1(-safe) / safe, 1.0)
 
 
-class Maxwell(Material):
+class Maxwell(AbstractMaterial):
     """(σ̇ + σ/τ) = E ε̇ with 0 <= σ <= σ_b(ε, ε̇, ω), in effective quantities (Eq 21).
 
     E = l/(l_a/E_a + l_c/E*_c), η = l η*_c/l_c, τ = η/E; E replaces E0 in ε0, K_t,
@@ -46,20 +46,29 @@ class Maxwell(Material):
         check_range("eta_star", self.eta_star, _Range(0.0, float("inf"), "MPa s"))
 
     @classmethod
-    def from_ms(cls, parameter_set, t_load_s: float, age_at_loading_days: float | None = None) -> "Maxwell":
+    def from_ms(cls, parameter_set, t_load_s: float, age_at_loading_days: float | None = None) -> Maxwell:
         """E*_c, η*_c tangent to the MS compliance at t_load/2 after loading (paper §5)."""
         e_star, eta_star = maxwell_equivalent(t_load_s, parameter_set.ms, age_at_loading_days)
         return cls(parameter_set.csl, e_star, eta_star)
 
     @classmethod
-    def from_parameters(cls, parameter_set, t_load_s: float = 180.0) -> "Maxwell":
+    def from_parameters(cls, parameter_set, t_load_s: float = 180.0) -> Maxwell:
         return cls.from_ms(parameter_set, t_load_s)
+
+    @classmethod
+    def build(cls, parameter_set, span=None, **options) -> Maxwell:
+        """E*_c, η*_c from the loading's duration (paper §5); 180 s without a span."""
+        return cls.from_ms(parameter_set, 180.0 if span is None else span.duration_s)
 
     def modulus_and_time(self, struts: StrutGeometry):
         """(E (MPa), τ (s)) of each strut."""
         E = elastic_modulus(struts, self.params.E_a, self.E_star)
         eta = struts.l * self.eta_star / jnp.where(struts.l_c > 0.0, struts.l_c, 1.0)
         return E, jnp.where(struts.l_c > 0.0, eta / E, jnp.inf)
+
+    @property
+    def alpha(self):
+        return self.params.alpha
 
     def elastic_stiffness(self, struts):
         return diagonal_stiffness(self.modulus_and_time(struts)[0], self.params.alpha)

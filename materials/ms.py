@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .base import Material, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
 from .chain import fit_chain
 from .compliance import SECONDS_PER_DAY
 from .creep_solvers import CreepSolver, DiffraxCreep, Environment, ExponentialCreep
@@ -38,7 +38,7 @@ class MSState(eqx.Module):
     S: jnp.ndarray
 
 
-class MS(Material):
+class MS(AbstractMaterial):
     """Rate-dependent CSL on x = ε - e with instantaneous compliance q1 (Eq 15), plus
     solidification viscoelasticity (Eqs 16-18, Kelvin chain) and microprestress flow
     (Eqs 19-20), in each component N, M, L; shear creep compliances are those of N
@@ -72,9 +72,31 @@ class MS(Material):
     name = "ms"
 
     @classmethod
-    def from_parameters(cls, parameter_set, t_range_s=(1e-3, 1e4 * SECONDS_PER_DAY), *, solver="exponential",
-                        units_per_decade: float = 1.0, environment: Environment | None = None,
-                        age_at_loading_days: float | None = None) -> "MS":
+    def parameter_names(cls) -> tuple[str, ...]:
+        from dataclasses import fields
+
+        return super().parameter_names() + tuple(f"ms.{f.name}" for f in fields(MSParameters))
+
+    @classmethod
+    def build(cls, parameter_set, span=None, *, solver="exponential", **options) -> MS:
+        """The chain fitted to the loading's range, shortest step to duration (the default
+        range of ``from_parameters`` without a span); ``solver``: ``"exponential"`` or
+        ``"diffrax"``."""
+        if span is None:
+            return cls.from_parameters(parameter_set, solver=solver)
+        return cls.from_parameters(parameter_set, (span.shortest_step_s, span.duration_s), solver=solver)
+
+    @classmethod
+    def from_parameters(
+        cls,
+        parameter_set,
+        t_range_s=(1e-3, 1e4 * SECONDS_PER_DAY),
+        *,
+        solver="exponential",
+        units_per_decade: float = 1.0,
+        environment: Environment | None = None,
+        age_at_loading_days: float | None = None,
+    ) -> MS:
         """Build the chain for times after loading in ``t_range_s`` (s): its retardation
         times span that range with a decade of margin each side."""
         ms = parameter_set.ms
@@ -86,8 +108,16 @@ class MS(Material):
             if solver not in SOLVERS:
                 raise ValueError(f"solver = {solver!r} must be one of {sorted(SOLVERS)}")
             solver = SOLVERS[solver]()
-        return cls(parameter_set.csl, ms, jnp.asarray(tau), jnp.asarray(amp), solver,
-                   environment or Environment.constant(), (lo, hi), err)
+        return cls(
+            parameter_set.csl,
+            ms,
+            jnp.asarray(tau),
+            jnp.asarray(amp),
+            solver,
+            environment or Environment.constant(),
+            (lo, hi),
+            err,
+        )
 
     def check_times(self, time_s) -> None:
         """Refuse a protocol that runs past the time range the chain was built for."""
@@ -101,6 +131,10 @@ class MS(Material):
     def instantaneous_modulus(self, struts: StrutGeometry):
         """1/q1 = l/(l_a/E_a + l_c q1c) (Eq 15), MPa."""
         return elastic_modulus(struts, self.params.E_a, 1.0 / self.ms.q1c)
+
+    @property
+    def alpha(self):
+        return self.params.alpha
 
     def elastic_stiffness(self, struts):
         return diagonal_stiffness(self.instantaneous_modulus(struts), self.params.alpha)
@@ -150,12 +184,14 @@ class MS(Material):
 
         sig_new = stress_components(sigma, y, y_eff, alpha)
         x_new = y - (b[:, None] / w) * sig_new
-        gamma = (state.gamma * (1.0 - k.P) + J * sig_old[..., None] * k.P
-                 + J * (sig_new - sig_old)[..., None] * k.R)
+        gamma = state.gamma * (1.0 - k.P) + J * sig_old[..., None] * k.P + J * (sig_new - sig_old)[..., None] * k.R
         return sig_new, MSState(strain, x_new, sigma, gamma, k.S)
 
     def describe_chain(self) -> dict:
-        return {"tau_days": np.asarray(self.tau_days).tolist(), "amplitude": np.asarray(self.amplitude).tolist(),
-                "range_days": list(self.chain_range_days), "max_relative_error": self.chain_error,
-                "solver": type(self.solver).__name__}
-
+        return {
+            "tau_days": np.asarray(self.tau_days).tolist(),
+            "amplitude": np.asarray(self.amplitude).tolist(),
+            "range_days": list(self.chain_range_days),
+            "max_relative_error": self.chain_error,
+            "solver": type(self.solver).__name__,
+        }

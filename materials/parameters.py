@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 
@@ -195,6 +195,22 @@ class ParameterSet:
     ms: MSParameters
     source: str
     E_c_source: str
+    extra: dict = field(default_factory=dict)
+    """Tables of the file other than [csl] and [ms], as read: the sections of laws from
+    other packages, which validate their own (``AbstractMaterial.parameter_section``)."""
+
+    def section(self, name: str):
+        """The table ``name``: the validated ``CSLParameters``/``MSParameters`` for
+        ``"csl"``/``"ms"``, else the raw dict of an extra table."""
+        if name == "csl":
+            return self.csl
+        if name == "ms":
+            return self.ms
+        if name in self.extra:
+            return self.extra[name]
+        raise ValueError(
+            f"the parameter set {self.source!r} has no [{name}] table; tables: {['csl', 'ms', *sorted(self.extra)]}"
+        )
 
     def to_dict(self) -> dict:
         return {
@@ -202,6 +218,7 @@ class ParameterSet:
             "E_c_source": self.E_c_source,
             "csl": module_to_dict(self.csl),
             "ms": module_to_dict(self.ms),
+            **{k: dict(v) for k, v in self.extra.items()},
         }
 
 
@@ -231,7 +248,7 @@ def _build(cls, table: dict, section: str, ranges: dict, defaults: dict | None =
 DEFAULT_PARAMETERS = "cusatis2011.toml"
 
 
-def load_parameters(path: str | Path | None = None, **overrides) -> ParameterSet:
+def load_parameters(path: str | Path | None = None, *, sections=(), **overrides) -> ParameterSet:
     """Load and validate a parameter file (the paper's set when ``path`` is None).
 
     The file has tables ``[csl]`` and ``[ms]``.  ``csl.E_c`` may be given as a number
@@ -242,6 +259,10 @@ def load_parameters(path: str | Path | None = None, **overrides) -> ParameterSet
     Keyword ``overrides`` replace single fields after loading, named
     ``"csl.sigma_t"`` style or by bare field name; e.g.
     ``load_parameters(**{"csl.c1": 0.0})``.
+
+    ``sections`` names further tables the file may hold (the ``parameter_section`` of laws
+    from other packages, ``cslbench.registry`` passes them); they are kept as read in
+    ``ParameterSet.extra`` for their law to validate.  Any other table is an error.
     """
     if path is None:
         text = resources.files("materials").joinpath("data", DEFAULT_PARAMETERS).read_text()
@@ -256,15 +277,23 @@ def load_parameters(path: str | Path | None = None, **overrides) -> ParameterSet
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"params = {source!r} is not valid TOML: {err}") from None
-    unknown = sorted(set(doc) - {"csl", "ms"})
+    extra_names = sorted(set(sections) - {"csl", "ms"})
+    valid = ["csl", "ms", *extra_names]
+    unknown = sorted(set(doc) - set(valid))
     if unknown:
-        raise ValueError(f"parameter file has unknown table(s) {unknown}; valid tables: ['csl', 'ms']")
+        raise ValueError(f"parameter file has unknown table(s) {unknown}; valid tables: {valid}")
     csl_table = dict(doc.get("csl", {}))
     ms_table = dict(doc.get("ms", {}))
+    extra = {name: dict(doc[name]) for name in extra_names if name in doc}
     for key, value in overrides.items():
         section, _, name = key.rpartition(".")
         if not section:
             section = "csl" if name in _CSL_RANGES or name == "E_c_from_ms_duration_s" else "ms"
+        if section not in valid:
+            raise ValueError(f"override {key!r}: no table [{section}]; valid tables: {valid}")
+        if section in extra_names:
+            extra.setdefault(section, {})[name] = value
+            continue
         {"csl": csl_table, "ms": ms_table}[section][name] = value
         if section == "csl" and name == "E_c":
             csl_table.pop("E_c_from_ms_duration_s", None)
@@ -284,10 +313,10 @@ def load_parameters(path: str | Path | None = None, **overrides) -> ParameterSet
     else:
         e_c_source = "file"
     csl = _build(CSLParameters, csl_table, "csl", _CSL_RANGES, _CSL_DEFAULTS)
-    return ParameterSet(csl=csl, ms=ms, source=source, E_c_source=e_c_source)
+    return ParameterSet(csl=csl, ms=ms, source=source, E_c_source=e_c_source, extra=extra)
 
 
-def parameter_set(params=None, **overrides) -> ParameterSet:
+def parameter_set(params=None, *, sections=(), **overrides) -> ParameterSet:
     """A ``ParameterSet`` from what a run function accepts as ``params``: None (the
     paper's set), a TOML file path, a dict of overrides of the paper's set (JSON-ready,
     so sweeps can hash it; e.g. ``{"ms.age_at_loading_days": 90}``) or a ``ParameterSet``
@@ -297,7 +326,7 @@ def parameter_set(params=None, **overrides) -> ParameterSet:
             raise ValueError(f"overrides {sorted(overrides)} cannot apply to a ParameterSet; pass a file or None")
         return params
     if isinstance(params, dict):
-        return load_parameters(None, **{**params, **overrides})
+        return load_parameters(None, sections=sections, **{**params, **overrides})
     if params is None or isinstance(params, (str, Path)):
-        return load_parameters(params, **overrides)
+        return load_parameters(params, sections=sections, **overrides)
     raise ValueError(f"params = {params!r} must be None, a file path, a dict of overrides or a ParameterSet")

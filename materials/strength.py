@@ -113,10 +113,8 @@ def asinh_nonneg(z):
     """asinh(z) for z >= 0 as log(z + √(z² + 1)), z clipped at ``ASINH_CLIP``.
 
     Absolute error a few ulp of 1 (what F = 1 + c1 asinh needs; the relative error grows
-    for z below ~1e-8, where asinh(z) < 1e-8 anyway), and on XLA's CPU backend 2.6×
-    cheaper than ``jnp.arcsinh`` as a separate op (0.9 vs 2.4 ms for 186 137 values);
-    inside the fused rate law of a lattice step asinh costs at most about 3 % (measured
-    by dropping it).
+    for z below ~1e-8, where asinh(z) < 1e-8 anyway); on XLA's CPU backend it is cheaper
+    than ``jnp.arcsinh``, which XLA does not fuse with the law.
     """
     z = jnp.minimum(z, ASINH_CLIP)
     return jnp.log(z + jnp.sqrt(z * z + 1.0))

@@ -1,13 +1,21 @@
-"""3D particle lattices: mix design -> particles -> Delaunay struts -> tessellated areas."""
+"""3D particle lattices, geometry only: mix design -> particles -> Delaunay struts ->
+tessellated areas and masses, and the paper's specimen shapes.
 
-from .elastic import stiffness_matrix, uniaxial_elastic
-from .geometry import PlacementError, Shape, place_particles, surface_nodes
-from .lattice import LatticeData, LatticeSpecimen, StrutBlock, build_lattice
-from .mix import MixDesign
-from .specimens import (face_nodes, gauge_strain, load_displacement, nominal_stresses, notched, prism,
-                        supports)
-from .vtk import write_vtk
+What moves (the specimen), what loads it (protocols) and what is measured (analysis)
+live in ``cslbench.specimens``, ``cslbench.protocols`` and ``cslbench.analysis``.
+"""
 
-__all__ = ["LatticeData", "LatticeSpecimen", "MixDesign", "PlacementError", "Shape", "StrutBlock", "build_lattice",
-           "face_nodes", "gauge_strain", "load_displacement", "nominal_stresses", "supports", "notched", "place_particles", "prism", "stiffness_matrix", "surface_nodes",
-           "uniaxial_elastic", "write_vtk"]
+from .build import LatticeData as LatticeData
+from .build import build_lattice as build_lattice
+from .build import face_nodes as face_nodes
+from .geometry import PlacementError as PlacementError
+from .geometry import Shape as Shape
+from .geometry import place_particles as place_particles
+from .geometry import strut_frames as strut_frames
+from .geometry import surface_nodes as surface_nodes
+from .mix import MixDesign as MixDesign
+from .shapes import GAUGE_LENGTH_MM as GAUGE_LENGTH_MM
+from .shapes import NOTCHED_SIZE_MM as NOTCHED_SIZE_MM
+from .shapes import PRISM_SIZE_MM as PRISM_SIZE_MM
+from .shapes import notched as notched
+from .shapes import prism as prism

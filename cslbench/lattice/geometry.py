@@ -76,8 +76,16 @@ class PlacementError(ValueError):
     """A particle could not be placed within the attempt budget."""
 
 
-def place_particles(shape: Shape, counts: dict, *, seed: int, margin: float, gap: float = 0.0,
-                    attempts_per_particle: int = 2000, batch: int = 4096):
+def place_particles(
+    shape: Shape,
+    counts: dict,
+    *,
+    seed: int,
+    margin: float,
+    gap: float = 0.0,
+    attempts_per_particle: int = 2000,
+    batch: int = 4096,
+):
     """Centres (n, 3) and diameters (n,) of non-overlapping spheres, largest first.
 
     Arguments:
@@ -100,7 +108,9 @@ def place_particles(shape: Shape, counts: dict, *, seed: int, margin: float, gap
             continue
         lo, hi = np.full(3, r + margin), size - r - margin
         if np.any(hi <= lo):
-            raise PlacementError(f"particles of {d:g} mm do not fit in the specimen {tuple(size)} mm with margin {margin:g} mm")
+            raise PlacementError(
+                f"particles of {d:g} mm do not fit in the specimen {tuple(size)} mm with margin {margin:g} mm"
+            )
         got, tried = [], 0
         budget = attempts_per_particle * need
         while len(got) < need:
@@ -114,7 +124,8 @@ def place_particles(shape: Shape, counts: dict, *, seed: int, margin: float, gap
                 frac = float(np.sum(np.pi * d_all**3 / 6)) / shape.volume
                 raise PlacementError(
                     f"could not place particle {len(got) + 1} of {need} of diameter {d:g} mm after {tried} attempts; "
-                    f"placed per size (mm: count): {placed_per_size}; volume fraction reached {frac:.4f}")
+                    f"placed per size (mm: count): {placed_per_size}; volume fraction reached {frac:.4f}"
+                )
             m = min(batch, max(64, 4 * (need - len(got))))
             cand = lo + rng.random((m, 3)) * (hi - lo)
             tried += m
@@ -174,7 +185,8 @@ def surface_nodes(shape: Shape, spacing: float, *, seed: int, min_distance: floa
     rng = np.random.default_rng(seed + 7919)
     boxes = [(np.zeros(3), np.asarray(shape.size, float))] + [
         (np.clip(np.asarray(lo, float), 0, shape.size), np.clip(np.asarray(hi, float), 0, shape.size))
-        for lo, hi in shape.notches]
+        for lo, hi in shape.notches
+    ]
     pts = []
     for lo, hi in boxes:
         ext = hi - lo
@@ -213,3 +225,24 @@ def surface_nodes(shape: Shape, spacing: float, *, seed: int, min_distance: floa
                 alive[[j for j in nb if j > k]] = False
         pts = pts[alive]
     return pts
+
+
+def strut_frames(x1, x2):
+    """Deterministic orthonormal frames (n_struts, 3, 3), rows (n, m, ℓ).
+
+    m is built from the global axis least aligned with n (ties go to the lowest
+    axis index), so the frame depends only on the two positions.
+    """
+    x1 = np.atleast_2d(np.asarray(x1, dtype=float))
+    x2 = np.atleast_2d(np.asarray(x2, dtype=float))
+    d = x2 - x1
+    length = np.linalg.norm(d, axis=1)
+    if np.any(length <= 0):
+        i = int(np.argmax(length <= 0))
+        raise ValueError(f"strut {i} has coincident end points (length {length[i]!r} mm)")
+    n = d / length[:, None]
+    helper = np.eye(3)[np.argmin(np.abs(n), axis=1)]
+    m = np.cross(n, helper)
+    m /= np.linalg.norm(m, axis=1)[:, None]
+    ell = np.cross(n, m)
+    return np.stack([n, m, ell], axis=1)

@@ -45,8 +45,12 @@ class MixDesign:
     source: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        for k in ("aggregate_cement_ratio", "cement_content_kg_m3", "aggregate_density_kg_m3",
-                  "concrete_density_kg_m3"):
+        for k in (
+            "aggregate_cement_ratio",
+            "cement_content_kg_m3",
+            "aggregate_density_kg_m3",
+            "concrete_density_kg_m3",
+        ):
             v = getattr(self, k)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{k} = {v!r} must be a finite number > 0")
@@ -60,14 +64,20 @@ class MixDesign:
             raise ValueError(f"mass_fraction = {j.tolist()} must be >= 0 with a sum in (0, 1] (sum {j.sum()!r})")
         solid = self.aggregate_volume_fraction
         if solid >= 0.74:
-            raise ValueError(f"the mix asks for an aggregate volume fraction of {solid:.3f}: impossible "
-                             "(random packing of spheres stays well below 0.74)")
+            raise ValueError(
+                f"the mix asks for an aggregate volume fraction of {solid:.3f}: impossible "
+                "(random packing of spheres stays well below 0.74)"
+            )
 
     @property
     def aggregate_volume_fraction(self) -> float:
         """Volume of the simulated aggregate per volume of concrete (-)."""
-        return float(np.sum(self.mass_fraction)) * self.aggregate_cement_ratio * self.cement_content_kg_m3 / (
-            self.aggregate_density_kg_m3)
+        return (
+            float(np.sum(self.mass_fraction))
+            * self.aggregate_cement_ratio
+            * self.cement_content_kg_m3
+            / (self.aggregate_density_kg_m3)
+        )
 
     @property
     def density_t_mm3(self) -> float:
@@ -86,7 +96,7 @@ class MixDesign:
         return out
 
     @classmethod
-    def fuller(cls, d_min, d_max, exponent=0.5, n_sizes=6, share=1.0, **kw) -> "MixDesign":
+    def fuller(cls, d_min, d_max, exponent=0.5, n_sizes=6, share=1.0, **kw) -> MixDesign:
         """A Fuller curve P(D) = (D/d_max)^q between d_min and d_max, discretised into
         ``n_sizes`` log-spaced sieve sizes; ``share`` of the aggregate lies above d_min."""
         if not (0 < d_min < d_max):
@@ -100,7 +110,7 @@ class MixDesign:
         return cls(sieve_mm=tuple(sizes), mass_fraction=tuple(frac), **kw)
 
     @classmethod
-    def from_toml(cls, path=None) -> "MixDesign":
+    def from_toml(cls, path=None) -> MixDesign:
         """Load a mix file (the paper's Dilger mix when ``path`` is None)."""
         if path is None:
             text = resources.files("cslbench").joinpath("data", "dilger_mix.toml").read_text()
@@ -113,8 +123,14 @@ class MixDesign:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
             raise ValueError(f"mix file is not valid TOML: {err}") from None
-        valid = {"name", "aggregate_cement_ratio", "cement_content_kg_m3", "aggregate_density_kg_m3",
-                 "concrete_density_kg_m3", "sieve"}
+        valid = {
+            "name",
+            "aggregate_cement_ratio",
+            "cement_content_kg_m3",
+            "aggregate_density_kg_m3",
+            "concrete_density_kg_m3",
+            "sieve",
+        }
         unknown = sorted(set(doc) - valid)
         if unknown:
             raise ValueError(f"mix file has unknown field(s) {unknown}; valid: {sorted(valid)}")

@@ -69,5 +69,12 @@ def tessellate(points, tets):
     second = np.zeros((n, 3, 3))
     np.add.at(second, owner, mom.reshape(-1, 3, 3))
     tv = np.abs(_det(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 3] - x[:, 0])) / 6.0
-    return {"ends": ends, "length": length, "area": 3.0 * strut_volume / length, "strut_volume": strut_volume,
-            "cell_volume": cell_volume, "cell_second_moment": second, "tet_volume": tv}
+    return {
+        "ends": ends,
+        "length": length,
+        "area": 3.0 * strut_volume / length,
+        "strut_volume": strut_volume,
+        "cell_volume": cell_volume,
+        "cell_second_moment": second,
+        "tet_volume": tv,
+    }

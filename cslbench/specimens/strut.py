@@ -5,18 +5,16 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
+from integrators.interfaces import AbstractSpecimen
 from materials import StrutGeometry
+from materials.effective import effective_strain, effective_stress
 
-from ..kinematics import strut_forces, strut_frames, strut_strains
-from .base import Specimen
-
-DEFAULT_LENGTH_MM = 10.0
-"""Default strut length, mm: a typical centre distance of the 4-16 mm Dilger aggregate."""
-DEFAULT_DIAMETER_MM = 6.0
-"""Default particle diameter, mm (both ends): l_a = 6 mm, l_c = 4 mm at the default length."""
+from ..constants import DEFAULT_DIAMETER_MM, DEFAULT_LENGTH_MM  # (re-exported: the defaults live there, JAX-free)
+from ..lattice.geometry import strut_frames
+from .kinematics import strut_forces, strut_strains
 
 
-class SingleStrut(Specimen):
+class SingleStrut(AbstractSpecimen):
     """One strut along the global x axis, particle 1 at the origin.
 
     Its strain components are driven directly by a protocol; ``strain``/``forces``
@@ -34,6 +32,7 @@ class SingleStrut(Specimen):
     centre: jnp.ndarray
     d1: float
     d2: float
+    ends: np.ndarray
 
     def __init__(self, length=DEFAULT_LENGTH_MM, d1=DEFAULT_DIAMETER_MM, d2=DEFAULT_DIAMETER_MM, area=1.0):
         self.struts = StrutGeometry.from_diameters(length, d1, d2, area)
@@ -42,14 +41,33 @@ class SingleStrut(Specimen):
         self.frames = jnp.asarray(strut_frames(x[:1], x[1:]))
         self.centre = self.positions[:1] + self.frames[:, 0] * self.struts.l1[:, None]
         self.d1, self.d2 = float(d1), float(d2)
-
-    _ends = np.array([[0, 1]])
+        self.ends = np.array([[0, 1]])
 
     def strain(self, u, theta):
-        return strut_strains(u, theta, self._ends, self.positions, self.centre, self.frames, self.struts.l)
+        return strut_strains(u, theta, self.ends, self.positions, self.centre, self.frames, self.struts.l)
 
     def forces(self, stress):
-        return strut_forces(stress, self.struts.area, self._ends, self.positions, self.centre, self.frames, 2)
+        return strut_forces(stress, self.struts.area, self.ends, self.positions, self.centre, self.frames, 2)
+
+    def table(self, raw: dict, material) -> dict:
+        """Time, the (N, M, L) components, shear resultants, the effective values at the
+        law's α, ω and the solver's iterations and residual."""
+        strain, stress = raw["strain"], raw["stress"]
+        alpha = material.alpha
+        eps, *_, omega = (np.asarray(a) for a in effective_strain(strain, alpha))
+        cols = {"time_s": raw["time_s"]}
+        for k, c in enumerate("NML"):
+            cols[f"strain_{c}"] = strain[:, k]
+        for k, c in enumerate("NML"):
+            cols[f"stress_{c}_MPa"] = stress[:, k]
+        cols["strain_T"] = np.hypot(strain[:, 1], strain[:, 2])
+        cols["stress_T_MPa"] = np.hypot(stress[:, 1], stress[:, 2])
+        cols["effective_strain"] = eps
+        cols["effective_stress_MPa"] = np.asarray(effective_stress(stress, alpha))
+        cols["omega_rad"] = omega
+        cols["newton_iterations"] = raw["newton_iterations"]
+        cols["residual_MPa"] = raw["residual_MPa"]
+        return cols
 
     def describe(self) -> dict:
         return {

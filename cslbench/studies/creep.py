@@ -22,9 +22,9 @@ import numpy as np
 import pandas as pd
 
 from ..driver import versions
-from ..creep import DAY
-from ..lattice.creep import FIRST_HELD_S, RAMP_S
-from ..sweep import cache_size, run_sweep
+from ..jobs.lattice import FIRST_HELD_S, RAMP_S
+from ..jobs.strut_creep import DAY
+from .sweep import cache_size, run_sweep
 
 SIZES = {"small": 0.15, "paper": 1.0}
 """particles_scale per size: small ≈ 300 particles; paper = the 60 x 60 x 240 mm prism."""
@@ -37,8 +37,20 @@ CHECK_TIMES_D = (1.0, 10.0, 100.0, 1000.0, 10000.0)
 """Times after loading (days) tabulated in the report."""
 
 
-def creep_study(*, size="small", stress_fraction=0.3, duration_days=1e4, age_days=28.0, per_decade=5, seed=0,
-                law="ms", scheduler=None, workers=1, processes=True, out) -> dict:
+def creep_study(
+    *,
+    size="small",
+    stress_fraction=0.3,
+    duration_days=1e4,
+    age_days=28.0,
+    per_decade=5,
+    seed=0,
+    law="ms",
+    scheduler=None,
+    workers=1,
+    processes=True,
+    out,
+) -> dict:
     """Run the three runs into ``out`` (cache under ``out/cache``) and write ``creep.csv``
     (time_after_loading_d, compliance and creep coefficient of the lattice, of the
     uniform-ratio lattice and of the strut-level B3 curve), ``creep.png`` and ``report.md``.
@@ -52,44 +64,80 @@ def creep_study(*, size="small", stress_fraction=0.3, duration_days=1e4, age_day
     scale = SIZES[size]
     out = Path(out)
     params = {"ms.age_at_loading_days": float(age_days)}
-    strength_run = {"specimen": "prism", "mode": "compression", "rate": STRENGTH_RATE, "law": law,
-                    "integrator": "quasistatic", "particles_scale": scale, "seed": seed,
-                    "max_strain": STRENGTH_MAX_STRAIN, "stop_fraction": STRENGTH_STOP, "snapshots": 0,
-                    "params": params}
-    (rec,) = run_sweep("cslbench.lattice.run.lattice_run", [strength_run], out / "cache", scheduler=scheduler,
-                       workers=workers, processes=processes)
+    strength_run = {
+        "specimen": "prism",
+        "mode": "compression",
+        "rate": STRENGTH_RATE,
+        "law": law,
+        "integrator": "quasistatic",
+        "particles_scale": scale,
+        "seed": seed,
+        "max_strain": STRENGTH_MAX_STRAIN,
+        "stop_fraction": STRENGTH_STOP,
+        "snapshots": 0,
+        "params": params,
+    }
+    (rec,) = run_sweep(
+        "cslbench.jobs.lattice.lattice_run",
+        [strength_run],
+        out / "cache",
+        scheduler=scheduler,
+        workers=workers,
+        processes=processes,
+    )
     if rec["status"] == "failed":
         raise RuntimeError(f"the strength run failed: {rec['error']}")
     strength = float(-pd.read_csv(Path(rec["directory"]) / "results.csv")["sigma_A_MPa"].min())
     stress = -stress_fraction * strength
-    base = {"stress_MPa": stress, "duration_days": float(duration_days), "age_days": float(age_days),
-            "per_decade": per_decade, "law": law, "seed": seed, "particles_scale": scale}
+    base = {
+        "stress_MPa": stress,
+        "duration_days": float(duration_days),
+        "age_days": float(age_days),
+        "per_decade": per_decade,
+        "law": law,
+        "seed": seed,
+        "particles_scale": scale,
+    }
     runs = [{**base, "uniform": False}, {**base, "uniform": True}]
-    records = run_sweep("cslbench.lattice.creep.lattice_creep", runs, out / "cache", scheduler=scheduler,
-                        workers=workers, processes=processes)
+    records = run_sweep(
+        "cslbench.jobs.lattice.lattice_creep",
+        runs,
+        out / "cache",
+        scheduler=scheduler,
+        workers=workers,
+        processes=processes,
+    )
     failed = [r for r in records if r["status"] == "failed"]
     if failed:
         raise RuntimeError("; ".join(f"creep run {json.dumps(r['inputs'])} failed: {r['error']}" for r in failed))
     lat, uni = (pd.read_csv(Path(r["directory"]) / "results.csv") for r in records)
     meta = json.loads((Path(records[0]["directory"]) / "meta.json").read_text())
     keep = lat["time_s"] > 0
-    table = pd.DataFrame({
-        "time_after_loading_d": lat.loc[keep, "time_after_loading_d"],
-        "stress_MPa": lat.loc[keep, "sigma_A_MPa"],
-        "compliance_per_MPa": lat.loc[keep, "compliance_per_MPa"],
-        "compliance_uniform_per_MPa": uni.loc[keep, "compliance_per_MPa"],
-        "b3_compliance_per_MPa": lat.loc[keep, "b3_compliance_per_MPa"],
-        "creep_coefficient": lat.loc[keep, "creep_coefficient"],
-        "creep_coefficient_uniform": uni.loc[keep, "creep_coefficient"],
-        "b3_creep_coefficient": lat.loc[keep, "b3_creep_coefficient"],
-    }).reset_index(drop=True)
+    table = pd.DataFrame(
+        {
+            "time_after_loading_d": lat.loc[keep, "time_after_loading_d"],
+            "stress_MPa": lat.loc[keep, "sigma_A_MPa"],
+            "compliance_per_MPa": lat.loc[keep, "compliance_per_MPa"],
+            "compliance_uniform_per_MPa": uni.loc[keep, "compliance_per_MPa"],
+            "b3_compliance_per_MPa": lat.loc[keep, "b3_compliance_per_MPa"],
+            "creep_coefficient": lat.loc[keep, "creep_coefficient"],
+            "creep_coefficient_uniform": uni.loc[keep, "creep_coefficient"],
+            "b3_creep_coefficient": lat.loc[keep, "b3_creep_coefficient"],
+        }
+    ).reset_index(drop=True)
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "creep.csv", index=False, float_format="%.8g")
     _figure(table, out)
-    result = {"table": table, "strength_MPa": strength, "stress_MPa": stress, "meta": meta,
-              "records": [rec, *records], "wall_time_s": time.perf_counter() - start,
-              "cache_bytes": cache_size(out / "cache"),
-              "computed": sum(r["status"] == "done" for r in [rec, *records])}
+    result = {
+        "table": table,
+        "strength_MPa": strength,
+        "stress_MPa": stress,
+        "meta": meta,
+        "records": [rec, *records],
+        "wall_time_s": time.perf_counter() - start,
+        "cache_bytes": cache_size(out / "cache"),
+        "computed": sum(r["status"] == "done" for r in [rec, *records]),
+    }
     _report(result, size, law, stress_fraction, age_days, seed, out)
     return result
 
@@ -102,8 +150,10 @@ def _figure(t, out):
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     d = t["time_after_loading_d"]
-    for ax, cols, unit in ((a, ("compliance_per_MPa", "compliance_uniform_per_MPa", "b3_compliance_per_MPa"), 1e6),
-                           (b, ("creep_coefficient", "creep_coefficient_uniform", "b3_creep_coefficient"), 1.0)):
+    for ax, cols, unit in (
+        (a, ("compliance_per_MPa", "compliance_uniform_per_MPa", "b3_compliance_per_MPa"), 1e6),
+        (b, ("creep_coefficient", "creep_coefficient_uniform", "b3_creep_coefficient"), 1.0),
+    ):
         ax.semilogx(d, t[cols[2]] * unit, color="0.2", lw=3, alpha=0.35, label="B3, strut at the mean l_a/l")
         ax.semilogx(d, t[cols[1]] * unit, "--", label="lattice, every strut at the mean l_a/l")
         ax.semilogx(d, t[cols[0]] * unit, label="lattice")
@@ -142,9 +192,12 @@ def _report(result, size, law, fraction, age, seed, out):
         "",
         "| days after loading | J lattice (10⁻⁶/MPa) | J uniform | J B3 strut | φ lattice | φ uniform | φ B3 |",
         "|---:|---:|---:|---:|---:|---:|---:|",
-        *[f"| {c:g} | {val('compliance_per_MPa', c) * 1e6:.3f} | {val('compliance_uniform_per_MPa', c) * 1e6:.3f} "
-          f"| {val('b3_compliance_per_MPa', c) * 1e6:.3f} | {val('creep_coefficient', c):.4f} "
-          f"| {val('creep_coefficient_uniform', c):.4f} | {val('b3_creep_coefficient', c):.4f} |" for c in at],
+        *[
+            f"| {c:g} | {val('compliance_per_MPa', c) * 1e6:.3f} | {val('compliance_uniform_per_MPa', c) * 1e6:.3f} "
+            f"| {val('b3_compliance_per_MPa', c) * 1e6:.3f} | {val('creep_coefficient', c):.4f} "
+            f"| {val('creep_coefficient_uniform', c):.4f} | {val('b3_creep_coefficient', c):.4f} |"
+            for c in at
+        ],
         "",
         f"φ(t) = J(t)/J({FIRST_HELD_S:g} s) − 1.  **Check:** the uniform-share lattice follows B3's creep "
         f"coefficient to {uni_err:.1e} (max over the held times; the row at the ramp's end differs by the "

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import references
 from ..driver import versions
-from ..sweep import cache_size, run_sweep
+from . import references
+from .sweep import cache_size, run_sweep
 
 RANGES = {"compression": (1e-6, 10.0), "tension": (1e-9, 10.0)}
 """The paper's rate ranges, 1/s."""
@@ -30,17 +30,21 @@ MAX_EXPLICIT_STEPS = 200_000
 """Above this many explicit steps (at dt ≈ 3e-7 s: rates below ~1e-1/s in compression) the
 with-inertia value is the inertia-free run's: inertia does not raise the peak there
 (at 0.2/s on the paper's prism the explicit peaks are 4.5 % / 3.0 % below the
-inertia-free ones in compression / tension, README).  The CSV says which ran."""
-STATIC = {"stepped": {"steps": {"compression": 1200, "tension": 200}, "stop_fraction": 0.8},
-          "quasistatic": {"stop_fraction": 0.5}}
-"""The inertia-free integrators the study can use and their settings.  ``stepped``
+inertia-free ones in compression / tension, docs/integrators.md).  The CSV says which ran."""
+STATIC = {
+    "stepped-relaxation": {"steps": {"compression": 1200, "tension": 200}, "stop_fraction": 0.8},
+    "quasistatic": {"stop_fraction": 0.5},
+}
+"""The inertia-free integrators the study can use and their settings.  ``stepped-relaxation``
 (``SteppedRelaxation``, the default): strain steps of 5e-6 (compression) and 2.5e-6
 (tension); it ends at 0.8 × the peak: the DIF needs only the peak, and further down the
 descending branch a step may fail the acceptance after its cut-backs.  ``quasistatic``
 (``DynamicRelaxation``): the earlier choice, whose rate-law peaks are off by a few per cent
-(README, "Rate-dependent law without inertia")."""
-PAPER = {"compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s; quasi-static design strength ≈ 22 MPa",
-         "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)"}
+(docs/integrators.md)."""
+PAPER = {
+    "compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s; quasi-static design strength ≈ 22 MPa",
+    "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)",
+}
 """What the paper reports (EQUATIONS.md §8)."""
 
 
@@ -59,8 +63,21 @@ def _explicit_steps(rate, mode):
     return MAX_STRAIN[mode] / rate / 3.2e-7
 
 
-def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxwell", params=None, scheduler=None,
-              workers=1, processes=True, rate_list=None, static="stepped", out) -> dict:
+def dif_study(
+    *,
+    mode="compression",
+    n_rates=5,
+    seeds=1,
+    size="small",
+    law="maxwell",
+    params=None,
+    scheduler=None,
+    workers=1,
+    processes=True,
+    rate_list=None,
+    static="stepped-relaxation",
+    out,
+) -> dict:
     """Run the DIF study into ``out``: ``dif.csv`` (rate_per_s, seed, peaks, dif_inertia,
     dif_no_inertia), ``dif.png``, ``stress_strain.png``, ``report.md``; the runs are cached
     under ``out/cache``.  The law is the paper's §6 combination by default (``maxwell``:
@@ -82,8 +99,15 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
         raise ValueError(f"static = {static!r} must be one of {sorted(STATIC)}")
     scale = SIZES[size]
     out = Path(out)
-    base = {"specimen": "prism", "mode": mode, "law": law, "particles_scale": scale, "max_strain": MAX_STRAIN[mode],
-            "stop_fraction": 0.5, "snapshots": 2}
+    base = {
+        "specimen": "prism",
+        "mode": mode,
+        "law": law,
+        "particles_scale": scale,
+        "max_strain": MAX_STRAIN[mode],
+        "stop_fraction": 0.5,
+        "snapshots": 2,
+    }
     if params:  # only when given, so that the caches of earlier studies stay valid
         base["params"] = dict(params)
     settings = {k: (v[mode] if isinstance(v, dict) else v) for k, v in STATIC[static].items()}
@@ -97,8 +121,14 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
             if explicit:
                 runs.append({**base, "rate": float(r), "seed": seed, "integrator": "explicit"})
             plan.append((seed, float(r), explicit))
-    records = run_sweep("cslbench.lattice.run.lattice_run", runs, out / "cache", scheduler=scheduler,
-                        workers=workers, processes=processes)
+    records = run_sweep(
+        "cslbench.jobs.lattice.lattice_run",
+        runs,
+        out / "cache",
+        scheduler=scheduler,
+        workers=workers,
+        processes=processes,
+    )
     by_inputs = {json.dumps(rec["inputs"], sort_keys=True): rec for rec in records}
 
     def peak(inputs):
@@ -112,14 +142,23 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
     rows, curves = [], []
     for seed, r, explicit in plan:
         p_qs, d_qs, rec_qs = peak(static_run(seed, r))
-        p_ex, d_ex, rec_ex = (peak({**base, "rate": r, "seed": seed, "integrator": "explicit"}) if explicit
-                              else (p_qs, d_qs, rec_qs))
-        rows.append({"rate_per_s": r, "seed": seed, "peak_inertia_MPa": p_ex, "peak_no_inertia_MPa": p_qs,
-                     "inertia_integrator": "explicit" if explicit else f"{static} (inertia negligible)",
-                     "static_integrator": static,
-                     # (the with-inertia record is the inertia-free one where no explicit run was made)
-                     "failed": ";".join(x["error"] for x in ((rec_qs, rec_ex) if explicit else (rec_qs,))
-                                        if x.get("status") == "failed")})
+        p_ex, d_ex, rec_ex = (
+            peak({**base, "rate": r, "seed": seed, "integrator": "explicit"}) if explicit else (p_qs, d_qs, rec_qs)
+        )
+        rows.append(
+            {
+                "rate_per_s": r,
+                "seed": seed,
+                "peak_inertia_MPa": p_ex,
+                "peak_no_inertia_MPa": p_qs,
+                "inertia_integrator": "explicit" if explicit else f"{static} (inertia negligible)",
+                "static_integrator": static,
+                # (the with-inertia record is the inertia-free one where no explicit run was made)
+                "failed": ";".join(
+                    x["error"] for x in ((rec_qs, rec_ex) if explicit else (rec_qs,)) if x.get("status") == "failed"
+                ),
+            }
+        )
         curves.append((seed, r, d_ex if explicit else None, d_qs))
     table = pd.DataFrame(rows)
     # denominator: the slowest rate whose inertia-free run finished (a failed slowest run,
@@ -133,9 +172,14 @@ def dif_study(*, mode="compression", n_rates=5, seeds=1, size="small", law="maxw
     table.to_csv(out / "dif.csv", index=False, float_format="%.6g")
     _figures(table, curves, mode, out)
     failed = [rec for rec in records if rec["status"] == "failed"]
-    result = {"table": table, "records": records, "failed": failed, "wall_time_s": time.perf_counter() - start,
-              "cache_bytes": cache_size(out / "cache"),
-              "computed": sum(rec["status"] == "done" for rec in records)}
+    result = {
+        "table": table,
+        "records": records,
+        "failed": failed,
+        "wall_time_s": time.perf_counter() - start,
+        "cache_bytes": cache_size(out / "cache"),
+        "computed": sum(rec["status"] == "done" for rec in records),
+    }
     _report(result, mode, size, law, seeds, params, static, out)
     return result
 
@@ -149,8 +193,10 @@ def _figures(table, curves, mode, out):
     fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
     g = table.groupby("rate_per_s")
     x = np.log10(np.array(list(g.groups)))
-    for col, label, style in (("dif_inertia", "bench, with inertia (σ_A)", "o-"),
-                              ("dif_no_inertia", "bench, without inertia (σ*)", "s--")):
+    for col, label, style in (
+        ("dif_inertia", "bench, with inertia (σ_A)", "o-"),
+        ("dif_no_inertia", "bench, without inertia (σ*)", "s--"),
+    ):
         mean, lo, hi = g[col].mean(), g[col].min(), g[col].max()
         ax.plot(x, mean.to_numpy(), style, label=label)
         if table["seed"].nunique() > 1:
@@ -171,7 +217,7 @@ def _figures(table, curves, mode, out):
         if seed:
             continue
         if d_ex is not None:
-            line, = ax.plot(sign * d_ex["gauge_strain"] * 1e3, sign * d_ex["sigma_A_MPa"], label=f"σ_A {r:.1e}/s")
+            (line,) = ax.plot(sign * d_ex["gauge_strain"] * 1e3, sign * d_ex["sigma_A_MPa"], label=f"σ_A {r:.1e}/s")
             ax.plot(sign * d_ex["gauge_strain"] * 1e3, sign * d_ex["sigma_R_MPa"], ":", color=line.get_color())
             ax.plot(sign * d_qs["gauge_strain"] * 1e3, sign * d_qs["sigma_A_MPa"], "--", color=line.get_color())
         elif d_qs is not None:
@@ -190,8 +236,10 @@ def _references(t):
     return t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
 
 
-STATIC_WORDS = {"stepped": "load-stepped relaxation, the law at each step's physical rate",
-                "quasistatic": "dynamic relaxation with the law at the physical rate"}
+STATIC_WORDS = {
+    "stepped-relaxation": "load-stepped relaxation, the law at each step's physical rate",
+    "quasistatic": "dynamic relaxation with the law at the physical rate",
+}
 
 
 def _report(result, mode, size, law, seeds, params, static, out):
@@ -213,16 +261,22 @@ def _report(result, mode, size, law, seeds, params, static, out):
         "",
         "![stress-strain](stress_strain.png)",
         "",
-        "Quasi-static strength (the DIF denominator) per seed: " + "; ".join(
+        "Quasi-static strength (the DIF denominator) per seed: "
+        + "; ".join(
             f"seed {int(r.seed)}: {r.peak_no_inertia_MPa:.2f} MPa at {r.rate_per_s:.2g}/s"
             + ("" if r.rate_per_s == slowest else " (the slowest rate that ran; the run at the slowest failed, below)")
-            for r in _references(t).itertuples()) + ".",
+            for r in _references(t).itertuples()
+        )
+        + ".",
         "",
         "| rate (1/s) | seeds that ran | peak with inertia (MPa) | peak without (MPa) | DIF with inertia "
         "| DIF without inertia |",
         "|---:|---:|---:|---:|---:|---:|",
-        *[f"| {r:.3g} | {int(ran[r])} | {row.peak_inertia_MPa:.2f} | {row.peak_no_inertia_MPa:.2f} "
-          f"| {row.dif_inertia:.3f} | {row.dif_no_inertia:.3f} |" for r, row in g.iterrows()],
+        *[
+            f"| {r:.3g} | {int(ran[r])} | {row.peak_inertia_MPa:.2f} | {row.peak_no_inertia_MPa:.2f} "
+            f"| {row.dif_inertia:.3f} | {row.dif_no_inertia:.3f} |"
+            for r, row in g.iterrows()
+        ],
         "",
         f"**Paper (EQUATIONS.md §8):** {PAPER[mode]}.",
         f"**Bench:** with inertia {np.nanmin(g['dif_inertia']):.2f}-{np.nanmax(g['dif_inertia']):.2f}, without "

@@ -16,8 +16,8 @@ import numpy as np
 import pandas as pd
 
 from ..driver import versions
-from ..sweep import cache_size, run_sweep
-from ..lattice.specimens import NOTCH_DEPTH_MM, NOTCHED_SIZE_MM
+from ..lattice.shapes import NOTCH_DEPTH_MM, NOTCHED_SIZE_MM
+from .sweep import cache_size, run_sweep
 
 SIZES = {"small": 0.3, "paper": 1.0}
 """particles_scale per size: small ≈ 300 particles; paper = 100 x 40 x 100 mm (≈ 1 000)."""
@@ -34,11 +34,22 @@ PAPER = {"peak_load_N": (5088.0, 5728.0), "fracture_energy_N_per_m": (47.46, 52.
 def _cases(scale, law):
     h = NOTCHED_SIZE_MM[2] * scale ** (1 / 3)
     slow, fast = (v / h for v in RATES_MM_PER_S)
-    base = {"specimen": "notched", "mode": "tension", "law": law, "integrator": "quasistatic",
-            "particles_scale": scale, "max_strain": MAX_STRAIN, "stop_fraction": END_FRACTION, "snapshots": 2}
-    return {"slow": {**base, "rate": slow}, "fast": {**base, "rate": fast},
-            "jump_up": {**base, "rate": slow, "jump": [JUMP_AT, 1000.0]},
-            "jump_down": {**base, "rate": fast, "jump": [JUMP_AT, 1e-3]}}
+    base = {
+        "specimen": "notched",
+        "mode": "tension",
+        "law": law,
+        "integrator": "quasistatic",
+        "particles_scale": scale,
+        "max_strain": MAX_STRAIN,
+        "stop_fraction": END_FRACTION,
+        "snapshots": 2,
+    }
+    return {
+        "slow": {**base, "rate": slow},
+        "fast": {**base, "rate": fast},
+        "jump_up": {**base, "rate": slow, "jump": [JUMP_AT, 1000.0]},
+        "jump_down": {**base, "rate": fast, "jump": [JUMP_AT, 1e-3]},
+    }
 
 
 def ligament_area_mm2(scale: float) -> float:
@@ -57,28 +68,46 @@ def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, pr
     scale = SIZES[size]
     cases = _cases(scale, law)
     out = Path(out)
-    records = run_sweep("cslbench.lattice.run.lattice_run", list(cases.values()), out / "cache",
-                        scheduler=scheduler, workers=workers, processes=processes)
+    records = run_sweep(
+        "cslbench.jobs.lattice.lattice_run",
+        list(cases.values()),
+        out / "cache",
+        scheduler=scheduler,
+        workers=workers,
+        processes=processes,
+    )
     area = ligament_area_mm2(scale)
     rows, curves = [], {}
     for (name, inputs), rec in zip(cases.items(), records):
         if rec["status"] == "failed":
-            rows.append({"case": name, "peak_load_N": np.nan, "fracture_energy_N_per_m": np.nan,
-                         "failed": rec["error"]})
+            rows.append(
+                {"case": name, "peak_load_N": np.nan, "fracture_energy_N_per_m": np.nan, "failed": rec["error"]}
+            )
             continue
         d = pd.read_csv(Path(rec["directory"]) / "results.csv")
         P, u = d["load_N"].to_numpy(), d["displacement_mm"].to_numpy()
         k = int(np.argmax(P))
-        row = {"case": name, "peak_load_N": P[k], "displacement_at_peak_mm": u[k],
-               "fracture_energy_N_per_m": 1e3 * float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(u))) / area,
-               "ligament_mm2": area, "rate_mm_per_s": inputs["rate"] * NOTCHED_SIZE_MM[2] * scale ** (1 / 3),
-               "end_fraction_of_peak": P[-1] / P[k], "failed": ""}
+        row = {
+            "case": name,
+            "peak_load_N": P[k],
+            "displacement_at_peak_mm": u[k],
+            "fracture_energy_N_per_m": 1e3 * float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(u))) / area,
+            "ligament_mm2": area,
+            "rate_mm_per_s": inputs["rate"] * NOTCHED_SIZE_MM[2] * scale ** (1 / 3),
+            "end_fraction_of_peak": P[-1] / P[k],
+            "failed": "",
+        }
         if "jump" in inputs:
             # the row where the time scale changed: the first after the jump's time
             t_jump = _jump_time(d)
             j = int(np.searchsorted(d["time_s"].to_numpy(), t_jump))
-            row.update({"jump_row": j, "load_at_jump_N": P[j],
-                        "max_load_after_jump_N": P[j + 1:].max() if j + 1 < len(P) else np.nan})
+            row.update(
+                {
+                    "jump_row": j,
+                    "load_at_jump_N": P[j],
+                    "max_load_after_jump_N": P[j + 1 :].max() if j + 1 < len(P) else np.nan,
+                }
+            )
         rows.append(row)
         curves[name] = (u, P)
     table = pd.DataFrame(rows)
@@ -91,8 +120,13 @@ def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, pr
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "notched.csv", index=False, float_format="%.6g")
     _figure(curves, out)
-    result = {"table": table, "records": records, "wall_time_s": time.perf_counter() - start,
-              "cache_bytes": cache_size(out / "cache"), "computed": sum(r["status"] == "done" for r in records)}
+    result = {
+        "table": table,
+        "records": records,
+        "wall_time_s": time.perf_counter() - start,
+        "cache_bytes": cache_size(out / "cache"),
+        "computed": sum(r["status"] == "done" for r in records),
+    }
     _report(result, size, law, out)
     return result
 
@@ -152,12 +186,21 @@ def _report(result, size, law, out):
         "(fast vs slow).",
     ]
     if up is not None and np.isfinite(up.get("max_load_after_jump_N", np.nan)):
-        lines.append(f"Jump up: load {up.load_at_jump_N:.0f} N at the jump, {up.max_load_after_jump_N:.0f} N at most "
-                     f"after it ({'rises again' if up.max_load_after_jump_N > up.load_at_jump_N else 'no second rise'}).")
+        lines.append(
+            f"Jump up: load {up.load_at_jump_N:.0f} N at the jump, {up.max_load_after_jump_N:.0f} N at most "
+            f"after it ({'rises again' if up.max_load_after_jump_N > up.load_at_jump_N else 'no second rise'})."
+        )
     if down is not None and np.isfinite(down.get("load_at_jump_N", np.nan)):
-        lines.append(f"Jump down: load {down.load_at_jump_N:.0f} N at the jump; at its end the load is "
-                     f"{down.get('end_gap_to_slow', np.nan):+.1%} from the slow curve at the last opening both reached.")
-    lines += ["", f"Runs: {len(result['records'])} ({result['computed']} computed now); cache "
-              f"{result['cache_bytes'] / 1e6:.1f} MB; wall time {result['wall_time_s']:.0f} s.", "",
-              f"Versions: `{json.dumps(versions())}`", ""]
+        lines.append(
+            f"Jump down: load {down.load_at_jump_N:.0f} N at the jump; at its end the load is "
+            f"{down.get('end_gap_to_slow', np.nan):+.1%} from the slow curve at the last opening both reached."
+        )
+    lines += [
+        "",
+        f"Runs: {len(result['records'])} ({result['computed']} computed now); cache "
+        f"{result['cache_bytes'] / 1e6:.1f} MB; wall time {result['wall_time_s']:.0f} s.",
+        "",
+        f"Versions: `{json.dumps(versions())}`",
+        "",
+    ]
     (out / "report.md").write_text("\n".join(lines))

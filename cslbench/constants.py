@@ -1,0 +1,42 @@
+"""Names and defaults the command line needs before any heavy import (no JAX here): the
+loading directions, the strut protocols' defaults, the single strut's geometry and the
+bounds of what is physically meaningful to ask for."""
+
+import math
+
+DIRECTIONS = {
+    "tension": math.pi / 2,
+    "tension-shear": math.pi / 4,
+    "shear": 0.0,
+    "compression-shear": -math.pi / 4,
+    "compression": -math.pi / 2,
+}
+"""Named coupling angles ω (rad)."""
+
+DEFAULT_ALPHA = 0.25
+"""α used to map effective strain to components when none is given (the paper's)."""
+DEFAULT_MAX_STRAIN = 5e-3
+"""Default end effective strain of monotonic loading: ~8 e-folds of tensile softening
+of the default strut with the paper's parameters, well past every peak."""
+DEFAULT_STRAIN_STEP = 2e-6
+"""Default effective strain increment per step: ~30 steps to the tensile peak."""
+
+DEFAULT_LENGTH_MM = 10.0
+"""Default strut length, mm: a typical centre distance of the 4-16 mm Dilger aggregate."""
+DEFAULT_DIAMETER_MM = 6.0
+"""Default particle diameter, mm (both ends): l_a = 6 mm, l_c = 4 mm at the default length."""
+
+SECONDS_PER_DAY = 86400.0
+
+MAX_RATE_PER_S = 1e4
+"""Largest strain rate a run accepts, 1/s: beyond the paper's range (10/s) by three decades,
+past which the explicit step would need billions of steps and the strut law's rate factor
+leaves any measured range."""
+MAX_STRAIN = 1.0
+"""Largest end strain a run accepts (-): a strut or specimen strained beyond 100 % is outside
+the small-strain kinematics of the model."""
+EXIT_BAD_INPUT = 2
+EXIT_PHYSICS = 3
+EXIT_INTERRUPTED = 130
+"""Exit codes: bad input; the physics refuses or the run cannot go on; interrupted (SIGINT,
+SIGTERM) with the rows so far written."""

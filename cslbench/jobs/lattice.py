@@ -1,0 +1,254 @@
+"""The lattice jobs, each a composition over ``cslbench.run``: a uniaxial run by name
+(specimen + law + integrator + a uniaxial protocol) and a creep test under a held load."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import equinox as eqx
+import numpy as np
+
+import materials
+from integrators import ConvergenceError, Newton
+
+from .. import registry
+from ..driver import run
+from ..io.results import Result
+from ..lattice.shapes import GAUGE_LENGTH_MM, PRISM_SIZE_MM, prism
+from ..protocols.lattice import sustained, uniaxial
+from ..specimens import LatticeSpecimen
+from .strut_creep import DAY, creep_parameters
+
+MODES = {"compression": -1.0, "tension": 1.0}
+"""Loading modes and the sign they give the strain rate."""
+
+
+def lattice_run(
+    *,
+    specimen="prism",
+    law="csl-rate",
+    rate=-0.2,
+    mode=None,
+    max_strain=None,
+    integrator="explicit",
+    seed=0,
+    params=None,
+    end="free",
+    record_every=None,
+    steps=200,
+    rtol=None,
+    periods=50.0,
+    ramp_fraction=0.1,
+    stop_fraction=None,
+    particles_scale=1.0,
+    snapshots=10,
+    jump=None,
+    out=None,
+) -> Result:
+    """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
+    compression, or give ``mode`` "compression"/"tension" and the magnitude) up to the nominal end
+    strain ``max_strain`` (default 5e-3 in compression, 1e-3 in tension), the end velocity reached
+    with a half-cosine start over ``ramp_fraction`` of the run (a sudden start sends a stress wave
+    ρcv that can break the ends at high rates).
+
+    ``specimen``, ``law`` and ``integrator`` are registered names (``cslbench.registry``):
+    specimens ``prism``, ``notched``; integrators ``explicit`` (inertia), ``quasistatic`` (the
+    recommended inertia-free one: ``dynamic-relaxation`` over ``periods`` loading-mode periods,
+    the law at the physical rate), ``stepped-relaxation`` (``steps`` load steps, relaxation per
+    step to ``rtol``) and ``newton`` (``steps`` load steps, equilibrium to ``rtol``); ``rtol``
+    None: the integrator's default.  ``particles_scale`` X scales every specimen dimension (and
+    the gauge) by X^(1/3): about X times the particles of the same mix.  ``stop_fraction`` F
+    ends the run at F × peak on the descending branch; ``jump = (fraction, factor)`` multiplies
+    the loading rate by factor once σ_A has fallen to fraction × peak (dynamic relaxation only:
+    the paper's rate-jump tests).  ``record_every`` steps per recorded row; None (default):
+    about 400 rows over the run.
+
+    Returns the ``Result`` (and with ``out`` writes it: ``results.csv`` with time_s,
+    nominal_strain, gauge_strain, sigma_A_MPa, sigma_R_MPa, the energies in N·mm, notched also
+    displacement_mm over the gauge and load_N; ``meta.json``; ``stress_strain.png``; VTK
+    snapshots of the per-strut crack openings under ``vtk/``).  A non-finite strut state stops
+    the run with the strut's single-strut reproducer written to ``out/failure/``.  Where Newton
+    stops (a snap-back, ``ConvergenceError``; also stepped relaxation after its cut-backs), the
+    rows up to its last converged step are written (``meta.json`` "stopped" says why) and the
+    error is raised with them as ``err.result``."""
+    shape = registry.specimens.get(specimen, "specimen")
+    integrator_cls = registry.integrators.get(integrator, "integrator")
+    registry.laws.check(law, "law")
+    if mode is not None:
+        if mode not in MODES:
+            raise ValueError(f"mode = {mode!r} must be one of {sorted(MODES)}")
+        rate = MODES[mode] * abs(rate)
+    if not (np.isfinite(rate) and rate != 0):
+        raise ValueError(f"rate = {rate!r} 1/s must be finite and non-zero")
+    if max_strain is None:
+        max_strain = 5e-3 if rate < 0 else 1e-3
+    if not (np.isfinite(max_strain) and max_strain > 0):
+        raise ValueError(f"max_strain = {max_strain!r} must be > 0")
+    if not (np.isfinite(particles_scale) and 1e-3 <= particles_scale <= 1e3):
+        raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
+    if not 0 <= ramp_fraction <= 1:
+        raise ValueError(f"ramp_fraction = {ramp_fraction!r} must lie in [0, 1]")
+    if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
+        raise ValueError(f"snapshots = {snapshots!r} must be an integer >= 0")
+    ps = materials.parameter_set(params, sections=registry.law_sections())
+    size, gauge = shape.scaled(particles_scale)
+    data = shape.geometry(seed, size=size)
+    spec = LatticeSpecimen.from_data(data)
+    duration = max_strain / abs(rate)
+    loading = uniaxial(
+        data,
+        rate,
+        duration,
+        end=end,
+        gauge=gauge,
+        ramp=ramp_fraction * duration,
+        stop_fraction=stop_fraction,
+        jump=None if jump is None else tuple(jump),
+    )
+    # the loading duration sets the Maxwell parameters and the MS chain range
+    material = registry.build_law(law, ps, loading)
+    times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
+    # rtol None: the integrator's own default; record_every None: about 400 rows (explicit)
+    integ = integrator_cls.from_options(
+        record_every=record_every,
+        steps=steps,
+        periods=periods,
+        failure_dir=None if out is None else str(Path(out) / "failure"),
+        snapshot_times=times,
+        **({} if rtol is None else {"rtol": rtol}),
+    )
+    stopped = None
+    try:
+        result = run(spec, material, integ, loading, law_name=law)
+    except ConvergenceError as err:
+        # Newton stops where the descending branch snaps back: the curve up to there is the
+        # result a user asked for (its peak the inertia-free strength), so it is written
+        # before the error goes on
+        if err.result is None:
+            raise
+        stopped, result = err, err.result
+    result.data = shape.add_columns(result.data, size, gauge)
+    result.meta.update(
+        {
+            "job": "lattice run",
+            "specimen_name": specimen,
+            "integrator_name": integrator,
+            "seed": seed,
+            "particles_scale": particles_scale,
+            "gauge_mm": gauge,
+            "parameters": ps.to_dict(),
+            "stopped": None if stopped is None else str(stopped),
+            "title": f"{specimen}, {law}, {rate:g}/s, {integrator}, seed {seed}",
+        }
+    )
+    if out is not None:
+        result.save(out, figure=True)
+    if stopped is not None:
+        raise stopped
+    return result
+
+
+RAMP_S = 1.0
+"""Loading ramp of a creep test, s (linear)."""
+FIRST_HELD_S = 100.0
+"""First log-spaced time after loading, s: the creep coefficient's reference time (the
+ramp's effect on the compliance there is of order RAMP_S / FIRST_HELD_S = 1 %)."""
+
+
+def uniform_ratio(spec: LatticeSpecimen, ratio: float) -> LatticeSpecimen:
+    """The specimen with every strut's aggregate share l_a/l set to ``ratio`` (lengths and
+    areas kept).  Then every strut has the same creep function up to its elastic scale, and
+    aging linear viscoelasticity makes the lattice's compliance that function times the
+    elastic lattice's — exactly (the verification case of ``lattice_creep``)."""
+    if not 0 <= ratio < 1:
+        raise ValueError(f"ratio = {ratio!r} must lie in [0, 1)")
+    l = spec.struts.l
+    return eqx.tree_at(lambda s: (s.struts.l_a, s.struts.l_c), spec, (ratio * l, (1.0 - ratio) * l))
+
+
+def lattice_creep(
+    *,
+    stress_MPa=-10.0,
+    duration_days=1e4,
+    age_days=28.0,
+    per_decade=5,
+    law="ms",
+    seed=0,
+    particles_scale=1.0,
+    uniform=False,
+    solver="exponential",
+    params=None,
+    out=None,
+) -> Result:
+    """Hold the nominal stress ``stress_MPa`` (MPa, negative = compression) on the Dilger prism
+    (``particles_scale`` X: dimensions × X^(1/3)) from age ``age_days`` for ``duration_days``,
+    with the creep law ``law`` (default ``ms``, the full MS law), load applied over
+    ``RAMP_S`` through the rigid top platen, step times log-spaced from ``FIRST_HELD_S``
+    (``per_decade`` a decade).  ``uniform``: every strut gets the lattice's mean l_a/l
+    (see ``uniform_ratio``).
+
+    Returns the ``Result`` (and with ``out`` writes ``results.csv`` and ``meta.json``): the rows
+    time_s, time_after_loading_d, sigma_A_MPa, sigma_R_MPa, gauge_strain, nominal_strain,
+    compliance_per_MPa (gauge strain / stress), creep_coefficient (J(t)/J(FIRST_HELD_S) − 1),
+    and the strut-level B3 curve at the mean l_a/l (``b3_compliance_per_MPa``,
+    ``b3_creep_coefficient``, EQUATIONS.md §5)."""
+    for name, v in (("duration_days", duration_days), ("age_days", age_days), ("particles_scale", particles_scale)):
+        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r} must be a finite number > 0")
+    if duration_days * DAY <= FIRST_HELD_S:
+        raise ValueError(
+            f"duration_days = {duration_days!r} must exceed {FIRST_HELD_S / DAY:.3g} days (the "
+            f"first held time, {FIRST_HELD_S:g} s)"
+        )
+    registry.laws.check(law, "law")
+    ps = creep_parameters(params, age_days)
+    size = tuple(np.array(PRISM_SIZE_MM) * particles_scale ** (1 / 3))
+    data = prism(seed, size=size)
+    spec = LatticeSpecimen.from_data(data)
+    st = spec.struts
+    ratio = float(np.mean(np.asarray(st.l_a) / np.asarray(st.l)))
+    if uniform:
+        spec = uniform_ratio(spec, ratio)
+    duration = float(duration_days) * DAY
+    loading = sustained(
+        data,
+        float(stress_MPa),
+        duration,
+        ramp=RAMP_S,
+        start=FIRST_HELD_S,
+        per_decade=per_decade,
+        gauge=GAUGE_LENGTH_MM * particles_scale ** (1 / 3),
+    )
+    # the law's time range: the ramp (the loading's shortest step) to the end
+    material = registry.build_law(law, ps, loading, solver=solver)
+    result = run(spec, material, Newton(), loading, law_name=law)
+    t = result.data["time_s"]
+    df = result.data[["time_s", "sigma_A_MPa", "sigma_R_MPa", "gauge_strain", "nominal_strain", "iterations"]].copy()
+    df.insert(1, "time_after_loading_d", t / DAY)
+    df["compliance_per_MPa"] = df["gauge_strain"] / stress_MPa
+    held = df["time_s"] >= FIRST_HELD_S * (1 - 1e-9)
+    j1 = float(df.loc[held, "compliance_per_MPa"].iloc[0])
+    df["creep_coefficient"] = df["compliance_per_MPa"] / j1 - 1.0
+    t_pos = np.maximum(df["time_after_loading_d"].to_numpy(), 1e-300)
+    b3 = materials.strut_creep_compliance(t_pos, ps.ms, ps.csl.E_a, ratio, 1.0 - ratio)
+    b3_1 = float(
+        materials.strut_creep_compliance(np.array([FIRST_HELD_S / DAY]), ps.ms, ps.csl.E_a, ratio, 1.0 - ratio)[0]
+    )
+    df["b3_compliance_per_MPa"] = np.where(df["time_s"] > 0, b3, np.nan)
+    df["b3_creep_coefficient"] = df["b3_compliance_per_MPa"] / b3_1 - 1.0
+    result.data = df
+    result.meta.update(
+        {
+            "job": "lattice creep",
+            "seed": seed,
+            "particles_scale": particles_scale,
+            "uniform_ratio": bool(uniform),
+            "mean_aggregate_ratio": ratio,
+            "age_at_loading_days": float(age_days),
+            "stress_MPa": float(stress_MPa),
+            "parameters": ps.to_dict(),
+        }
+    )
+    if out is not None:
+        result.save(out)
+    return result

@@ -1,0 +1,99 @@
+"""Creep of a single strut: stress held from a given age, compliance against B3."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import materials
+from integrators import StrutControl
+
+from .. import protocols, registry
+from ..driver import run
+from ..io.results import Result
+from ..specimens import SingleStrut
+
+DAY = protocols.SECONDS_PER_DAY
+
+
+def creep_parameters(params, age_days: float) -> materials.ParameterSet:
+    """``materials.parameter_set(params)`` with the age at loading set to ``age_days``
+    (a given ``ParameterSet`` is used as is: its own age)."""
+    if isinstance(params, materials.ParameterSet):
+        return params
+    return materials.parameter_set(
+        params, sections=registry.law_sections(), **{"ms.age_at_loading_days": float(age_days)}
+    )
+
+
+def creep_test(
+    law="ms",
+    *,
+    stress_MPa=2.0,
+    age_days=28.0,
+    duration_days=1e4,
+    l_a=6.0,
+    l_c=4.0,
+    solver="exponential",
+    per_decade=20,
+    params=None,
+) -> Result:
+    """Hold ``stress_MPa`` (normal) on a strut with aggregate length ``l_a`` and mortar
+    length ``l_c`` (mm; l = l_a + l_c, equal particles d = l_a) from age ``age_days``
+    for ``duration_days``.  The result's table adds ``time_after_loading_d``,
+    ``compliance_per_MPa`` = strain_N/stress and the strut-level B3 curve
+    ``b3_compliance_per_MPa`` (EQUATIONS.md §5)."""
+    for name, v in (("age_days", age_days), ("duration_days", duration_days), ("l_a", l_a), ("l_c", l_c)):
+        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} = {v!r} must be a finite number > 0")
+    ps = creep_parameters(params, age_days)
+    pr = protocols.creep(stress_MPa, duration_days * DAY, per_decade=per_decade)
+    material = registry.build_law(law, ps, pr, solver=solver)
+    res = run(SingleStrut(l_a + l_c, l_a, l_a), material, StrutControl(), pr, law_name=law)
+    d = res.data.iloc[2:].reset_index(drop=True)  # drop the virgin row and the loading ramp
+    t = d["time_s"].to_numpy() / DAY
+    d.insert(0, "time_after_loading_d", d["time_s"] / DAY)
+    d["compliance_per_MPa"] = d["strain_N"] / stress_MPa
+    d["b3_compliance_per_MPa"] = materials.strut_creep_compliance(t, ps.ms, ps.csl.E_a, l_a, l_c)
+    res.meta["creep"] = {
+        "stress_MPa": stress_MPa,
+        "age_at_loading_days": age_days,
+        "l_a_mm": l_a,
+        "l_c_mm": l_c,
+        "solver": solver if law == "ms" else None,
+    }
+    return Result(d, res.meta)
+
+
+def compliance_figure(results, path=None):
+    """Compliance against log time after loading, with the B3 curve of the first result."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
+    ref = results[0].data
+    ax.semilogx(
+        ref["time_after_loading_d"],
+        ref["b3_compliance_per_MPa"] * 1e6,
+        color="0.2",
+        lw=3,
+        alpha=0.35,
+        label="B3 (strut level, EQUATIONS.md §5)",
+    )
+    for r in results:
+        c = r.meta.get("creep", {})
+        ax.semilogx(
+            r.data["time_after_loading_d"],
+            r.data["compliance_per_MPa"] * 1e6,
+            label=f"{r.meta['law']['name']} (t0 = {c.get('age_at_loading_days', '?'):g} d)",
+        )
+    ax.set_xlabel("time after loading (days)")
+    ax.set_ylabel("compliance ε_N/σ_N (10⁻⁶/MPa)")
+    ax.set_title("strut creep under constant normal stress")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    if path is not None:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig

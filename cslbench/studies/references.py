@@ -1,0 +1,74 @@
+"""Code reference curves of the dynamic increase factor (DIF) of concrete strength vs
+strain rate, to plot beside the bench's DIF studies.
+
+All functions take the strain rate magnitude in 1/s (scalar or array) and return the
+DIF = dynamic / quasi-static strength (-).  Strengths are mean values in MPa.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _rate(rate, name="rate"):
+    r = np.asarray(rate, dtype=float)
+    if not np.all(np.isfinite(r)) or np.any(r <= 0):
+        raise ValueError(f"{name} = {rate!r} 1/s must be finite and > 0")
+    return r
+
+
+def _strength(value, name):
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r} MPa must be finite and > 0")
+    return float(value)
+
+
+def fib2010_compression(rate):
+    """fib Model Code 2010, §5.1.11.1 (Eq 5.1-104/105): f_c,imp / f_cm =
+    (ε̇/ε̇0)^0.014 for ε̇ ≤ 30 s⁻¹, 0.012 (ε̇/ε̇0)^(1/3) above, ε̇0 = 30·10⁻⁶ s⁻¹.
+    (The published constants leave a 1.1 % step at 30 s⁻¹.)"""
+    x = _rate(rate) / 30e-6
+    return np.where(x * 30e-6 <= 30.0, x**0.014, 0.012 * x ** (1 / 3))
+
+
+def fib2010_tension(rate):
+    """fib Model Code 2010, §5.1.11.1 (Eq 5.1-106/107): f_ct,imp / f_ctm =
+    (ε̇/ε̇0)^0.018 for ε̇ ≤ 10 s⁻¹, 0.0062 (ε̇/ε̇0)^(1/3) above, ε̇0 = 10⁻⁶ s⁻¹."""
+    x = _rate(rate) / 1e-6
+    return np.where(x * 1e-6 <= 10.0, x**0.018, 0.0062 * x ** (1 / 3))
+
+
+def ceb1990_compression(rate, f_cm=22.0):
+    """CEB-FIP Model Code 1990, §2.1.6.4.2: f_c,imp / f_cm = (ε̇/ε̇0)^(1.026 α_s) for
+    ε̇ ≤ 30 s⁻¹, γ_s (ε̇/ε̇0)^(1/3) above; ε̇0 = 30·10⁻⁶ s⁻¹, α_s = 1/(5 + 9 f_cm/10 MPa),
+    log10 γ_s = 6.156 α_s − 2 (continuous at 30 s⁻¹).  Default f_cm: the paper's ≈ 22 MPa."""
+    a = 1.0 / (5.0 + 9.0 * _strength(f_cm, "f_cm") / 10.0)
+    x = _rate(rate) / 30e-6
+    return np.where(x * 30e-6 <= 30.0, x ** (1.026 * a), 10 ** (6.156 * a - 2.0) * x ** (1 / 3))
+
+
+def ceb1990_tension(rate, f_cm=22.0):
+    """CEB-FIP Model Code 1990, §2.1.6.4.2: f_ct,imp / f_ctm = (ε̇/ε̇0)^(1.016 δ_s) for
+    ε̇ ≤ 30 s⁻¹, β_s (ε̇/ε̇0)^(1/3) above; ε̇0 = 3·10⁻⁶ s⁻¹, δ_s = 1/(10 + 6 f_cm/10 MPa),
+    log10 β_s = 7.11 δ_s − 2.33 (the rounded constants leave a < 1 % step at 30 s⁻¹)."""
+    d = 1.0 / (10.0 + 6.0 * _strength(f_cm, "f_cm") / 10.0)
+    x = _rate(rate) / 3e-6
+    return np.where(x * 3e-6 <= 30.0, x ** (1.016 * d), 10 ** (7.11 * d - 2.33) * x ** (1 / 3))
+
+
+def malvar_ross1998_tension(rate, f_c=22.0):
+    """Malvar & Ross (1998), ACI Materials Journal 95(6) 735-739: DIF = (ε̇/ε̇s)^δ for
+    ε̇ ≤ 1 s⁻¹, β (ε̇/ε̇s)^(1/3) above; ε̇s = 10⁻⁶ s⁻¹, δ = 1/(1 + 8 f'c/10 MPa),
+    log10 β = 6 δ − 2 (continuous at 1 s⁻¹).  Default f'c: the paper's ≈ 22 MPa."""
+    d = 1.0 / (1.0 + 8.0 * _strength(f_c, "f_c") / 10.0)
+    x = _rate(rate) / 1e-6
+    return np.where(x * 1e-6 <= 1.0, x**d, 10 ** (6.0 * d - 2.0) * x ** (1 / 3))
+
+
+COMPRESSION = {"fib MC2010": fib2010_compression, "CEB-FIP MC1990": ceb1990_compression}
+TENSION = {
+    "fib MC2010": fib2010_tension,
+    "CEB-FIP MC1990": ceb1990_tension,
+    "Malvar & Ross 1998": malvar_ross1998_tension,
+}
+"""The reference curves per loading mode (name -> function of the strain rate)."""

@@ -1,0 +1,104 @@
+"""Sweeps of independent runs on Dask, cached on disk by a hash of their inputs.
+
+A study is a list of runs, each a dict of keyword arguments for one function (e.g.
+``cslbench.lattice.run.lattice_run``).  ``run_sweep`` computes the ones whose cache entry
+is missing, on a Dask cluster (an in-process ``LocalCluster`` by default, or the scheduler
+at ``scheduler``), and returns one record per run: its inputs, ``status`` ("cached",
+"done" or "failed"), its cache directory, and for failures the error and traceback.  A
+failed run never stops the others; an interrupted or extended sweep only computes what is
+missing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import json
+import shutil
+import traceback
+from pathlib import Path
+
+CACHE_VERSION = 2
+"""Bumped when a change of the code makes old cache entries wrong."""
+
+
+def cache_key(function: str, inputs: dict) -> str:
+    """sha256 (16 hex digits) of the function's dotted name, the inputs (JSON, sorted keys)
+    and ``CACHE_VERSION``."""
+    text = json.dumps({"function": function, "inputs": inputs, "version": CACHE_VERSION}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _call(function: str, inputs: dict, directory: str) -> dict:
+    """Run one task into ``directory`` (written atomically: a temporary dir renamed at the
+    end, so a killed run leaves no half entry).  Runs on a worker."""
+    module, name = function.rsplit(".", 1)
+    fn = getattr(importlib.import_module(module), name)
+    final = Path(directory)
+    tmp = final.with_name(final.name + ".partial")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        fn(**inputs, out=tmp)
+    except Exception as err:  # reported per run, the sweep goes on
+        shutil.rmtree(tmp, ignore_errors=True)
+        return {"status": "failed", "error": f"{type(err).__name__}: {err}", "traceback": traceback.format_exc()}
+    (tmp / "inputs.json").write_text(json.dumps({"function": function, "inputs": inputs}, indent=2, default=str))
+    shutil.rmtree(final, ignore_errors=True)
+    tmp.rename(final)
+    return {"status": "done"}
+
+
+def run_sweep(
+    function: str,
+    runs: list[dict],
+    cache: str | Path,
+    *,
+    scheduler: str | None = None,
+    workers: int = 1,
+    processes: bool = True,
+) -> list[dict]:
+    """Compute the runs of ``function`` (dotted name, taking the run's inputs and ``out``)
+    that ``cache`` lacks, on Dask; return a record per run, in order.
+
+    ``scheduler``: address of a running Dask scheduler (``tcp://host:8786``); None starts a
+    local cluster of ``workers`` single-threaded workers (``processes=False``: threads in
+    this process, cheaper to start, for small sweeps and tests)."""
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+    cache = Path(cache)
+    cache.mkdir(parents=True, exist_ok=True)
+    records, todo = [], []
+    for inputs in runs:
+        key = cache_key(function, inputs)
+        rec = {"inputs": inputs, "key": key, "directory": str(cache / key)}
+        if (cache / key / "inputs.json").is_file():
+            rec["status"] = "cached"
+        else:
+            todo.append(rec)
+        records.append(rec)
+    if todo:
+        from dask.distributed import Client, LocalCluster
+
+        cluster = (
+            None
+            if scheduler
+            else LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None)
+        )
+        client = Client(scheduler or cluster)
+        try:
+            futures = [client.submit(_call, function, rec["inputs"], rec["directory"], pure=False) for rec in todo]
+            for rec, fut in zip(todo, futures):
+                try:
+                    rec.update(fut.result())
+                except Exception as err:  # a lost worker, a serialisation failure
+                    rec.update({"status": "failed", "error": f"{type(err).__name__}: {err}"})
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    return records
+
+
+def cache_size(cache: str | Path) -> int:
+    """Bytes under the cache directory."""
+    return sum(f.stat().st_size for f in Path(cache).rglob("*") if f.is_file())

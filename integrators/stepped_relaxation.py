@@ -1,0 +1,121 @@
+"""Load-stepped relaxation: each load step's equilibrium by dynamic relaxation with the elastic stiffness as mass (no inertia)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .base import check_count
+from .load_stepping import LoadStepping, _load
+
+
+class SteppedRelaxation(LoadStepping):
+    """``LoadStepping`` by dynamic relaxation preconditioned with the elastic stiffness:
+    within each load step, pseudo-dynamics with the factorised elastic K as its mass
+    matrix, unit pseudo-time step and velocity damping, i.e. the heavy-ball iteration
+    v ← ``momentum`` · v − K⁻¹ r(q), q ← q + v (modified Newton with momentum; every
+    elastic mode then has pseudo-frequency 1, so the iteration needs no stable-step
+    estimate and converges in tens of iterations where a lumped-mass relaxation needs
+    thousands).  The law is evaluated from the state at the start of the step with the
+    step's Δt at every iterate, as Newton evaluates it, so it sees each load step's Δε/Δt
+    and never the iteration's own motion.  Where a strut softens, no tangent is needed;
+    where localised tension snaps back, the pseudo-dynamics carries the lattice to the
+    next equilibrium instead of failing, so the run follows the descending branch.
+
+    Why it exists: ``DynamicRelaxation`` lets the law see the rates of its fictitious
+    ringing, which lowers the rate-dependent law's inertia-free peaks by a few per cent
+    (docs/integrators.md); Newton sees the step rates but stops at the first snap-back.
+
+    Convergence: max |free-DOF force| <= ``rtol`` · max |reaction| (+ 1e-9 N), Newton's
+    test.  With the rate-dependent law a strut whose step Δε is near 0 has a stress
+    min(σ_old + E0 Δε, F(|Δε|/Δt) σ_b) whose slope in Δε is unbounded (F of Eq 10 is
+    logarithmic in the rate down to c0/l, ~1e-6/s) and negative for small Δε < 0; there the
+    iteration chatters and a step may never reach ``rtol``.  Then, after ``max_iter``
+    iterations (or ``patience`` iterations without a better iterate, once one is
+    acceptable), the best iterate is accepted if the net force on the free DOFs (the
+    imbalance of the two ends' reactions) is at most ``accept`` × the load and its largest
+    free-DOF force at most ``accept_local`` × the load (the load: half the summed |reaction
+    forces|, N, the largest of the run so far, since the chattering struts' forces do not
+    fall with the load after the peak); otherwise the step is cut in half.  A chattering
+    strut leaves the net force unchanged (its error acts on its two particles, equal and
+    opposite); a snap-back in progress does not, so it runs on.  The row's
+    ``residual_ratio`` (against the largest reaction, as ``rtol``) says how far an accepted
+    step is from convergence.
+
+    Arguments:
+        steps: load steps over the protocol's duration (before any cut-back).
+        rtol: convergence as above (default 1e-5).
+        max_iter: iterations per step at most (default 300).
+        patience: iterations without a better iterate before an acceptable step stops (60).
+        momentum: heavy-ball factor in [0, 1) (default 0.5; 0 is modified Newton).
+        accept: largest net free-DOF force (σ_A − σ_R, as a force) accepted for a step that
+            stops above ``rtol``, as a fraction of the load (default 0.01).
+        accept_local: largest single free-DOF force accepted then, same fraction (0.05).
+        max_cuts: halvings allowed per step; load_rtol: as for ``Newton``.
+    The defaults were chosen on the tests' bar with the rate-dependent law: momentum 0 … 0.9
+    and patience 30 … 300 all peak within 0.3 %, and the defaults match Newton to 1e-4
+    where Newton stops (docs/integrators.md).
+    """
+
+    steps: int = 200
+    rtol: float = 1e-5
+    max_iter: int = 300
+    patience: int = 60
+    momentum: float = 0.5
+    accept: float = 0.01
+    accept_local: float = 0.05
+    max_cuts: int = 4
+    load_rtol: float = 1e-5
+
+    def __check_init__(self):
+        if not (0.0 <= self.momentum < 1.0):
+            raise ValueError(f"momentum = {self.momentum!r} must be in [0, 1)")
+        for name in ("accept", "accept_local"):
+            if not (0.0 < getattr(self, name) < 1.0):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be in (0, 1)")
+        check_count("patience", self.patience)
+
+    def describe(self) -> dict:
+        return {
+            "kind": "quasi-static-stepped-relaxation",
+            "steps": self.steps,
+            "rtol": self.rtol,
+            "max_iter": self.max_iter,
+            "patience": self.patience,
+            "momentum": self.momentum,
+            "accept": self.accept,
+            "accept_local": self.accept_local,
+            "max_cuts": self.max_cuts,
+            "load_rtol": self.load_rtol,
+        }
+
+    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
+        v = np.zeros(free.size)
+        best = None  # (misfit, q, f, state, iteration, r, scale)
+        for it in range(self.max_iter + 1):
+            f, committed, r, scale, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
+            if f is None:
+                return "nonfinite", trial, None, None, it, r, scale
+            if converged:
+                return "ok", trial, f, committed, it, r, scale
+            m = self._misfit(f, r, free, pdof, peak_scale)
+            if best is None or m < best[0]:
+                best = (m, trial.copy(), f, committed, it, r, scale)
+            elif it - best[4] >= self.patience and best[0] <= 1.0:
+                break  # chatter at an acceptable level; a snap-back (ends out of balance) runs on
+            if it == self.max_iter:
+                break  # the next iterate would not be evaluated: no solve for it
+            v = self.momentum * v - solve(f[free])
+            trial[free] += v
+        m, q, f, committed, _, r, scale = best
+        return ("ok" if m <= 1.0 else "stalled"), q, f, committed, it, r, scale
+
+    def _misfit(self, f, r, free, pdof, peak_scale) -> float:
+        """max(net force on the free DOFs / (accept · load), max |free force| / (accept_local ·
+        load)): <= 1 where a step that stops above ``rtol`` may be accepted.  The net force is
+        the imbalance of the two ends' reactions (internal forces sum to zero), which a
+        chattering strut does not change (its error acts on its two particles, equal and
+        opposite) but a snap-back in progress does."""
+        load = max(_load(f, pdof), peak_scale, 1e-300)
+        t = free[free % 6 < 3]
+        net = np.linalg.norm(np.bincount(t % 6, weights=f[t], minlength=3))
+        return max(net / (self.accept * load), r / (self.accept_local * load))

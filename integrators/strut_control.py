@@ -1,0 +1,204 @@
+"""Strain-, stress- and mixed-controlled stepping of a single strut."""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import ClassVar
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import jax.tree_util as jtu
+import numpy as np
+from tqdm.auto import tqdm
+
+from .base import AbstractIntegrator, check_count, check_inputs
+from .errors import ConvergenceError, NonFiniteStateError
+from .interfaces import AbstractSpecimen, AbstractStrutProtocol
+
+
+def as_traced(tree):
+    """Python floats in a pytree (law parameters) as 0-d float64 arrays, so that jit
+    traces them instead of recompiling for every new value."""
+    return jtu.tree_map(lambda x: jnp.asarray(x, dtype=jnp.float64) if isinstance(x, float) else x, tree)
+
+
+def tree_select(pred, on_true, on_false):
+    """Leafwise ``where(pred, a, b)`` over two pytrees of the same structure."""
+    return jtu.tree_map(lambda a, b: jnp.where(pred, a, b), on_true, on_false)
+
+
+def _all_finite(tree):
+    leaves = [jnp.all(jnp.isfinite(x)) for x in jtu.tree_leaves(tree) if jnp.issubdtype(x.dtype, jnp.floating)]
+    return jnp.all(jnp.stack(leaves)) if leaves else jnp.array(True)
+
+
+@eqx.filter_jit
+def _run_chunk(settings, stress_mask, material, struts, carry, inputs):
+    """One ``lax.scan`` over a fixed-length chunk of steps (static shapes: one compile
+    per law, control mask and chunk length)."""
+    rtol, atol, max_iter = settings
+    sidx = np.flatnonzero(stress_mask)
+    eidx = np.flatnonzero(~np.asarray(stress_mask))
+    k_el = material.elastic_stiffness(struts)[0]
+
+    def stress_of(x, state, t, dt):
+        stress, new_state = material.update(state, x[None, :], t, dt, struts)
+        return stress[0], new_state
+
+    def step(carry, inp):
+        state, x_prev, s_prev = carry
+        t, dt, target, active = inp
+        x0 = x_prev.at[eidx].set(target[eidx])
+        it = jnp.array(0)
+        rnorm = jnp.array(0.0)
+        tol = jnp.array(0.0)
+        if sidx.size:
+            # Elastic predictor for the stress-controlled components, then Newton.
+            x0 = x0.at[sidx].add((target[sidx] - s_prev[sidx]) / k_el[sidx])
+            tol = atol + rtol * jnp.max(jnp.abs(target[sidx]))
+
+            def resid(xs):
+                r = stress_of(x0.at[sidx].set(xs), state, t, dt)[0][sidx] - target[sidx]
+                return r, r
+
+            def body(c):
+                xs, r, it = c
+                jac, r = jax.jacfwd(resid, has_aux=True)(xs)
+                diag = jnp.diag(k_el[sidx])
+                # A zero or non-finite tangent (fully damaged, or at a kink) would stall
+                # Newton: fall back to the elastic stiffness, a secant-like iteration.
+                ok = jnp.all(jnp.isfinite(jac)) & (jnp.abs(jnp.linalg.det(jac)) > 1e-12 * jnp.abs(jnp.linalg.det(diag)))
+                jac = jnp.where(ok, jac, diag)
+                xs = xs - jnp.linalg.solve(jac, r)
+                return xs, resid(xs)[0], it + 1
+
+            def cond(c):
+                return (jnp.max(jnp.abs(c[1])) > tol) & (c[2] < max_iter)
+
+            xs0 = x0[sidx]
+            xs, r, it = jax.lax.while_loop(cond, body, (xs0, resid(xs0)[0], it))
+            x0 = x0.at[sidx].set(xs)
+            rnorm = jnp.max(jnp.abs(r))
+        stress, new_state = stress_of(x0, state, t, dt)
+        ok = (rnorm <= tol) | (sidx.size == 0)
+        finite = _all_finite((stress, new_state))
+        new = tree_select(active, (new_state, x0, stress), carry)
+        return new, (x0, stress, it, rnorm, ok, finite)
+
+    return jax.lax.scan(step, carry, inputs)
+
+
+class StrutControl(AbstractIntegrator):
+    """Steps one strut through a ``Protocol``; each of (N, M, L) is strain- or
+    stress-controlled.  Stress-controlled components are found by Newton on the
+    law's own tangent (``jax.jacfwd``), starting from an elastic predictor, with the
+    elastic stiffness as fallback when the tangent is singular.
+
+    Arguments:
+        rtol, atol: Newton tolerance on the controlled stresses,
+            |σ - σ_target| <= atol + rtol·|σ_target| (atol in MPa).
+        max_iter: Newton iterations per step before ``ConvergenceError``.
+        chunk: steps per compiled ``lax.scan`` chunk (between progress updates and
+            non-finite checks).
+    """
+
+    specimen_type: ClassVar[type] = AbstractSpecimen
+    protocol_type: ClassVar[type] = AbstractStrutProtocol
+
+    rtol: float = 1e-10
+    atol: float = 1e-9
+    max_iter: int = 50
+    chunk: int = 1024
+
+    def __check_init__(self):
+        for name in ("rtol", "atol"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be >= 0")
+        check_count("max_iter", self.max_iter)
+        check_count("chunk", self.chunk)
+
+    def describe(self) -> dict:
+        return {
+            "kind": "strut-control",
+            "rtol": self.rtol,
+            "atol_MPa": self.atol,
+            "max_iter": self.max_iter,
+            "chunk": self.chunk,
+        }
+
+    def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
+        check_inputs(specimen, material, protocol, self.specimen_type, self.protocol_type)
+        struts = specimen.struts
+        if struts.n != 1:
+            raise ValueError(f"StrutControl drives one strut; the specimen has {struts.n}")
+        state = material.init_state(struts)  # geometry checks raise here, before tracing
+        material.check_times(protocol.time)
+        mask = tuple(bool(b) for b in protocol.stress_controlled)
+        times = np.asarray(protocol.time, dtype=float)
+        values = np.asarray(protocol.value, dtype=float)
+        n = len(times) - 1
+        n_chunks = max(1, math.ceil(n / self.chunk))
+        pad = n_chunks * self.chunk - n
+        t_end = np.concatenate([times[1:], np.full(pad, times[-1])])
+        dt = np.concatenate([np.diff(times), np.zeros(pad)])
+        target = np.concatenate([values[1:], np.repeat(values[-1:], pad, axis=0)])
+        active = np.concatenate([np.ones(n, bool), np.zeros(pad, bool)])
+
+        traced_material = as_traced(material)
+        carry = (state, jnp.zeros(3), jnp.zeros(3))
+        settings = (self.rtol, self.atol, self.max_iter)
+        rows = {
+            "strain": [np.zeros((1, 3))],
+            "stress": [np.zeros((1, 3))],
+            "newton_iterations": [np.zeros(1, int)],
+            "residual_MPa": [np.zeros(1)],
+        }
+        done = 0
+        show = (n_chunks > 4 and sys.stderr.isatty()) if progress is None else progress
+        bar = tqdm(total=n, unit="step", disable=not show, leave=False)
+
+        def partial():
+            out = {k: np.concatenate(v) for k, v in rows.items()}
+            out["time_s"] = times[: len(out["strain"])]
+            return out
+
+        try:
+            for c in range(n_chunks):
+                sl = slice(c * self.chunk, (c + 1) * self.chunk)
+                inputs = tuple(jnp.asarray(a[sl]) for a in (t_end, dt, target, active))
+                carry, out = _run_chunk(settings, mask, traced_material, struts, carry, inputs)
+                x, s, it, rn, ok, finite = (np.asarray(o) for o in out)
+                m = int(active[sl].sum())
+                bad_finite = ~finite[:m]
+                bad_conv = ~ok[:m]
+                first_bad = min([int(np.argmax(b)) for b in (bad_finite, bad_conv) if b.any()], default=m)
+                rows["strain"].append(x[:first_bad])
+                rows["stress"].append(s[:first_bad])
+                rows["newton_iterations"].append(it[:first_bad])
+                rows["residual_MPa"].append(rn[:first_bad])
+                if first_bad < m:
+                    k = done + first_bad + 1
+                    where = f"step {k} of {n} (t = {t_end[k - 1]:.6g} s, target {target[k - 1].tolist()})"
+                    if bad_finite[first_bad]:
+                        raise NonFiniteStateError(
+                            f"non-finite stress or state at {where}; strain {x[first_bad].tolist()}, "
+                            f"stress {s[first_bad].tolist()}",
+                            partial(),
+                        )
+                    raise ConvergenceError(
+                        f"mixed control did not converge at {where}: residual {rn[first_bad]:.3e} MPa "
+                        f"after {int(it[first_bad])} Newton iterations (the controlled stress may exceed "
+                        "the strength, or the step may be too large)",
+                        partial(),
+                    )
+                done += m
+                bar.update(m)
+        except KeyboardInterrupt:
+            out = partial()
+            out["interrupted"] = True
+            return out
+        finally:
+            bar.close()
+        return partial()

@@ -1,0 +1,164 @@
+"""Studies: the DIF sweep on Dask with its cache, and failures that do not stop a sweep."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cslbench.studies import dif
+from cslbench.studies.sweep import cache_key, run_sweep
+
+
+@pytest.fixture(scope="module")
+def quick_dif(tmp_path_factory):
+    """The small tension study at two rates with dynamic relaxation as the inertia-free
+    integrator (a seventh of stepped relaxation's cost)."""
+    out = tmp_path_factory.mktemp("quick_dif")
+    res = dif.dif_study(
+        mode="tension",
+        rate_list=[1e-3, 10.0],
+        seeds=1,
+        size="small",
+        processes=False,
+        workers=2,
+        static="quasistatic",
+        out=out,
+    )
+    return out, res
+
+
+def test_dif_two_rates_small(quick_dif):
+    """DIF = 1 at the slowest rate by definition, > 1 at 10/s both with and without inertia,
+    larger with it (the explicit run sees the specimen's inertia)."""
+    out, res = quick_dif
+    t = pd.read_csv(out / "dif.csv")
+    slow, fast = t.iloc[0], t.iloc[-1]
+    assert slow["dif_no_inertia"] == pytest.approx(1.0)
+    assert fast["dif_no_inertia"] > 1.05 and fast["dif_inertia"] >= fast["dif_no_inertia"]
+    assert fast["inertia_integrator"] == "explicit" and set(t["static_integrator"]) == {"quasistatic"}
+    assert not res["failed"] and (out / "dif.png").stat().st_size > 0
+
+
+@pytest.fixture(scope="module")
+def small_dif(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dif")
+    # two workers (threads): the three runs are independent; 62 vs 86 s on the 2-core machine, same table
+    res = dif.dif_study(
+        mode="tension", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, workers=2, out=out
+    )
+    return out, res
+
+
+@pytest.mark.slow
+def test_dif_small_is_physical(small_dif):
+    """DIF = 1 at the slowest rate by definition, > 1 and larger with inertia at 10/s (the
+    explicit run there sees the specimen's inertia); the inertia-free runs are the default
+    load-stepped relaxation, each past its peak (to 0.8 of it)."""
+    out, res = small_dif
+    t = pd.read_csv(out / "dif.csv")
+    assert {"rate_per_s", "seed", "dif_inertia", "dif_no_inertia"} <= set(t)
+    slow, fast = t.iloc[0], t.iloc[-1]
+    assert slow["dif_no_inertia"] == pytest.approx(1.0)
+    assert fast["dif_no_inertia"] > 1.05 and fast["dif_inertia"] > 1.05
+    assert fast["dif_inertia"] >= fast["dif_no_inertia"]
+    assert fast["inertia_integrator"] == "explicit" and set(t["static_integrator"]) == {"stepped-relaxation"}
+    assert not res["failed"]
+    for rec in res["records"]:
+        d = pd.read_csv(f"{rec['directory']}/results.csv")
+        s = d["sigma_A_MPa"].to_numpy()
+        if rec["inputs"]["integrator"] == "stepped-relaxation":
+            assert rec["inputs"]["steps"] == 200 and s[-1] < 0.8 * s.max() < s[-2]
+    report = (out / "report.md").read_text()
+    assert "Paper (EQUATIONS.md §8)" in report and "dif.png" in report
+    assert (out / "dif.png").stat().st_size > 0 and (out / "stress_strain.png").stat().st_size > 0
+
+
+def test_rerun_comes_from_the_cache(quick_dif):
+    out, first = quick_dif
+    again = dif.dif_study(
+        mode="tension", rate_list=[1e-3, 10.0], seeds=1, size="small", processes=False, static="quasistatic", out=out
+    )
+    assert first["computed"] == 3 and again["computed"] == 0
+    assert all(r["status"] == "cached" for r in again["records"])
+    pd.testing.assert_frame_equal(first["table"], again["table"])
+
+
+def test_a_failed_run_is_reported_and_the_sweep_goes_on(tmp_path):
+    good = {
+        "specimen": "prism",
+        "mode": "tension",
+        "rate": 5.0,
+        "particles_scale": 0.15,
+        "max_strain": 5e-5,
+        "snapshots": 0,
+    }
+    bad = {**good, "rate": 0.0}
+    recs = run_sweep("cslbench.jobs.lattice.lattice_run", [bad, good], tmp_path / "cache", processes=False)
+    assert recs[0]["status"] == "failed" and "rate" in recs[0]["error"] and recs[0]["inputs"] == bad
+    assert recs[1]["status"] == "done"
+    assert json.loads((tmp_path / "cache" / recs[1]["key"] / "inputs.json").read_text())["inputs"] == good
+    assert not (tmp_path / "cache" / recs[0]["key"]).exists()  # nothing cached for a failure
+
+
+def test_cache_key_and_rates():
+    a = cache_key("f", {"x": 1, "y": 2.0})
+    assert a == cache_key("f", {"y": 2.0, "x": 1}) and a != cache_key("f", {"x": 1, "y": 2.5})
+    r = dif.rates("tension", 4)
+    np.testing.assert_allclose(r[[0, -1]], [1e-9, 10.0])
+    with pytest.raises(ValueError, match="rates"):
+        dif.rates("compression", 1)
+    with pytest.raises(ValueError, match="mode"):
+        dif.rates("shear", 3)
+
+
+@pytest.mark.slow
+def test_notched_study_command(tmp_path):
+    """The notched study through the CLI: faster loading raises the peak load and the work
+    of fracture; after the 1000x increase the load rises again (a second peak), after the
+    1000x decrease it falls below the fast curve at once."""
+    from cslbench.cli import main
+
+    out = tmp_path / "notched"
+    # two worker processes (the CLI's --workers): 29 vs 37 s on the 2-core machine
+    assert main(["study", "notched", "--size", "small", "--workers", "2", "--out", str(out)]) == 0
+    t = pd.read_csv(out / "notched.csv").set_index("case")
+    assert {"peak_load_N", "fracture_energy_N_per_m"} <= set(t) and set(t.index) == {
+        "slow",
+        "fast",
+        "jump_up",
+        "jump_down",
+    }
+    assert t.loc["fast", "peak_load_N"] > t.loc["slow", "peak_load_N"]
+    assert t.loc["fast", "fracture_energy_N_per_m"] > t.loc["slow", "fracture_energy_N_per_m"]
+    up, down = t.loc["jump_up"], t.loc["jump_down"]
+    assert up["max_load_after_jump_N"] > up["load_at_jump_N"]  # softening reversed
+    assert up["peak_load_N"] >= t.loc["slow", "peak_load_N"]
+    # same loading as "fast" until the jump: the same peak
+    assert down["peak_load_N"] == pytest.approx(t.loc["fast", "peak_load_N"], rel=1e-9)
+    assert (out / "notched.png").stat().st_size > 0 and "Paper (EQUATIONS.md §8)" in (out / "report.md").read_text()
+
+
+def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatch):
+    """The paper-size tension study lost its 1e-9/s run (a strut longer than l_s at that
+    rate's Maxwell modulus): the DIF is then taken against the slowest rate that ran, and
+    the report says so."""
+    import cslbench.jobs.lattice as run_module
+
+    real = run_module.lattice_run
+
+    def flaky(**inputs):
+        if inputs["rate"] == 1e-4:
+            raise ValueError("strut 7: l must be < l_s (test)")
+        return real(**inputs)
+
+    monkeypatch.setattr(run_module, "lattice_run", flaky)
+    res = dif.dif_study(
+        mode="compression", rate_list=[1e-4, 1e-3], size="small", processes=False, static="quasistatic", out=tmp_path
+    )
+    t = res["table"].set_index("rate_per_s")
+    assert len(res["failed"]) == 1 and np.isnan(t.loc[1e-4, "dif_no_inertia"])
+    assert t.loc[1e-4, "failed"] == "ValueError: strut 7: l must be < l_s (test)"  # once, not per curve
+    assert t.loc[1e-3, "dif_no_inertia"] == pytest.approx(1.0) and t.loc[1e-3, "dif_reference_rate_per_s"] == 1e-3
+    report = (tmp_path / "report.md").read_text()
+    assert "the slowest rate that ran" in report and "l_s (test)" in report

@@ -1,0 +1,208 @@
+"""A law from another package, registered by an entry point, is used by name everywhere a
+built-in law is: the plugin is a throwaway distribution (a dist-info with entry_points.txt)
+put on sys.path, as pip would install it."""
+
+import re
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from helpers import series_modulus
+
+import materials
+from cslbench import registry
+from cslbench.cli import main
+
+DOCS = Path(__file__).resolve().parents[2] / "docs"
+
+
+@pytest.fixture(scope="module")
+def plugin(tmp_path_factory):
+    root = tmp_path_factory.mktemp("site")
+    (root / "mine_pkg").mkdir()
+    (root / "mine_pkg" / "__init__.py").write_text(
+        textwrap.dedent('''
+        import materials
+
+
+        class MyElastic(materials.Elastic):
+            """The elastic law under another name."""
+
+
+        class MyRateCSL(materials.RateCSL):
+            """The rate-dependent CSL law under another name."""
+    ''')
+    )
+    # the complete law of docs/extending.md, as a reader would copy it
+    code = re.search(r"```python\n# my_package/laws.py\n(.*?)```", (DOCS / "extending.md").read_text(), re.S)
+    (root / "my_package").mkdir()
+    (root / "my_package" / "__init__.py").write_text("")
+    (root / "my_package" / "laws.py").write_text(code.group(1))
+    dist = root / "cslbench_test_plugin-0.1.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: cslbench-test-plugin\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text(
+        "[cslbench.laws]\nmine = mine_pkg:MyElastic\nmine-rate = mine_pkg:MyRateCSL\n"
+        "linear-softening = my_package.laws:LinearSoftening\n"
+    )
+    sys.path.insert(0, str(root))
+    registry.refresh()
+    yield root
+    sys.path.remove(str(root))
+    for name in [m for m in sys.modules if m.startswith(("mine_pkg", "my_package"))]:
+        del sys.modules[name]
+    registry.refresh()
+
+
+def _numbers(path):
+    df = pd.read_csv(path)
+    return df.drop(columns=[c for c in ("law", "label") if c in df])
+
+
+def test_cslbench_laws_lists_every_registered_law(plugin, capsys):
+    assert main(["laws"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    names = [line.split()[0] for line in lines]
+    assert names == sorted(["elastic", "csl", "csl-rate", "maxwell", "ms", "mine", "mine-rate", "linear-softening"])
+    mine = next(line for line in lines if line.startswith("mine "))
+    assert "mine_pkg:MyElastic" in mine and "csl.E_a" in mine
+
+
+def test_plugin_strut_and_compare_equal_the_parent(plugin, tmp_path):
+    common = ["--direction", "tension", "--rate", "1e-3", "--max-strain", "1e-3", "--no-figure"]
+    for name in ("mine-rate", "csl-rate"):
+        assert main(["strut", "--law", name, *common, "--out", str(tmp_path / name)]) == 0
+    pd.testing.assert_frame_equal(
+        _numbers(tmp_path / "mine-rate" / "results.csv"), _numbers(tmp_path / "csl-rate" / "results.csv")
+    )
+    assert (
+        main(
+            [
+                "compare",
+                "--laws",
+                "mine,elastic",
+                "--max-strain",
+                "2e-4",
+                "--strain-step",
+                "1e-5",
+                "--no-figure",
+                "--out",
+                str(tmp_path / "cmp"),
+            ]
+        )
+        == 0
+    )
+    df = pd.read_csv(tmp_path / "cmp" / "results.csv")
+    assert set(df["law"]) == {"mine", "elastic"}
+    a, b = (df[df["law"] == n].drop(columns=["law", "label"]).reset_index(drop=True) for n in ("mine", "elastic"))
+    pd.testing.assert_frame_equal(a, b)
+
+
+def test_plugin_lattice_run_equals_the_parent(plugin, tmp_path):
+    common = [
+        "--specimen",
+        "prism",
+        "--mode",
+        "tension",
+        "--rate",
+        "1e-3",
+        "--max-strain",
+        "1e-4",
+        "--integrator",
+        "newton",
+        "--steps",
+        "3",
+        "--particles-scale",
+        "0.1",
+        "--snapshots",
+        "0",
+    ]
+    for name in ("mine", "elastic"):
+        assert main(["lattice", "run", "--law", name, *common, "--out", str(tmp_path / name)]) == 0
+    a, b = (pd.read_csv(tmp_path / n / "results.csv") for n in ("mine", "elastic"))
+    pd.testing.assert_frame_equal(a, b)
+    assert a["sigma_A_MPa"].iloc[-1] > 0
+
+
+def test_plugin_law_with_its_own_parameter_table(plugin, tmp_path):
+    params = tmp_path / "p.toml"
+    base = (Path(__file__).resolve().parents[2] / "materials" / "data" / "cusatis2011.toml").read_text()
+    params.write_text(base + "\n[linear_softening]\nsigma_peak = 4.0\neps_final = 2e-3\n")
+    assert (
+        main(
+            [
+                "strut",
+                "--law",
+                "linear-softening",
+                "--direction",
+                "tension",
+                "--rate",
+                "1e-3",
+                "--max-strain",
+                "3e-3",
+                "--params",
+                str(params),
+                "--no-figure",
+                "--out",
+                str(tmp_path / "ls"),
+            ]
+        )
+        == 0
+    )
+    df = pd.read_csv(tmp_path / "ls" / "results.csv")
+    # independent truth: the law's own definition, elastic (Eq 2) up to sigma_peak, so the
+    # peak lies within one strain step (the default 2e-6) of it, and no stress beyond eps_final
+    ps = materials.load_parameters()
+    E0 = series_modulus(10.0, 6.0, 6.0, ps.csl.E_a, ps.csl.E_c)
+    assert 4.0 - E0 * 2e-6 <= df["stress_N_MPa"].max() <= 4.0
+    assert np.all(df.loc[df["strain_N"] > 2e-3 + 1e-12, "stress_N_MPa"] == 0.0)
+    # its table is checked by the law, and a table no law reads is refused
+    params.write_text(base + "\n[linear_softening]\nsigma_peak = -1.0\neps_final = 2e-3\n")
+    assert (
+        main(
+            [
+                "strut",
+                "--law",
+                "linear-softening",
+                "--direction",
+                "tension",
+                "--rate",
+                "1e-3",
+                "--params",
+                str(params),
+                "--out",
+                str(tmp_path / "bad"),
+            ]
+        )
+        == 2
+    )
+    params.write_text(base + "\n[nobody]\nx = 1.0\n")
+    assert (
+        main(
+            [
+                "strut",
+                "--law",
+                "csl",
+                "--direction",
+                "tension",
+                "--rate",
+                "1e-3",
+                "--params",
+                str(params),
+                "--out",
+                str(tmp_path / "bad2"),
+            ]
+        )
+        == 2
+    )
+
+
+def test_unregistered_law_is_a_clear_error(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        main(["strut", "--law", "nope", "--direction", "tension", "--rate", "1e-3", "--out", str(tmp_path)])
+    assert "nope" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="not a registered law"):
+        registry.build_law("nope", None)
