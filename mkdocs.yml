@@ -50,6 +50,7 @@ nav:
   - Extending: extending.md
   - Verification: verification.md
   - Performance: performance.md
+  - Reliability: reliability.md
   - Known issues: known-issues.md
   - Notes:
       - Performance decisions: notes/performance-decisions.md

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_PHYSICS
+
 DIRECTION_HELP = (
     "loading direction: tension, shear, tension-shear, compression-shear, compression, or the "
     "coupling angle omega in DEGREES from -90 (compression) through 0 (shear) to 90 (tension); "
@@ -60,6 +62,10 @@ class _Parser(argparse.ArgumentParser):
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+    def error(self, message):
+        """One line, naming the option (argparse's message does), exit 2; ``--help`` has the usage."""
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def _set_option(s):
@@ -119,19 +125,36 @@ def _strut_options(s, defaults):
     _output_options(s)
 
 
+OVERWRITE_HELP = "replace the results of an earlier run in --out (its files are removed first)"
+
+
+def _out_option(s, required=True, default=None):
+    """--out DIR and --overwrite."""
+    s.add_argument(
+        "--out",
+        required=required,
+        default=default,
+        metavar="DIR",
+        help="output directory" + ("" if required else f" (default: {default})"),
+    )
+    s.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
+
+
 def _output_options(s):
     """Parameter file and overrides, output directory and figure switch, common to the run commands."""
     _params_options(s)
-    s.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    _out_option(s)
     s.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
 
 
 def _parser() -> argparse.ArgumentParser:
-    from . import protocols, registry
-    from .specimens import strut as strut_defaults
+    # nothing heavy here (no JAX): a bad option is refused at once
+    from . import constants as protocols
+    from . import constants as strut_defaults
+    from . import registry
 
     LAW_NAMES, LAW_HELP = law_names(), law_help()
-    lattice_integrators = registry.lattice_integrator_names()
+    lattice_integrators = [n for n in registry.integrators.names() if n != "strut-control"]
     specimen_names = registry.specimens.names()
 
     p = _Parser(
@@ -153,7 +176,7 @@ def _parser() -> argparse.ArgumentParser:
         "pure tension, pure shear, tension-shear and compression, on the default strut. Writes results.csv "
         "(every curve, tidy), summary.csv (peaks and work per case), meta.json and comparison.png.",
     )
-    d.add_argument("--out", default="demo_out", help="output directory (default: demo_out)")
+    _out_option(d, required=False, default="demo_out")
     _params_options(d)
     d.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
 
@@ -297,7 +320,7 @@ def _parser() -> argparse.ArgumentParser:
         )
         q.add_argument("--mix", default=None, metavar="FILE", help="mix-design TOML (default: the Dilger mix)")
         q.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
-        q.add_argument("--out", required=True, metavar="DIR", help="output directory")
+        _out_option(q)
     rn = lsub.add_parser(
         "run",
         help="uniaxial lattice run with any law, with inertia (explicit) or without (quasistatic)",
@@ -384,7 +407,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     _params_options(rn)
-    rn.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    _out_option(rn)
     st = sub.add_parser(
         "study",
         help="the paper's studies: DIF vs strain rate (with and without inertia), the "
@@ -464,10 +487,30 @@ def _parser() -> argparse.ArgumentParser:
     for q in (df, nt, cr):
         q.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
         q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
-        q.add_argument("--out", required=True, metavar="DIR", help="output directory")
+        q.add_argument(
+            "--out",
+            required=True,
+            metavar="DIR",
+            help="output directory; a study's folder is reused to resume from its cache",
+        )
     e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
     _params_options(e)
     return p
+
+
+def _finish(args, written, interrupted, detail: str = "") -> int:
+    """The success line, naming every file written; for an interrupted run the note on stderr
+    and exit code 130."""
+    out = Path(args.out)
+    print(f"wrote {out}/: " + ", ".join(written) + (f" ({detail})" if detail else ""))
+    if interrupted:
+        print(
+            f"cslbench {args.command}: interrupted ({interrupted}): the rows computed so far are in {out} "
+            '(meta.json: "interrupted": true)',
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    return 0
 
 
 def _direction(text: str):
@@ -488,13 +531,13 @@ def _strut(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import pandas as pd
 
     from integrators import StrutControl
 
     from . import protocols, registry
     from .driver import run
+    from .io.output import staged
     from .io.results import write_json
     from .specimens import SingleStrut
 
@@ -515,50 +558,70 @@ def _strut(args) -> int:
                 direction, r, max_strain=args.max_strain, alpha=ps.csl.alpha, strain_step=args.strain_step
             )
             runs.append((r, protocols.hold_stress(pr, control)))
-    frames, metas = [], []
+    frames, metas, interrupted = [], [], None
     for rate, pr in runs:
         law = registry.build_law(args.law, ps, pr, option="--law", solver=args.solver)
         res = run(specimen, law, StrutControl(), pr, progress=False if args.no_progress else None, law_name=args.law)
         frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
         metas.append({"rate_per_s": rate, **res.meta})
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+        if res.meta["interrupted"]:  # the rows so far, this run's and the finished ones'
+            interrupted = res.meta["interrupted_reason"]
+            break
     data = pd.concat(frames, ignore_index=True)
-    data.to_csv(out / "results.csv", index=False, float_format="%.10g")
-    meta = {"command": "strut", "law": args.law, "parameters": ps.to_dict(), "runs": metas}
-    write_json(out / "meta.json", meta)
-    if not args.no_figure:
-        from .io.results import Result
+    meta = {
+        "command": "strut",
+        "law": args.law,
+        "parameters": ps.to_dict(),
+        "runs": metas,
+        "interrupted": bool(interrupted),
+        "interrupted_reason": interrupted,
+    }
+    with staged(args.out) as out:
+        data.to_csv(out / "results.csv", index=False, float_format="%.10g")
+        write_json(out / "meta.json", meta)
+        if not args.no_figure:
+            _strut_figure(args, runs, frames, metas, out / "curves.png")
+        written = sorted(p.name for p in out.iterdir())
+    return _finish(args, written, interrupted, f"{len(data)} rows")
 
-        fig = None
-        for (rate, _), frame, m in zip(runs, frames, metas):
-            r = Result(frame, m)
-            if fig is None:
-                fig = r.plot()
-            else:
-                r.plot(fig.axes)
-            if rate is not None:
-                fig.axes[-1].lines[-1].set_label(f"{args.law} {rate:g}/s")
-        fig.axes[-1].legend()
-        fig.savefig(out / "curves.png", dpi=120)
-        plt.close(fig)
-    print(f"wrote {out / 'results.csv'} ({len(data)} rows) and {out / 'meta.json'}")
-    return 0
+
+def _strut_figure(args, runs, frames, metas, path):
+    """The strut runs' curves in one figure, one line per rate."""
+    import matplotlib.pyplot as plt
+
+    from .io.results import Result
+
+    fig = None
+    for (rate, _), frame, m in zip(runs, frames, metas, strict=False):  # an interrupted job has fewer frames
+        r = Result(frame, m)
+        if fig is None:
+            fig = r.plot()
+        else:
+            r.plot(fig.axes)
+        if rate is not None:
+            fig.axes[-1].lines[-1].set_label(f"{args.law} {rate:g}/s")
+    fig.axes[-1].legend()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 def _demo(args) -> int:
+    from .io.output import staged
     from .jobs.compare import demo
 
-    res = demo(args.out, parameter_set=_parameter_set(args), figure=not args.no_figure)
+    ps = _parameter_set(args)
+    with staged(args.out) as out:
+        res = demo(out, parameter_set=ps, figure=not args.no_figure)
+        written = sorted(p.name for p in out.iterdir())
     summary = res["summary"]
     cols = ["label", "direction", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]
     print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
-    print("wrote " + ", ".join(str(p) for p in res["paths"].values()))
-    return 0
+    return _finish(args, written, res["interrupted"])
 
 
 def _compare(args) -> int:
     from . import protocols, registry
+    from .io.output import staged
     from .jobs.compare import Case, comparison_figure, run_cases, write_comparison
     from .specimens import SingleStrut
 
@@ -577,22 +640,30 @@ def _compare(args) -> int:
     ]
     specimen = SingleStrut(args.strut_length, *args.diameters)
     curves, summary, metas = run_cases(cases, specimen)
-    paths = write_comparison(
-        args.out, curves, summary, {"command": "compare", "laws": names, "parameters": ps.to_dict(), "runs": metas}
-    )
-    if not args.no_figure:
-        comparison_figure(
-            curves, summary, ps.csl, float(specimen.struts.l[0]), paths["results"].parent / "comparison.png"
-        )
+    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
+    meta = {
+        "command": "compare",
+        "laws": names,
+        "parameters": ps.to_dict(),
+        "runs": metas,
+        "interrupted": bool(interrupted),
+        "interrupted_reason": interrupted,
+    }
+    with staged(args.out) as out:
+        write_comparison(out, curves, summary, meta)
+        if not args.no_figure:
+            comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), out / "comparison.png")
+        written = sorted(p.name for p in out.iterdir())
     print(
         summary[["label", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]].to_string(
             index=False, float_format=lambda v: f"{v:.4g}"
         )
     )
-    return 0
+    return _finish(args, written, interrupted)
 
 
 def _creep(args) -> int:
+    from .io.output import staged
     from .jobs.strut_creep import creep_test
 
     overrides = _overrides(args.overrides)
@@ -610,17 +681,19 @@ def _creep(args) -> int:
         per_decade=args.per_decade,
         params=overrides or args.params,
     )
-    out = res.save(args.out)
-    if not args.no_figure:
-        from .jobs.strut_creep import compliance_figure
+    with staged(args.out) as out:
+        res.save(out)
+        if not args.no_figure:
+            from .jobs.strut_creep import compliance_figure
 
-        compliance_figure([res], out / "compliance.png")
+            compliance_figure([res], out / "compliance.png")
+        written = sorted(p.name for p in out.iterdir())
     d = res.data
     print(
         f"compliance at {d['time_after_loading_d'].iloc[-1]:.4g} days: {d['compliance_per_MPa'].iloc[-1]:.5g} /MPa "
-        f"(B3 {d['b3_compliance_per_MPa'].iloc[-1]:.5g}); wrote {out / 'results.csv'}"
+        f"(B3 {d['b3_compliance_per_MPa'].iloc[-1]:.5g})"
     )
-    return 0
+    return _finish(args, written, res.meta["interrupted_reason"])
 
 
 def _lattice(args) -> int:
@@ -657,17 +730,19 @@ def _lattice(args) -> int:
         k = int(np.argmax(np.abs(d["sigma_A_MPa"])))
         print(
             f"peak |sigma_A| = {abs(d['sigma_A_MPa'].iloc[k]):.3f} MPa at gauge strain "
-            f"{d['gauge_strain'].iloc[k]:.4g}; wrote {args.out}/results.csv"
+            f"{d['gauge_strain'].iloc[k]:.4g}" + (" (interrupted: the rows so far)" if res.meta["interrupted"] else "")
         )
-        return 0
+        written = [str(p.relative_to(Path(args.out))) for p in res.written]
+        return _finish(args, written, res.meta["interrupted_reason"], f"{len(d)} rows")
+    from .io.output import staged
+
     mix = MixDesign.from_toml(args.mix)
     data = registry.specimens.get(args.specimen, "--specimen").geometry(args.seed, mix=mix)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     stats = data.statistics()
     if args.lattice_command == "build":
-        write_vtk(data, out / "lattice.vtu")
-        write_json(out / "lattice.json", stats)
+        with staged(args.out) as out:
+            write_vtk(data, out / "lattice.vtu")
+            write_json(out / "lattice.json", stats)
         for key in (
             "particles",
             "particles_per_size",
@@ -681,8 +756,7 @@ def _lattice(args) -> int:
             "strut_length_mm",
         ):
             print(f"{key:>26}: {stats[key]}")
-        print(f"wrote {out / 'lattice.vtu'} and {out / 'lattice.json'}")
-        return 0
+        return _finish(args, ["lattice.vtu", "lattice.json"], None)
     import materials
 
     from .analysis import uniaxial_elastic
@@ -701,12 +775,12 @@ def _lattice(args) -> int:
             "lattice": {key: stats[key] for key in ("particles", "struts")},
         }
     )
-    write_json(out / "elastic.json", res)
+    with staged(args.out) as out:
+        write_json(out / "elastic.json", res)
     print(
-        f"E = {res['E_MPa']:.0f} MPa, nu = {res['nu']:.4f} (alpha = {ps.csl.alpha:g}, mean E0 = "
-        f"{res['E0_MPa']:.0f} MPa); wrote {out / 'elastic.json'}"
+        f"E = {res['E_MPa']:.0f} MPa, nu = {res['nu']:.4f} (alpha = {ps.csl.alpha:g}, mean E0 = {res['E0_MPa']:.0f} MPa)"
     )
-    return 0
+    return _finish(args, ["elastic.json"], None)
 
 
 def _laws(args) -> int:
@@ -720,6 +794,18 @@ def _laws(args) -> int:
 
 
 def _study(args) -> int:
+    try:
+        return _run_study(args)
+    except KeyboardInterrupt as err:
+        print(
+            f"cslbench study {args.study_command}: interrupted ({str(err) or 'SIGINT'}): the finished runs are "
+            f"kept in {args.out}/cache; the same command resumes from there",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+
+
+def _run_study(args) -> int:
     from .studies import creep_study, dif_study, notched_study
 
     if args.study_command == "creep":
@@ -772,29 +858,67 @@ def _study(args) -> int:
     return 0 if not res["failed"] else 3
 
 
+def _raise_on_sigterm(signum, frame):
+    # SIGTERM stops a run like Ctrl-C: at the next step, with the rows so far written
+    raise KeyboardInterrupt("SIGTERM")
+
+
 def main(argv=None) -> int:
-    from integrators.errors import IntegrationError
+    """Run one command; returns the exit code: 0 success, 2 bad input, 3 the physics refused or
+    the run could not go on, 130 interrupted (SIGINT or SIGTERM; the rows so far are written)."""
+    import contextlib
+    import signal
+
+    from . import cli_checks
+    from .io.output import OutputFolder
 
     args = _parser().parse_args(argv)
+    name = f"cslbench {args.command}"
+    previous = signal.signal(signal.SIGTERM, _raise_on_sigterm)
     try:
-        return {
-            "demo": _demo,
-            "strut": _strut,
-            "compare": _compare,
-            "creep": _creep,
-            "lattice": _lattice,
-            "study": _study,
-            "laws": _laws,
-        }[args.command](args)
+        cli_checks.check(args)
+        out = getattr(args, "out", None)
+        # a study's folder holds its cache, so running again into it resumes
+        folder = (
+            OutputFolder(out, overwrite=args.overwrite or args.command == "study")
+            if out is not None
+            else contextlib.nullcontext()
+        )
+        with folder:
+            return {
+                "demo": _demo,
+                "strut": _strut,
+                "compare": _compare,
+                "creep": _creep,
+                "lattice": _lattice,
+                "study": _study,
+                "laws": _laws,
+            }[args.command](args)
     except ValueError as err:
-        print(f"cslbench {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except IntegrationError as err:
-        # the run started but could not go on: say where (step, time, strut), keep rc apart
-        print(f"cslbench {args.command}: run stopped: {err}", file=sys.stderr)
-        if err.result is not None and getattr(args, "out", None):
-            print(f"cslbench {args.command}: the rows up to the last converged step are in {args.out}", file=sys.stderr)
-        return 3
+        print(f"{name}: error: {_one_line(err)}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt as err:
+        why = str(err) or "SIGINT"
+        print(f"{name}: interrupted ({why}) before any row was complete: nothing was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as err:
+        from integrators.errors import IntegrationError
+
+        from .errors import PhysicsRefused
+
+        if not isinstance(err, (IntegrationError, PhysicsRefused)):
+            raise
+        # the physics refused, or the run started but could not go on: say where (step, time, strut)
+        print(f"{name}: run stopped: {_one_line(err)}", file=sys.stderr)
+        if isinstance(err, IntegrationError) and err.result is not None and getattr(args, "out", None):
+            print(f"{name}: the rows up to the last converged step are in {args.out}", file=sys.stderr)
+        return EXIT_PHYSICS
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _one_line(err) -> str:
+    return " ".join(str(err).split())
 
 
 if __name__ == "__main__":

@@ -76,7 +76,8 @@ def _result(specimen, material, integrator, protocol, raw: dict, wall: float, la
         "integrator": integrator.describe(),
         "versions": versions(),
         "wall_time_s": wall,
-        "interrupted": bool(raw.get("interrupted", False)),
+        "interrupted": bool(raw.get("interrupted")),
+        "interrupted_reason": raw.get("interrupted") or None,
     }
     for key in ("dt_s", "time_scale", "damping_per_s"):
         if key in raw:
@@ -105,6 +106,14 @@ def run(specimen, material, integrator, protocol, *, progress=None, law_name: st
     there are at least two, as a ``Result`` in ``err.result``.
     """
     _check(specimen, material, integrator, protocol)
+    built_with = protocol.describe().get("alpha")
+    if built_with is not None and not np.isclose(float(built_with), float(material.alpha), rtol=1e-12, atol=0.0):
+        # a direction protocol maps the effective strain to components with its alpha
+        raise ValueError(
+            f"the protocol was built with alpha = {float(built_with):g} but the law's alpha is "
+            f"{float(material.alpha):g}: build it with alpha=law.alpha (its direction and rate "
+            "would otherwise be wrong)"
+        )
     start = time.perf_counter()
     try:
         raw = integrator.integrate(specimen, material, protocol, progress=progress)

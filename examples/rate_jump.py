@@ -34,15 +34,18 @@ def main(argv=None):
         "1e-2 -> 1e-5/s at 2e-4": protocols.rate_jump("tension", 1e-2, 1e-3, 2e-4, **kw),
     }
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    # the two constant-rate references, each a style of its own so that the legend tells them apart
+    reference = {"1e-5/s": ("--", "0.35"), "1e-2/s": (":", "0.6")}
     for label, pr in cases.items():
         df = cslbench.run(strut, law, StrutControl(), pr).data
         jump = "->" in label
+        style, color = reference.get(label, ("-", None))
         ax.plot(
             df["strain_N"] * 1e3,
             df["stress_N_MPa"],
-            "-" if jump else "--",
+            style,
             lw=1.2 if jump else 2.2,
-            color=None if jump else "0.6",
+            color=color,
             zorder=1 if not jump else 2,
             label=label,
         )

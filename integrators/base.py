@@ -27,6 +27,20 @@ def check_inputs(specimen, material, protocol, specimen_type: type, protocol_typ
             raise TypeError(f"{name} must be a {kind.__module__}.{kind.__name__}, got {type(value).__name__}")
 
 
+def interruption_reason(exc: KeyboardInterrupt) -> str:
+    """What an interrupted run records: the signal (``SIGINT`` unless the handler that raised
+    the interrupt named another, as the command line's SIGTERM handler does)."""
+    return str(exc) or "SIGINT"
+
+
+def trim_rows(rows: dict) -> dict:
+    """Recorded rows cut to the last one that every column has: an interrupt may land between
+    two appends of the same step."""
+    lists = [v for v in rows.values() if isinstance(v, list)]
+    n = min((len(v) for v in lists), default=0)
+    return {k: (v[:n] if isinstance(v, list) else v) for k, v in rows.items()}
+
+
 class AbstractIntegrator(eqx.Module):
     """Advances a specimen with a material along a loading protocol.
 

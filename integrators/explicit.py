@@ -3,18 +3,17 @@
 from __future__ import annotations
 
 import math
-import sys
 from typing import ClassVar
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from tqdm.auto import tqdm
 
-from .base import AbstractIntegrator, check_count, check_inputs
+from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, trim_rows
 from .blocks import block_bounds, block_count, merge_struts, split_struts
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
+from .progress import Progress
 from .strut_control import _all_finite, as_traced
 
 
@@ -358,11 +357,12 @@ class ExplicitDynamics(AbstractIntegrator):
                 dt, self.damping, scale, jnp.asarray(off), traced, blocks, c, mass_j, presc, v_p, *args, steps, watch
             )
 
-        show = (n_chunks > 10 and sys.stderr.isatty()) if progress is None else progress
-        bar = tqdm(total=n_total, unit="step", disable=not show, leave=False)
+        # a bar (or log lines) for runs of more than 10 recorded chunks
+        bar = Progress(n_total, "explicit", progress if progress is not None else n_chunks > 10, long=0)
         done = 0
         first = carry
         snapshots = []
+        interrupted = None
         try:
             for c in range(n_chunks):
                 steps = min(per_chunk, n_total - done)
@@ -403,11 +403,13 @@ class ExplicitDynamics(AbstractIntegrator):
                     schedule.append((c + 1, scale / factor, t_p * scale + off - t_p * scale / factor))
                 if protocol.stop is not None and protocol.stop(rows):
                     break
-        except KeyboardInterrupt:
-            rows["interrupted"] = True
+        except KeyboardInterrupt as exc:  # stop here and keep every complete row
+            interrupted = interruption_reason(exc)
         finally:
             bar.close()
-        out = {k: np.asarray(v) for k, v in rows.items() if k != "interrupted"}
+        out = {k: np.asarray(v) for k, v in trim_rows(rows).items()}
+        if interrupted:
+            out["interrupted"] = interrupted
         out["dt_s"] = dt
         out["dt_stable_s"] = dt_stable
         out["steps"] = done

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import abc
 import math
-import sys
 import warnings
 from typing import ClassVar
 
@@ -14,12 +13,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import scipy.sparse.linalg as spla
-from tqdm.auto import tqdm
 
-from .base import AbstractIntegrator, check_count, check_inputs
+from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, trim_rows
 from .errors import ConvergenceError, NonFiniteStateError
 from .explicit import ENERGIES, elastic_energy, internal_forces
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
+from .progress import Progress
 from .strut_control import _all_finite, as_traced
 
 
@@ -150,8 +149,7 @@ class LoadStepping(AbstractIntegrator):
         grid = protocol.times
         grid = np.linspace(0.0, T, self.steps + 1) if grid is None else np.asarray(grid, dtype=float)
         n_steps = grid.size - 1
-        show = (n_steps > 20 and sys.stderr.isatty()) if progress is None else progress
-        bar = tqdm(total=n_steps, unit="step", disable=not show, leave=False)
+        bar = Progress(n_steps, type(self).__name__, progress, long=20)
         k_step, j = 0, 1  # accepted steps; index of the next grid time
         peak_scale = 0.0  # the largest load of the accepted steps, N
         u, slope = 0.0, None  # load control: displacement factor of the driven DOFs and dR/du
@@ -177,6 +175,7 @@ class LoadStepping(AbstractIntegrator):
             trial[free] -= solve(np.asarray(f).ravel()[free])
             return self._solve(traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale)
 
+        interrupted = None
         try:
             while j <= n_steps:
                 dt = grid[j] - t
@@ -234,11 +233,13 @@ class LoadStepping(AbstractIntegrator):
                     rows[name].append(observe(name, f, q))
                 if protocol.stop is not None and protocol.stop(rows):
                     break
-        except KeyboardInterrupt:
-            pass
+        except KeyboardInterrupt as exc:  # stop here and keep every complete row
+            interrupted = interruption_reason(exc)
         finally:
             bar.close()
-        out = {k: np.asarray(v) for k, v in rows.items()}
+        out = {k: np.asarray(v) for k, v in trim_rows(rows).items()}
+        if interrupted:
+            out["interrupted"] = interrupted
         out["final_q"] = q.reshape(p, 6)
         out["final_state"] = state
         return out

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import sys
 from typing import ClassVar
 
 import equinox as eqx
@@ -11,11 +10,11 @@ import jax
 import jax.numpy as jnp
 import jax.tree_util as jtu
 import numpy as np
-from tqdm.auto import tqdm
 
-from .base import AbstractIntegrator, check_count, check_inputs
+from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason
 from .errors import ConvergenceError, NonFiniteStateError
 from .interfaces import AbstractSpecimen, AbstractStrutProtocol
+from .progress import Progress
 
 
 def as_traced(tree):
@@ -156,12 +155,13 @@ class StrutControl(AbstractIntegrator):
             "residual_MPa": [np.zeros(1)],
         }
         done = 0
-        show = (n_chunks > 4 and sys.stderr.isatty()) if progress is None else progress
-        bar = tqdm(total=n, unit="step", disable=not show, leave=False)
+        bar = Progress(n, "strut", progress, long=4 * self.chunk)
 
         def partial():
             out = {k: np.concatenate(v) for k, v in rows.items()}
-            out["time_s"] = times[: len(out["strain"])]
+            n = min(len(v) for v in out.values())  # an interrupt may land between two appends
+            out = {k: v[:n] for k, v in out.items()}
+            out["time_s"] = times[:n]
             return out
 
         try:
@@ -195,9 +195,9 @@ class StrutControl(AbstractIntegrator):
                     )
                 done += m
                 bar.update(m)
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # stop here and keep every complete step
             out = partial()
-            out["interrupted"] = True
+            out["interrupted"] = interruption_reason(exc)
             return out
         finally:
             bar.close()

@@ -64,6 +64,12 @@ class StrutGeometry(eqx.Module):
         return self.l.shape[0]
 
 
+def check_type(name: str, value, kind: type) -> None:
+    """``TypeError`` naming the argument unless ``value`` is a ``kind`` (law constructors)."""
+    if not isinstance(value, kind):
+        raise TypeError(f"{name} must be a {kind.__module__}.{kind.__name__}, got {type(value).__name__} {value!r:.60}")
+
+
 def elastic_modulus(struts: StrutGeometry, E_a, E_c):
     """Normal modulus of the strut, series coupling of aggregate and mortar (Eq 2), MPa.
 

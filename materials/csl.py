@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, check_type, diagonal_stiffness, elastic_modulus
 from .effective import effective_strain, step_rate, stress_components
 from .parameters import CSLParameters
 from .strength import (
@@ -86,6 +86,9 @@ def _csl_step(p: CSLParameters, rate_dependent: bool, state: CSLState, strain, d
 class _CSLFamily(AbstractMaterial):
     params: CSLParameters
 
+    def __check_init__(self):
+        check_type("params", self.params, CSLParameters)
+
     @classmethod
     def from_parameters(cls, parameter_set):
         return cls(parameter_set.csl)
@@ -111,8 +114,6 @@ class CSL(_CSLFamily):
         params: ``CSLParameters``.
     """
 
-    name = "csl"
-
     def update(self, state, strain, t, dt, struts):
         return _csl_step(self.params, False, state, strain, dt, struts)
 
@@ -125,8 +126,6 @@ class RateCSL(_CSLFamily):
     Arguments:
         params: ``CSLParameters``.
     """
-
-    name = "csl-rate"
 
     def update(self, state, strain, t, dt, struts):
         return _csl_step(self.params, True, state, strain, dt, struts)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, check_type, diagonal_stiffness, elastic_modulus
 from .parameters import CSLParameters
 
 
@@ -15,7 +15,8 @@ class Elastic(AbstractMaterial):
 
     params: CSLParameters
 
-    name = "elastic"
+    def __check_init__(self):
+        check_type("params", self.params, CSLParameters)
 
     @classmethod
     def parameter_names(cls) -> tuple[str, ...]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
-from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, check_type, diagonal_stiffness, elastic_modulus
 from .compliance import maxwell_equivalent
 from .csl import CSLState, check_no_snapback, vertical_return
 from .effective import effective_strain, step_rate, stress_components
@@ -39,9 +39,8 @@ class Maxwell(AbstractMaterial):
     E_star: float
     eta_star: float
 
-    name = "maxwell"
-
     def __check_init__(self):
+        check_type("params", self.params, CSLParameters)
         check_range("E_star", self.E_star, _Range(0.0, float("inf"), "MPa"))
         check_range("eta_star", self.eta_star, _Range(0.0, float("inf"), "MPa s"))
 

@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .base import AbstractMaterial, StrutGeometry, diagonal_stiffness, elastic_modulus
+from .base import AbstractMaterial, StrutGeometry, check_type, diagonal_stiffness, elastic_modulus
 from .chain import fit_chain
 from .compliance import SECONDS_PER_DAY
 from .creep_solvers import CreepSolver, DiffraxCreep, Environment, ExponentialCreep
@@ -69,7 +69,9 @@ class MS(AbstractMaterial):
     chain_range_days: tuple = eqx.field(static=True)
     chain_error: float = eqx.field(static=True)
 
-    name = "ms"
+    def __check_init__(self):
+        check_type("params", self.params, CSLParameters)
+        check_type("ms", self.ms, MSParameters)
 
     @classmethod
     def parameter_names(cls) -> tuple[str, ...]:

@@ -121,6 +121,11 @@ class CSLParameters(eqx.Module):
     def __check_init__(self):
         for name, rng in _CSL_RANGES.items():
             check_range(name, getattr(self, name), rng)
+        if _concrete(self.sigma_c, self.sigma_t) and self.sigma_c <= self.sigma_t:
+            raise ValueError(
+                f"sigma_c = {float(self.sigma_c)!r} MPa must be > sigma_t = {float(self.sigma_t)!r} MPa "
+                "(concrete is stronger in compression than in tension)"
+            )
         if _concrete(self.sigma_s, self.mu, self.sigma_t) and self.sigma_s < self.mu * self.sigma_t:
             raise ValueError(
                 f"sigma_s = {self.sigma_s!r} MPa must be >= mu*sigma_t = {self.mu * self.sigma_t!r} MPa "
@@ -297,6 +302,25 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
         {"csl": csl_table, "ms": ms_table}[section][name] = value
         if section == "csl" and name == "E_c":
             csl_table.pop("E_c_from_ms_duration_s", None)
+    # every structural problem of the file at once (missing tables, unknown or missing fields)
+    problems = [
+        f"the file has no [{name}] table"
+        for name, table in (("csl", csl_table), ("ms", ms_table))
+        if name not in doc and not table
+    ]
+    for name, table, ranges, defaults in (
+        ("csl", csl_table, _CSL_RANGES, {**_CSL_DEFAULTS, "E_c": 0.0}),
+        ("ms", ms_table, _MS_RANGES, {}),
+    ):
+        if name in doc or table:
+            known = set(ranges) | ({"E_c_from_ms_duration_s"} if name == "csl" else set())
+            if set(table) - known:
+                problems.append(f"[{name}] has unknown field(s) {sorted(set(table) - known)}")
+            missing = sorted(set(ranges) - set(table) - set(defaults))
+            if missing:
+                problems.append(f"[{name}] is missing field(s) {missing}")
+    if problems:
+        raise ValueError(f"params = {source!r}: " + "; ".join(problems))
     ms = _build(MSParameters, ms_table, "ms", _MS_RANGES)
 
     duration = csl_table.pop("E_c_from_ms_duration_s", None)

@@ -70,9 +70,10 @@ class OutputFolder:
         self.path = check_output(path, overwrite=overwrite, option=option)
         self.overwrite = overwrite
         self.option = option
-        self._locked = False
+        self._locked = self._created = False
 
     def __enter__(self) -> OutputFolder:
+        self._created = not self.path.exists()
         self.path.mkdir(parents=True, exist_ok=True)
         lock = self.path / LOCK
         for _ in range(2):
@@ -102,6 +103,8 @@ class OutputFolder:
         if self._locked:
             (self.path / LOCK).unlink(missing_ok=True)
             self._locked = False
+        if self._created and self.path.is_dir() and not any(self.path.iterdir()):
+            self.path.rmdir()  # a job that wrote nothing leaves nothing
 
 
 def clear_previous(folder: Path) -> list[Path]:

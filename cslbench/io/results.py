@@ -41,8 +41,15 @@ class Result:
         ``vtk/cracks_NNN.vtu`` + ``vtk/times.csv`` into ``directory`` (created); with
         ``figure`` also the plot (``curves.png`` for a strut, ``stress_strain.png`` for a
         lattice).  Returns the directory; ``written`` lists every file written."""
-        d = Path(directory)
-        d.mkdir(parents=True, exist_ok=True)
+        from .output import staged
+
+        target = Path(directory)
+        with staged(target) as d:
+            names = self._write(d, figure)
+        self.written = [target / n for n in names]
+        return target
+
+    def _write(self, d: Path, figure: bool) -> list[str]:
         written = [d / "results.csv", d / "meta.json"]
         self.data.to_csv(written[0], index=False, float_format="%.10g")
         written[1].write_text(json.dumps(self.meta, indent=2, default=json_default) + "\n")
@@ -63,8 +70,7 @@ class Result:
             written.append(d / ("stress_strain.png" if self.is_lattice else "curves.png"))
             fig.savefig(written[-1], dpi=120)
             plt.close(fig)
-        self.written = written
-        return d
+        return [p.relative_to(d).as_posix() for p in written]
 
     @classmethod
     def load(cls, directory) -> Result:
@@ -72,8 +78,10 @@ class Result:
         return cls(pd.read_csv(d / "results.csv"), json.loads((d / "meta.json").read_text()))
 
     def plot(self, axes=None):
-        """A strut: three panels, σ_N-ε_N, σ_T-ε_T and effective σ-ε.  A lattice: σ_A and
-        σ_R against the gauge strain (‰), compression shown positive.  Returns the figure."""
+        """A strut: three panels, σ_N-ε_N, σ_T-ε_T and effective σ-ε, strains in ‰ (a
+        component that stays at round-off, the shear of pure tension, is said, not drawn).
+        A lattice: σ_A and σ_R against the gauge strain (‰), compression shown positive.
+        Returns the figure."""
         import matplotlib
 
         matplotlib.use("Agg", force=False)
@@ -92,10 +100,14 @@ class Result:
             ("strain_T", "stress_T_MPa", "shear"),
             ("effective_strain", "effective_stress_MPa", "effective"),
         ]
+        scale = float(np.max(np.abs(df["effective_stress_MPa"]))) if "effective_stress_MPa" in df else 0.0
         for ax, (x, y, title) in zip(np.ravel(axes), pairs):
             if x in df and y in df:
-                ax.plot(df[x], df[y], label=label)
-            ax.set_xlabel(x.replace("_", " ") + " (-)")
+                if float(np.max(np.abs(df[y]))) <= 1e-9 * max(scale, 1e-300):
+                    ax.text(0.5, 0.5, f"no {title} stress in this run", ha="center", transform=ax.transAxes)
+                else:
+                    ax.plot(df[x] * 1e3, df[y], label=label)
+            ax.set_xlabel(x.replace("_", " ") + " (‰)")
             ax.set_ylabel(y.replace("_MPa", "").replace("_", " ") + " (MPa)")
             ax.set_title(title)
             ax.grid(alpha=0.3)

@@ -60,7 +60,8 @@ def summarize(df: pd.DataFrame) -> dict:
 
 
 def run_cases(cases, specimen, integrator=None, *, progress=None):
-    """Run every case; returns (tidy curves, one summary row per case, per-run metadata)."""
+    """Run every case; returns (tidy curves, one summary row per case, per-run metadata).  An
+    interrupted case ends the list there (its metadata says ``"interrupted": true``)."""
     integrator = integrator or StrutControl()
     frames, rows, metas = [], [], []
     for case in cases:
@@ -69,6 +70,8 @@ def run_cases(cases, specimen, integrator=None, *, progress=None):
         frames.append(res.data.assign(**keys))
         rows.append({**keys, **summarize(res.data)})
         metas.append({**keys, **res.meta})
+        if res.meta["interrupted"]:  # the cases so far, this one up to where it stopped
+            break
     curves = pd.concat(frames, ignore_index=True)
     lead = ["law", "label", "direction", "rate_per_s"]
     curves = curves[lead + [c for c in curves.columns if c not in lead]]
@@ -178,7 +181,8 @@ def comparison_figure(
     dif.set_title("rate effect at strut level")
     dif.grid(alpha=0.3, which="both")
     dif.legend(fontsize=8)
-    fig.suptitle("Single-strut law comparison, paper parameters (the elastic line leaves the top panels)")
+    note = " (the elastic line leaves the top panels)" if "elastic" in labels else ""
+    fig.suptitle(f"Single-strut law comparison, paper parameters{note}")
     if path is not None:
         fig.savefig(path, dpi=120)
         plt.close(fig)
@@ -219,5 +223,7 @@ def demo(out="demo_out", *, parameter_set=None, figure=True, progress=None, **ca
         paths["figure"] = Path(out) / "comparison.png"
         comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), paths["figure"])
     meta["wall_time_s"] = time.perf_counter() - start
+    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
+    meta.update({"interrupted": bool(interrupted), "interrupted_reason": interrupted})
     write_json(paths["meta"], meta)
-    return {"paths": paths, "summary": summary}
+    return {"paths": paths, "summary": summary, "interrupted": interrupted}

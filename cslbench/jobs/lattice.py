@@ -10,6 +10,8 @@ import numpy as np
 
 import materials
 from integrators import ConvergenceError, Newton
+from integrators.interfaces import AbstractLatticeSpecimen
+from integrators.progress import status
 
 from .. import registry
 from ..driver import run
@@ -91,7 +93,17 @@ def lattice_run(
     if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
         raise ValueError(f"snapshots = {snapshots!r} must be an integer >= 0")
     ps = materials.parameter_set(params, sections=registry.law_sections())
+    if stop_fraction is not None and not 0 < stop_fraction < 1:
+        raise ValueError(f"stop_fraction = {stop_fraction!r} must lie in (0, 1)")
+    if not issubclass(integrator_cls.specimen_type, AbstractLatticeSpecimen):
+        lattice = [
+            n
+            for n in registry.integrators.names()
+            if issubclass(registry.integrators.get(n).specimen_type, AbstractLatticeSpecimen)
+        ]
+        raise ValueError(f"integrator = {integrator!r} steps a single strut, not a lattice; choose one of {lattice}")
     size, gauge = shape.scaled(particles_scale)
+    status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
     data = shape.geometry(seed, size=size)
     spec = LatticeSpecimen.from_data(data)
     duration = max_strain / abs(rate)
@@ -118,6 +130,10 @@ def lattice_run(
         **({} if rtol is None else {"rtol": rtol}),
     )
     stopped = None
+    status(
+        f"{data.n_particles} particles, {spec.struts.n} struts; running {integrator} with {law} "
+        "(the first steps compile)"
+    )
     try:
         result = run(spec, material, integ, loading, law_name=law)
     except ConvergenceError as err:

@@ -9,6 +9,7 @@ from integrators import StrutControl
 
 from .. import protocols, registry
 from ..driver import run
+from ..errors import PhysicsRefused
 from ..io.results import Result
 from ..specimens import SingleStrut
 
@@ -46,6 +47,13 @@ def creep_test(
         if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} must be a finite number > 0")
     ps = creep_parameters(params, age_days)
+    if stress_MPa < 0 and -stress_MPa >= ps.csl.sigma_c:
+        # under compression the boundary hardens (K_c > 0), so the run would go on, to tens of per cent
+        # of strain, instead of failing as a tensile over-strength load does
+        raise PhysicsRefused(
+            f"stress_MPa (--stress-MPa) = {stress_MPa:g} MPa is beyond the strut's compressive "
+            f"strength sigma_c = {ps.csl.sigma_c:g} MPa: a creep test holds a stress below it"
+        )
     pr = protocols.creep(stress_MPa, duration_days * DAY, per_decade=per_decade)
     material = registry.build_law(law, ps, pr, solver=solver)
     res = run(SingleStrut(l_a + l_c, l_a, l_a), material, StrutControl(), pr, law_name=law)

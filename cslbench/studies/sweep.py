@@ -19,6 +19,8 @@ import traceback
 from pathlib import Path
 
 CACHE_VERSION = 2
+RETRIES = 2
+"""Times a run is tried again after its worker died (a run that raises is reported, not retried)."""
 """Bumped when a change of the code makes old cache entries wrong."""
 
 
@@ -43,9 +45,60 @@ def _call(function: str, inputs: dict, directory: str) -> dict:
         shutil.rmtree(tmp, ignore_errors=True)
         return {"status": "failed", "error": f"{type(err).__name__}: {err}", "traceback": traceback.format_exc()}
     (tmp / "inputs.json").write_text(json.dumps({"function": function, "inputs": inputs}, indent=2, default=str))
+    (tmp / CHECKSUMS).write_text(json.dumps(_checksums(tmp), indent=1, sort_keys=True) + "\n")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)
     return {"status": "done"}
+
+
+CHECKSUMS = "checksums.json"
+"""sha256 of every file of a cache entry, written last: an entry whose files do not match it
+(truncated, corrupted, half copied) is computed again."""
+
+
+def _checksums(directory: Path) -> dict:
+    return {
+        p.relative_to(directory).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(directory.rglob("*"))
+        if p.is_file() and p.name != CHECKSUMS
+    }
+
+
+def entry_is_complete(directory) -> bool:
+    """True if the cache entry has its checksums and every file matches them."""
+    d = Path(directory)
+    try:
+        expected = json.loads((d / CHECKSUMS).read_text())
+    except (OSError, ValueError):
+        return False
+    return expected == _checksums(d)
+
+
+SCHEDULER_TIMEOUT_S = 10.0
+
+
+def check_scheduler(address: str | None) -> None:
+    """``ValueError`` naming ``--scheduler`` unless a Dask scheduler answers at ``address``
+    within ``SCHEDULER_TIMEOUT_S`` (None: a local cluster, nothing to check)."""
+    if address is None:
+        return
+    import socket
+    from urllib.parse import urlparse
+
+    url = urlparse(address if "://" in address else f"tcp://{address}")
+    try:
+        host, port = url.hostname, url.port
+    except ValueError:
+        host = port = None
+    if not host or not port:
+        raise ValueError(f"--scheduler = {address!r} must be an address such as tcp://host:8786")
+    try:
+        with socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT_S):
+            pass
+    except OSError as err:
+        raise ValueError(
+            f"--scheduler = {address!r}: no Dask scheduler answers there ({err.strerror or err})"
+        ) from None
 
 
 def run_sweep(
@@ -71,22 +124,29 @@ def run_sweep(
     for inputs in runs:
         key = cache_key(function, inputs)
         rec = {"inputs": inputs, "key": key, "directory": str(cache / key)}
-        if (cache / key / "inputs.json").is_file():
+        if entry_is_complete(cache / key):
             rec["status"] = "cached"
-        else:
+        else:  # missing, or damaged: computed (again)
+            shutil.rmtree(cache / key, ignore_errors=True)
             todo.append(rec)
         records.append(rec)
     if todo:
         from dask.distributed import Client, LocalCluster
+
+        check_scheduler(scheduler)
 
         cluster = (
             None
             if scheduler
             else LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None)
         )
-        client = Client(scheduler or cluster)
+        client = Client(scheduler or cluster, timeout=SCHEDULER_TIMEOUT_S)
         try:
-            futures = [client.submit(_call, function, rec["inputs"], rec["directory"], pure=False) for rec in todo]
+            # a run on a worker that dies is given to another (the cache entry is written atomically)
+            futures = [
+                client.submit(_call, function, rec["inputs"], rec["directory"], pure=False, retries=RETRIES)
+                for rec in todo
+            ]
             for rec, fut in zip(todo, futures):
                 try:
                     rec.update(fut.result())

@@ -1,6 +1,7 @@
 """Studies: the DIF sweep on Dask with its cache, and failures that do not stop a sweep."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -162,3 +163,54 @@ def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatc
     assert t.loc[1e-3, "dif_no_inertia"] == pytest.approx(1.0) and t.loc[1e-3, "dif_reference_rate_per_s"] == 1e-3
     report = (tmp_path / "report.md").read_text()
     assert "the slowest rate that ran" in report and "l_s (test)" in report
+
+
+def test_a_damaged_cache_entry_is_computed_again(tmp_path):
+    """A truncated or corrupted file in a cache entry fails its checksum: the entry is run again."""
+    from cslbench.studies.sweep import entry_is_complete
+
+    run = {
+        "specimen": "prism",
+        "mode": "tension",
+        "rate": 5.0,
+        "particles_scale": 0.15,
+        "max_strain": 5e-5,
+        "snapshots": 0,
+        "integrator": "newton",
+        "steps": 2,
+    }
+    (rec,) = run_sweep("cslbench.jobs.lattice.lattice_run", [run], tmp_path / "cache", processes=False)
+    entry = tmp_path / "cache" / rec["key"]
+    good = (entry / "results.csv").read_bytes()
+    assert rec["status"] == "done" and entry_is_complete(entry)
+    (entry / "results.csv").write_bytes(good[: len(good) // 2])  # truncated
+    assert not entry_is_complete(entry)
+    (again,) = run_sweep("cslbench.jobs.lattice.lattice_run", [run], tmp_path / "cache", processes=False)
+    assert again["status"] == "done" and (entry / "results.csv").read_bytes() == good  # recomputed, bit-identical
+    (cached,) = run_sweep("cslbench.jobs.lattice.lattice_run", [run], tmp_path / "cache", processes=False)
+    assert cached["status"] == "cached"
+
+
+@pytest.mark.slow  # by default: a recomputed entry is bit-identical (test_a_damaged_cache_entry_is_computed_again)
+def test_one_or_two_workers_give_bit_identical_results(tmp_path):
+    """The same inputs and seed give the same bytes run twice, on one worker and on two."""
+    runs = [
+        {
+            "specimen": "prism",
+            "mode": "tension",
+            "rate": r,
+            "particles_scale": 0.15,
+            "max_strain": 5e-5,
+            "snapshots": 0,
+            "integrator": "newton",
+            "steps": 2,
+            "seed": 1,
+        }
+        for r in (1e-3, 2e-3)
+    ]
+    one = run_sweep("cslbench.jobs.lattice.lattice_run", runs, tmp_path / "one", processes=False, workers=1)
+    two = run_sweep("cslbench.jobs.lattice.lattice_run", runs, tmp_path / "two", processes=False, workers=2)
+    for a, b in zip(one, two, strict=True):
+        assert (Path(a["directory"]) / "results.csv").read_bytes() == (
+            Path(b["directory"]) / "results.csv"
+        ).read_bytes()

@@ -1,0 +1,173 @@
+"""The command line's checks of its options: every value against its valid range, before any
+work and without any heavy import (no JAX), so that a bad option fails in well under a second
+with one line naming the option as typed, its value and the range.
+
+What needs the parameter set or the geometry (a strut step against the elastic limit, a
+strut longer than its snap-back length) is checked by the jobs once those are built, still
+before the run starts.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .constants import DIRECTIONS, MAX_RATE_PER_S, MAX_STRAIN
+
+
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else repr(v)
+
+
+def number(option: str, value, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False, unit: str = ""):
+    """``ValueError`` unless ``value`` is finite and within the bounds."""
+    ok = isinstance(value, (int, float)) and math.isfinite(value)
+    ok = ok and (value > lo if lo_open else value >= lo) and (value < hi if hi_open else value <= hi)
+    if not ok:
+        left, right = ("(" if lo_open else "["), (")" if hi_open else "]")
+        bounds = f"{left}{_fmt(lo)}, {_fmt(hi)}{right}".replace("inf]", "inf)").replace("[-inf", "(-inf")
+        raise ValueError(f"{option} = {_fmt(value)} must lie in {bounds}{(' ' + unit) if unit else ''}")
+
+
+def count(option: str, value, minimum: int = 1):
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ValueError(f"{option} = {value!r} must be an integer >= {minimum}")
+
+
+def rate(option: str, value, *, signed: bool):
+    """A strain rate, 1/s: finite, non-zero, |rate| <= MAX_RATE_PER_S; positive unless ``signed``."""
+    if signed:
+        if not (isinstance(value, float) and math.isfinite(value) and value != 0 and abs(value) <= MAX_RATE_PER_S):
+            raise ValueError(
+                f"{option} = {_fmt(value)} must be non-zero with |rate| <= {MAX_RATE_PER_S:g} 1/s "
+                "(negative = compression)"
+            )
+    else:
+        number(option, value, 0.0, MAX_RATE_PER_S, lo_open=True, unit="1/s (the direction sets the sign)")
+
+
+def existing_file(option: str, value):
+    if value is not None and not Path(value).is_file():
+        raise ValueError(f"{option} = {str(value)!r}: no such file")
+
+
+def direction(value: str):
+    if value in DIRECTIONS:
+        return
+    try:
+        degrees = float(value)
+    except ValueError:
+        raise ValueError(
+            f"--direction = {value!r} must be one of {sorted(DIRECTIONS)} or degrees in [-90, 90]"
+        ) from None
+    number("--direction", degrees, -90.0, 90.0, unit="degrees")
+
+
+def strut_path(args):
+    """--max-strain and --strain-step of a strut command."""
+    number("--max-strain", args.max_strain, 0.0, MAX_STRAIN, lo_open=True)
+    number("--strain-step", args.strain_step, 0.0, math.inf, lo_open=True)
+    if args.strain_step > args.max_strain:
+        raise ValueError(
+            f"--strain-step = {args.strain_step:g} is larger than the run (--max-strain = "
+            f"{args.max_strain:g}): the path would be one step"
+        )
+
+
+def strut_geometry(args):
+    d1, d2 = args.diameters
+    number("--diameters D1", d1, 0.0, lo_open=True, unit="mm")
+    number("--diameters D2", d2, 0.0, lo_open=True, unit="mm")
+    number(
+        "--strut-length",
+        args.strut_length,
+        0.5 * (d1 + d2),
+        lo_open=True,
+        unit=f"mm (longer than (D1 + D2)/2 = {0.5 * (d1 + d2):g} mm, or the particles overlap)",
+    )
+
+
+def control(text: str):
+    parts = tuple(c.strip() for c in text.split(","))
+    if len(parts) != 3 or any(c not in ("strain", "stress") for c in parts):
+        raise ValueError(f"--control = {text!r} must be three of strain|stress for N,M,L, e.g. strain,stress,stress")
+    if all(c == "stress" for c in parts):
+        raise ValueError(
+            f"--control = {text!r}: with every component stress-controlled (held at zero) nothing "
+            "drives the strut; control at least one by strain"
+        )
+
+
+def check(args) -> None:
+    """Every option of the parsed command against its range (``ValueError``)."""
+    cmd = args.command
+    if hasattr(args, "params"):
+        existing_file("--params", args.params)
+    if cmd == "strut":
+        strut_geometry(args)
+        count("--steps-per-segment", args.steps_per_segment)
+        if args.history:
+            existing_file("--history", args.history)
+            if args.direction or args.rate:
+                raise ValueError("--history: give either --history or --direction/--rate, not both")
+        else:
+            if args.direction is None or args.rate is None:
+                raise ValueError("--direction and --rate are required unless --history is given")
+            direction(args.direction)
+            for r in args.rate:
+                rate("--rate", r, signed=False)
+            strut_path(args)
+            control(args.control)
+    elif cmd == "compare":
+        if not [n for n in args.laws.split(",") if n.strip()]:
+            raise ValueError(f"--laws = {args.laws!r} names no law; give comma-separated names, e.g. csl-rate,maxwell")
+        strut_geometry(args)
+        direction(args.direction)
+        rate("--rate", args.rate, signed=False)
+        strut_path(args)
+    elif cmd == "creep":
+        if not (math.isfinite(args.stress_MPa) and args.stress_MPa != 0):
+            raise ValueError(
+                f"--stress-MPa = {_fmt(args.stress_MPa)} must be finite and non-zero (negative = compression)"
+            )
+        number("--age-days", args.age_days, 0.0, lo_open=True, unit="days")
+        number("--duration-days", args.duration_days, 0.0, 1e6, lo_open=True, unit="days")
+        count("--per-decade", args.per_decade)
+        number("--l-a", args.l_a, 0.0, lo_open=True, unit="mm")
+        number("--l-c", args.l_c, 0.0, lo_open=True, unit="mm")
+    elif cmd == "lattice":
+        if args.lattice_command in ("build", "elastic"):
+            count("--seed", args.seed, 0)
+            existing_file("--mix", args.mix)
+            if args.lattice_command == "elastic" and args.alpha is not None:
+                number("--alpha", args.alpha, 0.0, 1.0, lo_open=True)
+        else:
+            count("--seed", args.seed, 0)
+            rate("--rate", args.rate, signed=True)  # with --mode a magnitude, its sign ignored
+            if args.max_strain is not None:
+                number("--max-strain", args.max_strain, 0.0, MAX_STRAIN, lo_open=True)
+            number("--particles-scale", args.particles_scale, 1e-3, 1e3)
+            number("--ramp-fraction", args.ramp_fraction, 0.0, 1.0)
+            if args.stop_fraction is not None:
+                number("--stop-post-peak", args.stop_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
+            if args.record_every is not None:
+                count("--record-every", args.record_every)
+            number("--periods", args.periods, 0.0, lo_open=True)
+            count("--steps", args.steps)
+            if args.rtol is not None:
+                number("--rtol", args.rtol, 0.0, 1.0, lo_open=True, hi_open=True)
+            count("--snapshots", args.snapshots, 0)
+    elif cmd == "study":
+        count("--workers", args.workers)
+        from .studies.sweep import check_scheduler
+
+        check_scheduler(args.scheduler)  # at once, not after the first runs
+        if args.study_command == "dif":
+            count("--rates", args.rates, 2)
+            count("--seeds", args.seeds)
+        elif args.study_command == "creep":
+            number("--stress-fraction", args.stress_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
+            number("--duration-days", args.duration_days, 0.0, 1e6, lo_open=True, unit="days")
+            number("--age-days", args.age_days, 0.0, lo_open=True, unit="days")
+            count("--per-decade", args.per_decade)
+            count("--seed", args.seed, 0)

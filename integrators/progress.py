@@ -1,0 +1,59 @@
+"""Progress of a run: a bar on a terminal, a line every tenth of the run (at most one a
+minute apart) in a log, nothing when asked for nothing.
+
+Off a terminal (a job in the background, a CI log) a user still sees that a long run moves:
+``cslbench: explicit: 1200/12000 steps (10 %), 14 s``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from tqdm.auto import tqdm
+
+
+class Progress:
+    """``update(k)`` after each k steps; ``close()`` at the end.
+
+    Arguments:
+        total: steps of the whole run.
+        label: what runs (the integrator's name), for the log lines.
+        show: True/False forces the bar/log on/off; None: on for runs longer than ``long`` steps.
+        long: the length from which a run counts as long.
+    """
+
+    def __init__(self, total: int, label: str, show: bool | None, long: int):
+        self.total, self.label, self.done = max(int(total), 1), label, 0
+        wanted = total > long if show is None else bool(show)
+        self.tty = sys.stderr.isatty()
+        self.bar = tqdm(total=total, unit="step", disable=not (wanted and self.tty), leave=False)
+        self.log = wanted and not self.tty and show is not False
+        self.start = self.last = time.monotonic()
+        self.next_fraction = 0.1
+
+    def update(self, steps: int) -> None:
+        self.bar.update(steps)
+        self.done += steps
+        if not self.log:
+            return
+        now = time.monotonic()
+        fraction = self.done / self.total
+        if fraction >= self.next_fraction or now - self.last >= 60.0:
+            print(
+                f"cslbench: {self.label}: {self.done}/{self.total} steps ({100 * fraction:.0f} %), "
+                f"{now - self.start:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
+            self.last = now
+            while self.next_fraction <= fraction:
+                self.next_fraction += 0.1
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def status(message: str) -> None:
+    """One line on stderr saying what a job does now (building, compiling, running)."""
+    print(f"cslbench: {message}", file=sys.stderr, flush=True)

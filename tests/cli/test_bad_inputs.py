@@ -1,0 +1,260 @@
+"""Bad input, as a user would type it: every case exits with its code (2 bad input, 3 the
+physics refuses), prints one line on stderr that names the option, leaves no file behind and
+shows no traceback.  In process, through ``cslbench.cli.main``."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cslbench.cli import main
+
+S = ["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3"]
+C = ["compare", "--laws", "csl,elastic"]
+K = ["creep", "--law", "maxwell"]
+R = ["lattice", "run", "--specimen", "prism", "--mode", "tension", "--rate", "1e-3", "--integrator", "newton"]
+D = ["study", "dif", "--mode", "tension"]
+CR = ["study", "creep"]
+
+# (argv without --out, expected exit code, text the one-line message must contain)
+CASES = [
+    # strut
+    (["strut", "--law", "csl", "--direction", "tension", "--rate", "abc"], 2, "--rate"),
+    (["strut", "--law", "csl", "--direction", "tension", "--rate", "0"], 2, "--rate"),
+    (["strut", "--law", "csl", "--direction", "tension", "--rate", "-1e-3"], 2, "--rate"),
+    (["strut", "--law", "csl", "--direction", "tension", "--rate", "1e300"], 2, "--rate"),
+    (["strut", "--law", "csl", "--direction", "tension", "--rate", "nan"], 2, "--rate"),
+    (["strut", "--law", "csl", "--direction", "tension", "--rate", "inf"], 2, "--rate"),
+    ([*S, "--max-strain", "0"], 2, "--max-strain"),
+    ([*S, "--max-strain", "-1e-3"], 2, "--max-strain"),
+    ([*S, "--max-strain", "1e3"], 2, "--max-strain"),
+    ([*S, "--strain-step", "0"], 2, "--strain-step"),
+    ([*S, "--strain-step", "-1e-6"], 2, "--strain-step"),
+    ([*S, "--max-strain", "5e-4", "--strain-step", "1e-2"], 2, "--strain-step"),
+    (["strut", "--law", "csl", "--direction", "diagonal", "--rate", "1e-3"], 2, "--direction"),
+    (["strut", "--law", "csl", "--direction", "95", "--rate", "1e-3"], 2, "--direction"),
+    ([*S, "--control", "stress,stress,stress"], 2, "--control"),
+    ([*S, "--control", "strain,foo,strain"], 2, "--control"),
+    ([*S, "--control", "strain,strain"], 2, "--control"),
+    (["strut", "--law", "nope", "--direction", "tension", "--rate", "1e-3"], 2, "--law"),
+    ([*S, "--strut-length", "0"], 2, "--strut-length"),
+    ([*S, "--strut-length", "5"], 2, "--strut-length"),
+    ([*S, "--diameters", "0", "6"], 2, "--diameters"),
+    ([*S, "--diameters", "6"], 2, "--diameters"),
+    (["strut", "--law", "csl", "--history", "no_such.csv"], 2, "--history"),
+    (["strut", "--law", "csl"], 2, "--direction"),
+    ([*S, "--steps-per-segment", "0"], 2, "--steps-per-segment"),
+    ([*S, "--params", "no_such.toml"], 2, "--params"),
+    ([*S, "--set", "foo"], 2, "--set"),
+    ([*S, "--set", "csl.sigma_t=abc"], 2, "--set"),
+    ([*S, "--solver", "euler"], 2, "--solver"),
+    (["strut", "--direction", "tension", "--rate", "1e-3"], 2, "--law"),
+    # compare
+    ([*C, "--laws", ""], 2, "--laws"),
+    (["compare", "--laws", "csl,bogus"], 2, "--laws"),
+    ([*C, "--rate", "0"], 2, "--rate"),
+    ([*C, "--rate", "-5e-2"], 2, "--rate"),
+    ([*C, "--max-strain", "-1"], 2, "--max-strain"),
+    ([*C, "--strain-step", "0"], 2, "--strain-step"),
+    ([*C, "--direction", "up"], 2, "--direction"),
+    # creep
+    ([*K, "--stress-MPa", "0"], 2, "--stress-MPa"),
+    ([*K, "--stress-MPa=-500"], 3, "--stress-MPa"),
+    ([*K, "--age-days", "0"], 2, "--age-days"),
+    ([*K, "--age-days", "-1"], 2, "--age-days"),
+    ([*K, "--duration-days", "0"], 2, "--duration-days"),
+    ([*K, "--duration-days", "-1e2"], 2, "--duration-days"),
+    ([*K, "--per-decade", "0"], 2, "--per-decade"),
+    ([*K, "--l-a", "0"], 2, "--l-a"),
+    ([*K, "--l-c", "-1"], 2, "--l-c"),
+    (["creep", "--law", "bogus"], 2, "--law"),
+    # lattice build / elastic
+    (["lattice", "build", "--seed", "-1"], 2, "--seed"),
+    (["lattice", "build", "--specimen", "cube"], 2, "--specimen"),
+    (["lattice", "build", "--mix", "no_such.toml"], 2, "--mix"),
+    (["lattice", "elastic", "--alpha", "0"], 2, "--alpha"),
+    (["lattice", "elastic", "--alpha", "2"], 2, "--alpha"),
+    (["lattice", "elastic", "--seed", "x"], 2, "--seed"),
+    # lattice run
+    ([*R, "--rate", "0"], 2, "--rate"),
+    ([*R, "--rate", "1e300"], 2, "--rate"),
+    ([*R, "--max-strain", "0"], 2, "--max-strain"),
+    ([*R, "--particles-scale", "0"], 2, "--particles-scale"),
+    ([*R, "--particles-scale", "1e6"], 2, "--particles-scale"),
+    ([*R, "--ramp-fraction", "2"], 2, "--ramp-fraction"),
+    ([*R, "--stop-post-peak", "1.5"], 2, "--stop-post-peak"),
+    ([*R, "--stop-post-peak", "-0.5"], 2, "--stop-post-peak"),
+    ([*R, "--record-every", "0"], 2, "--record-every"),
+    ([*R, "--periods", "0"], 2, "--periods"),
+    ([*R, "--steps", "0"], 2, "--steps"),
+    ([*R, "--rtol", "0"], 2, "--rtol"),
+    ([*R, "--snapshots", "-1"], 2, "--snapshots"),
+    ([*R, "--seed", "-1"], 2, "--seed"),
+    ([*R, "--integrator", "strut-control"], 2, "--integrator"),
+    ([*R, "--mode", "shear"], 2, "--mode"),
+    ([*R, "--end", "glued"], 2, "--end"),
+    # studies
+    ([*D, "--rates", "1"], 2, "--rates"),
+    ([*D, "--seeds", "0"], 2, "--seeds"),
+    ([*D, "--workers", "0"], 2, "--workers"),
+    ([*D, "--static", "newton"], 2, "--static"),
+    ([*CR, "--duration-days", "-1"], 2, "--duration-days"),
+    ([*CR, "--stress-fraction", "1.5"], 2, "--stress-fraction"),
+    ([*CR, "--per-decade", "0"], 2, "--per-decade"),
+    (["study", "notched", "--size", "huge"], 2, "--size"),
+]
+
+
+@pytest.mark.parametrize("argv, code, option", CASES, ids=[" ".join(c[0])[:70] for c in CASES])
+def test_bad_input(tmp_path, capsys, monkeypatch, argv, code, option):
+    monkeypatch.chdir(tmp_path)  # any relative path a case names is tmp_path's
+    out = tmp_path / "out"
+    try:
+        rc = main([*argv, "--out", str(out)])
+    except SystemExit as exc:  # argparse: a bad choice or type
+        rc = exc.code
+    err = capsys.readouterr().err
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert rc == code, err
+    assert len(lines) == 1, err
+    assert option in lines[0], lines[0]
+    assert "Traceback" not in err and "np.float64" not in err
+    assert not out.exists(), sorted(p.name for p in out.rglob("*"))
+
+
+def test_there_are_at_least_sixty_cases():
+    assert len(CASES) >= 60
+
+
+def test_bad_input_is_refused_before_jax_is_imported():
+    """The command line checks its options before any heavy import, so a bad option fails at once."""
+    code = (
+        "import sys; from cslbench.cli import main; "
+        "rc = main(['lattice', 'run', '--rate', '1e300', '--out', 'x']); "
+        "print(rc, 'jax' in sys.modules)"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.stdout.split() == ["2", "False"], proc.stdout + proc.stderr
+
+
+@pytest.mark.parametrize("make", ["file", "under_a_file"])
+def test_out_that_cannot_be_a_folder_is_refused_first(tmp_path, capsys, make):
+    f = tmp_path / "a_file"
+    f.write_text("x")
+    out = f if make == "file" else f / "sub"
+    assert main([*S, "--max-strain", "1e-4", "--out", str(out)]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "--out" in line and "\n" not in line
+    assert f.read_text() == "x"
+
+
+def test_out_holding_another_run_is_refused_unless_overwrite(tmp_path, capsys):
+    out = tmp_path / "run"
+    common = [*S, "--max-strain", "1e-4", "--no-figure", "--out", str(out)]
+    assert main(common) == 0
+    first = (out / "results.csv").read_text()
+    assert main(common) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    (out / "stray.txt").write_text("a user's own file")
+    assert main([*common, "--overwrite", "--rate", "2e-3"]) == 0
+    assert (out / "results.csv").read_text() != first  # replaced by the second run
+    assert (out / "stray.txt").exists()  # only the earlier run's own files are removed
+
+
+def test_a_folder_in_use_is_refused(tmp_path, capsys):
+    import os
+
+    out = tmp_path / "busy"
+    out.mkdir()
+    (out / ".cslbench.lock").write_text(str(os.getppid()))  # a live process holds it
+    assert main([*S, "--max-strain", "1e-4", "--out", str(out)]) == 2
+    assert "in use" in capsys.readouterr().err
+    (out / ".cslbench.lock").write_text("999999999")  # a process that is gone: a stale lock
+    assert main([*S, "--max-strain", "1e-4", "--no-figure", "--out", str(out)]) == 0
+    assert not (out / ".cslbench.lock").exists()
+
+
+def test_negative_rate_in_scientific_notation_is_a_number(tmp_path):
+    """`--rate -1e-3` (compression) reaches the lattice run as a number."""
+    import argparse
+
+    from cslbench.cli import _parser
+
+    args = _parser().parse_args(["lattice", "run", "--rate", "-1e-3", "--max-strain", "-2E-4", "--out", "x"])
+    assert isinstance(args, argparse.Namespace) and args.rate == -1e-3 and args.max_strain == -2e-4
+
+
+def test_api_type_errors_name_the_argument():
+    import cslbench
+    import materials
+    from cslbench import protocols
+    from integrators import StrutControl
+
+    ps = materials.load_parameters()
+    law = materials.RateCSL(ps.csl)
+    pr = protocols.monotonic("tension", 1e-3, alpha=ps.csl.alpha, max_strain=1e-4)
+    with pytest.raises(TypeError, match="specimen"):
+        cslbench.run(law, law, StrutControl(), pr)
+    with pytest.raises(TypeError, match="params"):
+        materials.Elastic("params")
+    wrong = protocols.monotonic("tension", 1e-3, alpha=0.9, max_strain=1e-4)
+    with pytest.raises(ValueError, match="alpha"):
+        cslbench.run(cslbench.SingleStrut(), law, StrutControl(), wrong)
+
+
+def test_sigma_c_below_sigma_t_is_refused_naming_sigma_c():
+    import materials
+
+    with pytest.raises(ValueError, match="sigma_c"):
+        materials.load_parameters(**{"csl.sigma_c": 5.0, "csl.beta": 100.0})
+
+
+def test_params_file_problems_are_reported_at_once(tmp_path):
+    import materials
+
+    empty = tmp_path / "empty.toml"
+    empty.write_text("")
+    with pytest.raises(ValueError) as info:
+        materials.load_parameters(empty)
+    assert "[csl]" in str(info.value) and "[ms]" in str(info.value)
+
+
+def test_no_traceback_for_bad_input_from_the_console_script(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "cslbench",
+            "strut",
+            "--law",
+            "csl",
+            "--direction",
+            "tension",
+            "--rate",
+            "-1e-3",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr and "--rate" in proc.stderr
+    assert Path(tmp_path / "o").exists() is False
+
+
+def test_unreachable_scheduler_is_a_clear_error_at_once(tmp_path, capsys):
+    import socket
+    import time
+
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    t = time.monotonic()
+    rc = main(["study", "notched", "--scheduler", f"tcp://127.0.0.1:{port}", "--out", str(tmp_path / "o")])
+    elapsed = time.monotonic() - t
+    line = capsys.readouterr().err.strip()
+    assert rc == 2 and "--scheduler" in line and "\n" not in line
+    assert elapsed < 10.0  # the issue's bound on the answer, not a benchmark
+    assert not (tmp_path / "o").exists()
