@@ -498,6 +498,18 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _warn_coarse_step(args, ps, law, specimen) -> None:
+    """A warning on stderr when --strain-step is too coarse to resolve the peak: larger than a
+    fifth of the tensile elastic limit strain sigma_t/E0 of the strut."""
+    limit = ps.csl.sigma_t / float(np.asarray(law.elastic_stiffness(specimen.struts))[0, 0])
+    if args.strain_step > 0.2 * limit:
+        print(
+            f"cslbench {args.command}: warning: --strain-step = {args.strain_step:g} is more than a fifth of the "
+            f"elastic limit strain sigma_t/E0 = {limit:.3g}: the peak is not resolved",
+            file=sys.stderr,
+        )
+
+
 def _finish(args, written, interrupted, detail: str = "") -> int:
     """The success line, naming every file written; for an interrupted run the note on stderr
     and exit code 130."""
@@ -561,6 +573,8 @@ def _strut(args) -> int:
     frames, metas, interrupted = [], [], None
     for rate, pr in runs:
         law = registry.build_law(args.law, ps, pr, option="--law", solver=args.solver)
+        if rate is not None and rate == runs[0][0]:
+            _warn_coarse_step(args, ps, law, specimen)
         res = run(specimen, law, StrutControl(), pr, progress=False if args.no_progress else None, law_name=args.law)
         frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
         metas.append({"rate_per_s": rate, **res.meta})
@@ -639,6 +653,7 @@ def _compare(args) -> int:
         for n in names
     ]
     specimen = SingleStrut(args.strut_length, *args.diameters)
+    _warn_coarse_step(args, ps, cases[0].material, specimen)
     curves, summary, metas = run_cases(cases, specimen)
     interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
     meta = {
@@ -703,6 +718,7 @@ def _lattice(args) -> int:
     from .lattice import MixDesign
 
     if args.lattice_command == "run":
+        print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
         from .jobs.lattice import lattice_run
 
         params = _parameter_set(args)
@@ -805,6 +821,12 @@ def _study(args) -> int:
         return EXIT_INTERRUPTED
 
 
+def _print_study_files(out) -> None:
+    """The success line of a study: every file it wrote (its cache aside)."""
+    names = sorted(p.name for p in Path(out).iterdir() if p.is_file() and not p.name.startswith("."))
+    print(f"wrote {out}/: " + ", ".join(names) + "; runs cached under cache/")
+
+
 def _run_study(args) -> int:
     from .studies import creep_study, dif_study, notched_study
 
@@ -831,12 +853,12 @@ def _run_study(args) -> int:
             f"{t['time_after_loading_d'].iloc[-1]:g} d: lattice {t['creep_coefficient'].iloc[-1]:.4f}, uniform "
             f"{t['creep_coefficient_uniform'].iloc[-1]:.4f}, B3 strut {t['b3_creep_coefficient'].iloc[-1]:.4f}"
         )
-        print(f"wrote {args.out}/creep.csv, creep.png, report.md")
+        _print_study_files(args.out)
         return 0
     if args.study_command == "notched":
         res = notched_study(size=args.size, law=args.law, scheduler=args.scheduler, workers=args.workers, out=args.out)
         print(res["table"][["case", "peak_load_N", "fracture_energy_N_per_m"]].to_string(index=False))
-        print(f"wrote {args.out}/notched.csv, notched.png, report.md")
+        _print_study_files(args.out)
         return 0 if res["table"]["failed"].fillna("").eq("").all() else 3
     res = dif_study(
         mode=args.mode,
@@ -853,8 +875,9 @@ def _run_study(args) -> int:
     print(res["table"][["rate_per_s", "seed", "dif_inertia", "dif_no_inertia"]].to_string(index=False))
     print(
         f"{res['computed']} runs computed, {len(res['records']) - res['computed'] - len(res['failed'])} cached, "
-        f"{len(res['failed'])} failed; wrote {args.out}/dif.csv, dif.png, report.md"
+        f"{len(res['failed'])} failed"
     )
+    _print_study_files(args.out)
     return 0 if not res["failed"] else 3
 
 

@@ -128,6 +128,19 @@ class Result:
         sign = -1.0 if compression else 1.0
         ax.plot(sign * df["gauge_strain"] * 1e3, sign * df["sigma_A_MPa"], label="σ_A (driven end)")
         ax.plot(sign * df["gauge_strain"] * 1e3, sign * df["sigma_R_MPa"], "--", label="σ_R (fixed end)")
+        gauge = sign * df["gauge_strain"].to_numpy()
+        if k < len(gauge) - 1 and np.any(np.diff(gauge[k:]) < 0):
+            # past the peak the crack opens outside the gauge and the material between the gauge points
+            # unloads: the gauge strain falls while the driven end still moves on (a snap-back)
+            ax.text(
+                0.98,
+                0.02,
+                "past the peak the gauge strain may fall (snap-back):\nthe crack opens outside the gauge",
+                ha="right",
+                va="bottom",
+                fontsize=7,
+                transform=ax.transAxes,
+            )
         ax.set_xlabel(("−" if compression else "") + "gauge strain (‰)")
         ax.set_ylabel(("−" if compression else "") + "nominal stress (MPa)")
         title = self.meta.get("title")

@@ -267,6 +267,23 @@ def from_csv(path, *, steps_per_segment=100) -> StrutProtocol:
             )
         cols.append(have[0])
         control.append("strain" if have[0].startswith("strain") else "stress")
+    # name the file and its line (the header is line 1) for the problems history() would find
+    values = df[["time_s", *cols]].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
+    bad = ~np.all(np.isfinite(values), axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise ValueError(f"history file {str(path)!r}, line {k + 2}: every value must be a finite number")
+    steps = np.diff(values[:, 0])
+    if np.any(steps <= 0):
+        k = int(np.argmax(steps <= 0)) + 1
+        raise ValueError(
+            f"history file {str(path)!r}, line {k + 2}: time_s = {values[k, 0]:g} s must be larger than "
+            f"the line before ({values[k - 1, 0]:g} s)"
+        )
+    if np.any(values[0, 1:] != 0):
+        raise ValueError(
+            f"history file {str(path)!r}, line 2: the first row must be zero (a history starts from the virgin strut)"
+        )
     return history(
         df["time_s"].to_numpy(),
         df[cols].to_numpy(),

@@ -15,8 +15,19 @@ from cslbench.studies.sweep import entry_is_complete, run_sweep
 def test_a_killed_worker_loses_no_result(tmp_path):
     from dask.distributed import Client, LocalCluster
 
-    runs = [{"specimen": "prism", "mode": "tension", "rate": r, "particles_scale": 0.15, "max_strain": 5e-5,
-             "snapshots": 0, "integrator": "newton", "steps": 4} for r in (1e-3, 2e-3, 3e-3, 4e-3)]
+    runs = [
+        {
+            "specimen": "prism",
+            "mode": "tension",
+            "rate": r,
+            "particles_scale": 0.15,
+            "max_strain": 5e-5,
+            "snapshots": 0,
+            "integrator": "newton",
+            "steps": 4,
+        }
+        for r in (1e-3, 2e-3, 3e-3, 4e-3)
+    ]
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     killed = []
 
@@ -36,8 +47,9 @@ def test_a_killed_worker_loses_no_result(tmp_path):
     try:
         killer = threading.Thread(target=kill_one_worker)
         killer.start()
-        records = run_sweep("cslbench.jobs.lattice.lattice_run", runs, tmp_path / "cache",
-                            scheduler=cluster.scheduler_address)
+        records = run_sweep(
+            "cslbench.jobs.lattice.lattice_run", runs, tmp_path / "cache", scheduler=cluster.scheduler_address
+        )
         killer.join()
     finally:
         cluster.close()
