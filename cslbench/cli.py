@@ -74,7 +74,13 @@ def _set_option(s):
 
 def _params_options(s):
     """--params FILE and --set KEY=VALUE: the parameter set a command runs with."""
-    s.add_argument("--params", default=None, metavar="FILE", help="parameter TOML file (default: the paper's set)")
+    s.add_argument(
+        "--params",
+        default=None,
+        metavar="FILE|NAME",
+        help="parameter TOML file, or a shipped set: cusatis2011 (the paper's, as printed; the default) | "
+        "cusatis2011-si (E_a = 30 000 MPa and c0 = 1e-2 mm/s: the misprint hypothesis)",
+    )
     _set_option(s)
 
 

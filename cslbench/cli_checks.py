@@ -15,6 +15,15 @@ from pathlib import Path
 from .constants import DIRECTIONS, MAX_RATE_PER_S, MAX_STRAIN
 
 
+def shipped_sets() -> tuple[str, ...]:
+    """The names of the parameter sets in materials/data, found without importing materials (JAX)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("materials")
+    folder = Path(spec.origin).parent / "data"
+    return tuple(sorted(p.stem for p in folder.glob("*.toml")))
+
+
 def _fmt(v) -> str:
     return f"{v:g}" if isinstance(v, float) else repr(v)
 
@@ -101,8 +110,9 @@ def control(text: str):
 def check(args) -> None:
     """Every option of the parsed command against its range (``ValueError``)."""
     cmd = args.command
-    if hasattr(args, "params"):
-        existing_file("--params", args.params)
+    if hasattr(args, "params") and args.params is not None and args.params not in shipped_sets():
+        if not Path(args.params).is_file():
+            raise ValueError(f"--params = {args.params!r}: no such file, and not a shipped set {list(shipped_sets())}")
     if cmd == "strut":
         strut_geometry(args)
         count("--steps-per-segment", args.steps_per_segment)

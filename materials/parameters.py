@@ -251,10 +251,15 @@ def _build(cls, table: dict, section: str, ranges: dict, defaults: dict | None =
 
 
 DEFAULT_PARAMETERS = "cusatis2011.toml"
+SHIPPED_SETS = ("cusatis2011", "cusatis2011-si")
+"""Parameter sets shipped in ``materials/data`` and selected by name (``--params NAME``):
+``cusatis2011``, the paper's set as printed (the default); ``cusatis2011-si``, the same with
+E_a = 30 000 MPa and c0 = 1e-2 mm/s, labelled as the misprint hypothesis it is."""
 
 
 def load_parameters(path: str | Path | None = None, *, sections=(), **overrides) -> ParameterSet:
-    """Load and validate a parameter file (the paper's set when ``path`` is None).
+    """Load and validate a parameter file (the paper's set when ``path`` is None); ``path``
+    may also name a shipped set (``SHIPPED_SETS``: ``"cusatis2011"``, ``"cusatis2011-si"``).
 
     The file has tables ``[csl]`` and ``[ms]``.  ``csl.E_c`` may be given as a number
     (MPa) or left out in favour of ``csl.E_c_from_ms_duration_s``: then E_c is the
@@ -269,9 +274,10 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
     from other packages, ``cslbench.registry`` passes them); they are kept as read in
     ``ParameterSet.extra`` for their law to validate.  Any other table is an error.
     """
-    if path is None:
-        text = resources.files("materials").joinpath("data", DEFAULT_PARAMETERS).read_text()
-        source = f"materials/data/{DEFAULT_PARAMETERS}"
+    if path is None or (isinstance(path, str) and path in SHIPPED_SETS and not Path(path).is_file()):
+        name = DEFAULT_PARAMETERS if path is None else f"{path}.toml"
+        text = resources.files("materials").joinpath("data", name).read_text()
+        source = f"materials/data/{name}"
     else:
         p = Path(path)
         if not p.is_file():

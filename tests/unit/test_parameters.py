@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import materials
-from materials.parameters import _CSL_RANGES, _MS_RANGES
+from materials.parameters import _CSL_RANGES, _MS_RANGES, load_parameters
 
 PAPER_CSL = dict(
     alpha=0.25,
@@ -159,3 +159,47 @@ def test_strut_geometry_validation():
     g = materials.StrutGeometry.from_diameters(np.array([10.0, 12.0]), 6.0, np.array([6.0, 2.0]))
     np.testing.assert_allclose(np.asarray(g.l1), [5.0, 9.0])
     np.testing.assert_allclose(np.asarray(g.l_c), [4.0, 8.0])
+
+
+def test_shipped_sets_by_name(tmp_path):
+    """``cusatis2011`` is the default (as printed); ``cusatis2011-si`` differs in E_a and c0 only."""
+    import math
+
+    from cslbench.cli import main
+
+    printed = load_parameters()
+    assert load_parameters("cusatis2011").to_dict()["csl"] == printed.to_dict()["csl"]
+    si = load_parameters("cusatis2011-si")
+    assert si.csl.E_a == 30000.0 and si.csl.c0 == 1e-2
+    a, b = printed.to_dict(), si.to_dict()
+    assert {k for k in a["csl"] if a["csl"][k] != b["csl"][k]} == {"E_a", "c0"} and a["ms"] == b["ms"]
+    # through the command line: the rate factor of Eq 10 with c0 = 1e-2 mm/s, F = 1 + c1 asinh(l rate / c0)
+    out = tmp_path / "si"
+    assert (
+        main(
+            [
+                "strut",
+                "--law",
+                "csl-rate",
+                "--direction",
+                "tension",
+                "--rate",
+                "1e-3",
+                "--max-strain",
+                "1e-3",
+                "--strain-step",
+                "1e-7",
+                "--params",
+                "cusatis2011-si",
+                "--no-figure",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    import pandas as pd
+
+    peak = pd.read_csv(out / "results.csv")["stress_N_MPa"].max()
+    F = 1 + si.csl.c1 * math.asinh(10.0 * 1e-3 / si.csl.c0)
+    assert peak == pytest.approx(F * si.csl.sigma_t, rel=2e-3)
