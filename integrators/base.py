@@ -41,6 +41,17 @@ def trim_rows(rows: dict) -> dict:
     return {k: (v[:n] if isinstance(v, list) else v) for k, v in rows.items()}
 
 
+def recorded(rows: dict, interrupted: str | None) -> dict:
+    """The recorded rows as arrays, cut to the complete ones, with ``"interrupted"`` (the
+    signal) when the run was."""
+    import numpy as np
+
+    out = {k: np.asarray(v) for k, v in trim_rows(rows).items()}
+    if interrupted:
+        out["interrupted"] = interrupted
+    return out
+
+
 class AbstractIntegrator(eqx.Module):
     """Advances a specimen with a material along a loading protocol.
 

@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, trim_rows
+from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, recorded
 from .blocks import block_bounds, block_count, merge_struts, split_struts
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
 from .progress import Progress
@@ -407,9 +407,7 @@ class ExplicitDynamics(AbstractIntegrator):
             interrupted = interruption_reason(exc)
         finally:
             bar.close()
-        out = {k: np.asarray(v) for k, v in trim_rows(rows).items()}
-        if interrupted:
-            out["interrupted"] = interrupted
+        out = recorded(rows, interrupted)
         out["dt_s"] = dt
         out["dt_stable_s"] = dt_stable
         out["steps"] = done

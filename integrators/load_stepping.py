@@ -14,7 +14,7 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, trim_rows
+from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, recorded
 from .errors import ConvergenceError, NonFiniteStateError
 from .explicit import ENERGIES, elastic_energy, internal_forces
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
@@ -237,9 +237,7 @@ class LoadStepping(AbstractIntegrator):
             interrupted = interruption_reason(exc)
         finally:
             bar.close()
-        out = {k: np.asarray(v) for k, v in trim_rows(rows).items()}
-        if interrupted:
-            out["interrupted"] = interrupted
+        out = recorded(rows, interrupted)
         out["final_q"] = q.reshape(p, 6)
         out["final_state"] = state
         return out
@@ -295,10 +293,9 @@ def _observe(obs, f, q) -> float:
 
 
 def _tangent_solve(Kt, rhs, elastic_solve):
-    """Kt⁻¹ rhs: GMRES preconditioned by the factorised elastic stiffness (a few
-    iterations while Kt stays close to K, e.g. creep or little damage: 0.155 s against
-    0.28 s for a fresh sparse LU per solve, measured on a 300-particle prism under creep),
-    else a direct solve; NaN where Kt is singular beyond repair."""
+    """Kt⁻¹ rhs: GMRES preconditioned by the factorised elastic stiffness, which takes a few
+    iterations while Kt stays close to K (creep, little damage) and saves a fresh sparse LU per
+    solve; else a direct solve; NaN where Kt is singular beyond repair."""
     n = rhs.size
     M = spla.LinearOperator((n, n), matvec=elastic_solve, dtype=float)
     dx, info = spla.gmres(Kt, rhs, M=M, rtol=1e-10, atol=0.0, restart=40, maxiter=3)

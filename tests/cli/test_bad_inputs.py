@@ -258,3 +258,25 @@ def test_unreachable_scheduler_is_a_clear_error_at_once(tmp_path, capsys):
     assert rc == 2 and "--scheduler" in line and "\n" not in line
     assert elapsed < 10.0  # the issue's bound on the answer, not a benchmark
     assert not (tmp_path / "o").exists()
+
+
+def test_a_failing_writer_leaves_the_folder_as_it_was(tmp_path):
+    """Results go through a staging folder: an error while writing leaves nothing half-written."""
+    from cslbench.io.output import staged
+
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "results.csv").write_text("the earlier run\n")
+    with pytest.raises(RuntimeError), staged(out) as stage:
+        (stage / "results.csv").write_text("half of a new ru")
+        raise RuntimeError("the figure failed")
+    assert (out / "results.csv").read_text() == "the earlier run\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no staging folder left
+
+
+def test_history_file_errors_name_the_file_and_line(tmp_path, capsys):
+    f = tmp_path / "h.csv"
+    f.write_text("time_s,strain_N,strain_M,strain_L\n0,0,0,0\n1,1e-4,0,0\n0.5,2e-4,0,0\n")
+    assert main(["strut", "--law", "csl", "--history", str(f), "--out", str(tmp_path / "o")]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "h.csv" in line and "line 4" in line and "\n" not in line
