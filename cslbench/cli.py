@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import cli_checks
 from .constants import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_PHYSICS
 
 DIRECTION_HELP = (
@@ -91,23 +92,8 @@ def _parameter_set(args, **extra):
     from . import registry
 
     return materials.parameter_set(
-        args.params, sections=registry.law_sections(), **{**_overrides(args.overrides), **extra}
+        args.params, sections=registry.law_sections(), **{**cli_checks.overrides(args.overrides), **extra}
     )
-
-
-def _overrides(items) -> dict:
-    """``["csl.sigma_t=5", ...]`` as ``{"csl.sigma_t": 5.0}``; a clear error otherwise."""
-    out = {}
-    for item in items:
-        key, sep, value = item.partition("=")
-        try:
-            number = float(value)
-        except ValueError:
-            number = None
-        if not sep or not key or number is None:
-            raise ValueError(f"--set {item!r} must be KEY=NUMBER, e.g. csl.long_strut_margin=0.99")
-        out[key.strip()] = number
-    return out
 
 
 def _strut_options(s, defaults):
@@ -160,6 +146,7 @@ def _parser() -> argparse.ArgumentParser:
     from . import registry
 
     LAW_NAMES, LAW_HELP = law_names(), law_help()
+    # by name, without importing the classes; lattice_run refuses any other single-strut integrator
     lattice_integrators = [n for n in registry.integrators.names() if n != "strut-control"]
     specimen_names = registry.specimens.names()
 
@@ -532,17 +519,10 @@ def _finish(args, written, interrupted, detail: str = "") -> int:
 
 
 def _direction(text: str):
-    from . import protocols
+    """A named direction as is, degrees as radians (``cli_checks.direction`` validated it)."""
+    from .constants import DIRECTIONS
 
-    if text in protocols.DIRECTIONS:
-        return text
-    try:
-        degrees = float(text)
-    except ValueError:
-        raise ValueError(f"--direction = {text!r} must be one of {sorted(protocols.DIRECTIONS)} or degrees") from None
-    if not -90.0 <= degrees <= 90.0:
-        raise ValueError(f"--direction = {degrees!r} degrees must lie in [-90, 90]")
-    return math.radians(degrees)
+    return text if text in DIRECTIONS else math.radians(float(text))
 
 
 def _strut(args) -> int:
@@ -561,13 +541,9 @@ def _strut(args) -> int:
 
     ps = _parameter_set(args)
     specimen = SingleStrut(args.strut_length, *args.diameters)
-    if args.history:
-        if args.direction or args.rate:
-            raise ValueError("give either --history or --direction/--rate, not both")
+    if args.history:  # the option combinations were checked by cli_checks
         runs = [(None, protocols.from_csv(args.history, steps_per_segment=args.steps_per_segment))]
     else:
-        if args.direction is None or args.rate is None:
-            raise ValueError("--direction and --rate are required unless --history is given")
         control = tuple(c.strip() for c in args.control.split(","))
         direction = _direction(args.direction)
         runs = []
@@ -687,7 +663,7 @@ def _creep(args) -> int:
     from .io.output import staged
     from .jobs.strut_creep import creep_test
 
-    overrides = _overrides(args.overrides)
+    overrides = cli_checks.overrides(args.overrides)
     if overrides and args.params is not None:
         # the age at loading is applied on top of the file, which a built set no longer allows
         raise ValueError("--set cannot be combined with --params FILE for creep: put the overrides in the file")
@@ -872,7 +848,7 @@ def _run_study(args) -> int:
         seeds=args.seeds,
         size=args.size,
         law=args.law,
-        params=_overrides(args.overrides) or None,
+        params=cli_checks.overrides(args.overrides) or None,
         scheduler=args.scheduler,
         workers=args.workers,
         static=args.static,
@@ -898,7 +874,6 @@ def main(argv=None) -> int:
     import contextlib
     import signal
 
-    from . import cli_checks
     from .io.output import OutputFolder
 
     args = _parser().parse_args(argv)

@@ -55,6 +55,21 @@ def rate(option: str, value, *, signed: bool):
         number(option, value, 0.0, MAX_RATE_PER_S, lo_open=True, unit="1/s (the direction sets the sign)")
 
 
+def overrides(items) -> dict:
+    """``["csl.sigma_t=5", ...]`` as ``{"csl.sigma_t": 5.0}``; a clear error otherwise."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = None
+        if not sep or not key or number is None:
+            raise ValueError(f"--set {item!r} must be KEY=NUMBER, e.g. csl.long_strut_margin=0.99")
+        out[key.strip()] = number
+    return out
+
+
 def existing_file(option: str, value):
     if value is not None and not Path(value).is_file():
         raise ValueError(f"{option} = {str(value)!r}: no such file")
@@ -110,6 +125,8 @@ def control(text: str):
 def check(args) -> None:
     """Every option of the parsed command against its range (``ValueError``)."""
     cmd = args.command
+    if hasattr(args, "overrides"):
+        overrides(args.overrides)
     if hasattr(args, "params") and args.params is not None and args.params not in shipped_sets():
         if not Path(args.params).is_file():
             raise ValueError(f"--params = {args.params!r}: no such file, and not a shipped set {list(shipped_sets())}")

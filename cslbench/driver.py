@@ -17,7 +17,9 @@ import pandas as pd
 
 import materials
 from integrators import AbstractIntegrator, IntegrationError
+from integrators.base import check_inputs
 from integrators.interfaces import AbstractProtocol, AbstractSpecimen
+from materials.base import check_type
 
 from .io.results import Result
 from .specimens import LatticeSpecimen
@@ -52,19 +54,6 @@ def describe_material(material, name: str | None = None) -> dict:
     """Law name (the registered one when given, else the class's), class, and every field
     (parameters, chain, solver settings)."""
     return {"name": name or type(material).__name__, "class": type(material).__name__, **_jsonable(material)}
-
-
-def _check(specimen, material, integrator, protocol) -> None:
-    for arg, value, kind in (
-        ("specimen", specimen, AbstractSpecimen),
-        ("material", material, materials.AbstractMaterial),
-        ("integrator", integrator, AbstractIntegrator),
-        ("protocol", protocol, AbstractProtocol),
-    ):
-        if not isinstance(value, kind):
-            raise TypeError(
-                f"cslbench.run: {arg} must be a {kind.__module__}.{kind.__name__}, got {type(value).__name__}"
-            )
 
 
 def _result(specimen, material, integrator, protocol, raw: dict, wall: float, law_name) -> Result:
@@ -105,7 +94,8 @@ def run(specimen, material, integrator, protocol, *, progress=None, law_name: st
     integration error propagates with the rows computed so far in ``err.partial`` and, when
     there are at least two, as a ``Result`` in ``err.result``.
     """
-    _check(specimen, material, integrator, protocol)
+    check_type("integrator", integrator, AbstractIntegrator)
+    check_inputs(specimen, material, protocol, AbstractSpecimen, AbstractProtocol)
     built_with = protocol.describe().get("alpha")
     if built_with is not None and not np.isclose(float(built_with), float(material.alpha), rtol=1e-12, atol=0.0):
         # a direction protocol maps the effective strain to components with its alpha

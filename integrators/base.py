@@ -17,14 +17,11 @@ def check_count(name: str, value, minimum: int = 1) -> None:
 def check_inputs(specimen, material, protocol, specimen_type: type, protocol_type: type) -> None:
     """Raise ``TypeError`` naming the argument unless each is of the type the integrator reads."""
     from materials import AbstractMaterial
+    from materials.base import check_type
 
-    for name, value, kind in (
-        ("specimen", specimen, specimen_type),
-        ("material", material, AbstractMaterial),
-        ("protocol", protocol, protocol_type),
-    ):
-        if not isinstance(value, kind):
-            raise TypeError(f"{name} must be a {kind.__module__}.{kind.__name__}, got {type(value).__name__}")
+    check_type("specimen", specimen, specimen_type)
+    check_type("material", material, AbstractMaterial)
+    check_type("protocol", protocol, protocol_type)
 
 
 def interruption_reason(exc: KeyboardInterrupt) -> str:

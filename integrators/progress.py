@@ -28,7 +28,7 @@ class Progress:
         wanted = total > long if show is None else bool(show)
         self.tty = sys.stderr.isatty()
         self.bar = tqdm(total=total, unit="step", disable=not (wanted and self.tty), leave=False)
-        self.log = wanted and not self.tty and show is not False
+        self.log = wanted and not self.tty
         self.start = self.last = time.monotonic()
         self.next_fraction = 0.1
 

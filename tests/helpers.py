@@ -14,6 +14,21 @@ def series_modulus(l, d1, d2, E_a, E_c):
     return E_c * l / ((E_c / E_a) * l_a + (l - l_a))
 
 
+def tiny_lattice_run(**inputs) -> dict:
+    """The inputs of a lattice_run of a few seconds (small prism, two Newton steps), for sweeps."""
+    return {
+        "specimen": "prism",
+        "mode": "tension",
+        "rate": 1e-3,
+        "particles_scale": 0.15,
+        "max_strain": 5e-5,
+        "snapshots": 0,
+        "integrator": "newton",
+        "steps": 2,
+        **inputs,
+    }
+
+
 def run_strut(law, protocol, length=10.0, d1=6.0, d2=6.0):
     return cslbench.run(cslbench.SingleStrut(length, d1, d2), law, StrutControl(), protocol, progress=False).data
 

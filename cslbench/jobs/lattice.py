@@ -16,9 +16,8 @@ from integrators.progress import status
 from .. import registry
 from ..driver import run
 from ..io.results import Result
-from ..lattice.shapes import GAUGE_LENGTH_MM, PRISM_SIZE_MM, prism
 from ..protocols.lattice import sustained, uniaxial
-from ..specimens import LatticeSpecimen
+from ..specimens import LatticeSpecimen, Prism
 from .strut_creep import DAY, creep_parameters
 
 MODES = {"compression": -1.0, "tension": 1.0}
@@ -92,16 +91,14 @@ def lattice_run(
         raise ValueError(f"ramp_fraction = {ramp_fraction!r} must lie in [0, 1]")
     if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
         raise ValueError(f"snapshots = {snapshots!r} must be an integer >= 0")
-    ps = materials.parameter_set(params, sections=registry.law_sections())
     if stop_fraction is not None and not 0 < stop_fraction < 1:
         raise ValueError(f"stop_fraction = {stop_fraction!r} must lie in (0, 1)")
     if not issubclass(integrator_cls.specimen_type, AbstractLatticeSpecimen):
-        lattice = [
-            n
-            for n in registry.integrators.names()
-            if issubclass(registry.integrators.get(n).specimen_type, AbstractLatticeSpecimen)
-        ]
-        raise ValueError(f"integrator = {integrator!r} steps a single strut, not a lattice; choose one of {lattice}")
+        raise ValueError(
+            f"integrator = {integrator!r} steps a single strut, not a lattice; "
+            f"choose one of {registry.lattice_integrator_names()}"
+        )
+    ps = materials.parameter_set(params, sections=registry.law_sections())
     size, gauge = shape.scaled(particles_scale)
     status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
     data = shape.geometry(seed, size=size)
@@ -218,8 +215,8 @@ def lattice_creep(
         )
     registry.laws.check(law, "law")
     ps = creep_parameters(params, age_days)
-    size = tuple(np.array(PRISM_SIZE_MM) * particles_scale ** (1 / 3))
-    data = prism(seed, size=size)
+    size, gauge = Prism.scaled(particles_scale)
+    data = Prism.geometry(seed, size=size)
     spec = LatticeSpecimen.from_data(data)
     st = spec.struts
     ratio = float(np.mean(np.asarray(st.l_a) / np.asarray(st.l)))
@@ -233,7 +230,7 @@ def lattice_creep(
         ramp=RAMP_S,
         start=FIRST_HELD_S,
         per_decade=per_decade,
-        gauge=GAUGE_LENGTH_MM * particles_scale ** (1 / 3),
+        gauge=gauge,
     )
     # the law's time range: the ramp (the loading's shortest step) to the end
     material = registry.build_law(law, ps, loading, solver=solver)

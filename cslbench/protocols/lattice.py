@@ -11,7 +11,7 @@ from integrators.interfaces import AbstractLatticeProtocol
 
 from ..lattice.build import LatticeData, face_nodes
 from ..lattice.shapes import GAUGE_LENGTH_MM
-from .strut import DEFAULT_STRAIN_STEP
+from .strut import DEFAULT_STRAIN_STEP, steps_for
 
 
 @dataclass(frozen=True)
@@ -167,7 +167,7 @@ def uniaxial(
 def _strain_step_time(rate: float, duration: float) -> float:
     """The time a strut protocol at this rate takes per ``DEFAULT_STRAIN_STEP`` of strain: the
     resolution the creep laws fit their chains to for a lattice loaded at ``rate`` (1/s)."""
-    steps = max(1, int(np.ceil(rate * duration / DEFAULT_STRAIN_STEP - 1e-9)))
+    steps = int(steps_for(rate * duration, DEFAULT_STRAIN_STEP))
     return max(duration / steps, duration * 1e-12)
 
 

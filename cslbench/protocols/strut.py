@@ -141,6 +141,12 @@ def direction_angle(direction) -> float:
     return omega
 
 
+def steps_for(strain, strain_step) -> np.ndarray:
+    """Steps of about ``strain_step`` each over the (effective) strain increment(s) ``strain``:
+    at least one, and exactly strain/strain_step when that is whole (to round-off)."""
+    return np.maximum(1, np.ceil(np.asarray(strain) / strain_step - 1e-9)).astype(int)
+
+
 def strain_direction(omega: float, alpha: float) -> np.ndarray:
     """Unit-effective-strain vector (N, M, L) at coupling angle ω: (sin ω, cos ω/√α, 0)."""
     if not (0 < alpha <= 1):
@@ -172,7 +178,7 @@ def effective_path(
         raise ValueError(f"consecutive effective strains must differ: {strains.tolist()}")
     times = np.concatenate([[0.0], np.cumsum(seg / np.asarray(rates))])
     values = strains[:, None] * strain_direction(omega, alpha)
-    steps = np.maximum(1, np.ceil(seg / strain_step - 1e-9)).astype(int)
+    steps = steps_for(seg, strain_step)
     desc = {
         "kind": kind,
         "direction_rad": omega,

@@ -74,7 +74,8 @@ def test_interrupted_lattice_run_keeps_its_rows(tmp_path, sig, extra):
     meta = json.loads((out / "meta.json").read_text())
     assert meta["interrupted"] is True and meta["interrupted_reason"] == name
     rows = pd.read_csv(out / "results.csv")
-    assert 1 <= len(rows) and rows["time_s"].is_monotonic_increasing
+    # only complete rows: no column cut short by the interrupt
+    assert 1 <= len(rows) and rows["time_s"].is_monotonic_increasing and rows.notna().all().all()
     # a partial run: it stopped before the end of the loading (1e-3 / 1e-2 = 0.1 s, 2e-4 / 1e-2 = 0.02 s)
     assert rows["time_s"].iloc[-1] < float(meta["protocol"]["duration_s"]) * (1 - 1e-9)
     assert not (out / ".cslbench.lock").exists()

@@ -6,6 +6,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import tiny_lattice_run
 
 from cslbench.studies import dif
 from cslbench.studies.sweep import cache_key, run_sweep
@@ -169,16 +170,7 @@ def test_a_damaged_cache_entry_is_computed_again(tmp_path):
     """A truncated or corrupted file in a cache entry fails its checksum: the entry is run again."""
     from cslbench.studies.sweep import entry_is_complete
 
-    run = {
-        "specimen": "prism",
-        "mode": "tension",
-        "rate": 5.0,
-        "particles_scale": 0.15,
-        "max_strain": 5e-5,
-        "snapshots": 0,
-        "integrator": "newton",
-        "steps": 2,
-    }
+    run = tiny_lattice_run(rate=5.0)
     (rec,) = run_sweep("cslbench.jobs.lattice.lattice_run", [run], tmp_path / "cache", processes=False)
     entry = tmp_path / "cache" / rec["key"]
     good = (entry / "results.csv").read_bytes()
@@ -194,20 +186,7 @@ def test_a_damaged_cache_entry_is_computed_again(tmp_path):
 @pytest.mark.slow  # by default: a recomputed entry is bit-identical (test_a_damaged_cache_entry_is_computed_again)
 def test_one_or_two_workers_give_bit_identical_results(tmp_path):
     """The same inputs and seed give the same bytes run twice, on one worker and on two."""
-    runs = [
-        {
-            "specimen": "prism",
-            "mode": "tension",
-            "rate": r,
-            "particles_scale": 0.15,
-            "max_strain": 5e-5,
-            "snapshots": 0,
-            "integrator": "newton",
-            "steps": 2,
-            "seed": 1,
-        }
-        for r in (1e-3, 2e-3)
-    ]
+    runs = [tiny_lattice_run(rate=r, seed=1) for r in (1e-3, 2e-3)]
     one = run_sweep("cslbench.jobs.lattice.lattice_run", runs, tmp_path / "one", processes=False, workers=1)
     two = run_sweep("cslbench.jobs.lattice.lattice_run", runs, tmp_path / "two", processes=False, workers=2)
     for a, b in zip(one, two, strict=True):

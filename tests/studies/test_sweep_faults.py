@@ -7,6 +7,7 @@ import threading
 import time
 
 import pytest
+from helpers import tiny_lattice_run
 
 from cslbench.studies.sweep import entry_is_complete, run_sweep
 
@@ -15,19 +16,7 @@ from cslbench.studies.sweep import entry_is_complete, run_sweep
 def test_a_killed_worker_loses_no_result(tmp_path):
     from dask.distributed import Client, LocalCluster
 
-    runs = [
-        {
-            "specimen": "prism",
-            "mode": "tension",
-            "rate": r,
-            "particles_scale": 0.15,
-            "max_strain": 5e-5,
-            "snapshots": 0,
-            "integrator": "newton",
-            "steps": 4,
-        }
-        for r in (1e-3, 2e-3, 3e-3, 4e-3)
-    ]
+    runs = [tiny_lattice_run(rate=r, steps=4) for r in (1e-3, 2e-3, 3e-3, 4e-3)]
     cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
     killed = []
 
