@@ -47,6 +47,7 @@ nav:
   - Lattices: lattices.md
   - Studies: studies.md
   - Command line: cli.md
+  - Calibration: calibration.md
   - Extending: extending.md
   - Verification: verification.md
   - Performance: performance.md

@@ -119,6 +119,19 @@ TABLES = [
         ],
     ),
     (
+        "calibration",
+        "Calibration at 0.15 scale: forward runs, a forward run with its Jacobian (p = 3), a whole calibration",
+        "python benchmarks/calibration.py --whole --json benchmarks/results/calibration.json",
+        [
+            ("case", "case", "{}"),
+            ("seconds", "seconds", "{:.1f}"),
+            ("ratio to forward", "ratio_to_forward", "{:.2f}"),
+            ("goal", "goal_ratio", "≤ {}"),
+            ("evaluations", "evaluations", "{}"),
+            ("stop", "stop", "{}"),
+        ],
+    ),
+    (
         "dif_sweep",
         "Study sweep: the small DIF study with 1 and 2 Dask workers",
         "python benchmarks/dif_sweep.py --json benchmarks/results/dif_sweep.json",

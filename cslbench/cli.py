@@ -325,6 +325,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     rn.add_argument("--specimen", default="prism", choices=specimen_names, help="specimen (default: prism)")
     rn.add_argument(
+        "--platen",
+        default="fixed",
+        choices=["fixed", "hinged"],
+        help="driven platen: fixed (translates only) | hinged (also free to rotate about the thickness axis, "
+        "the paper's notched test; explicit and quasistatic integrators) (default: fixed)",
+    )
+    rn.add_argument(
         "--mode",
         default=None,
         choices=["compression", "tension"],
@@ -401,6 +408,38 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
     _params_options(rn)
     _out_option(rn)
+    cal = sub.add_parser(
+        "calibrate",
+        help="fit free parameters so that lattice runs hit targets (inverse analysis, JAX derivatives)",
+        description="Reads [[target]] tables (quantity, value, tolerance, weight, run settings; optional "
+        "[bounds]) from --targets, fits the --free parameters of --params by bounded least squares in "
+        "log-parameters with forward-mode JAX derivatives through the lattice runs (or Nelder-Mead), and "
+        "writes DIR/params.toml (a complete set for --params), DIR/report.md, DIR/history.csv, "
+        "DIR/convergence.png and DIR/curves.png; evaluations cached under DIR/cache (the same command resumes).",
+    )
+    cal.add_argument("--targets", required=True, metavar="FILE", help="targets TOML ([[target]] tables)")
+    cal.add_argument(
+        "--free", required=True, metavar="NAMES", help="comma-separated parameters to fit, e.g. csl.G_s,csl.c0"
+    )
+    cal.add_argument(
+        "--particles-scale",
+        type=float,
+        default=0.15,
+        metavar="X",
+        help="lattice size: about X times the paper specimen's particles (default: 0.15)",
+    )
+    cal.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
+    cal.add_argument(
+        "--method",
+        default="gradient",
+        choices=["gradient", "nelder-mead"],
+        help="gradient (least squares on JAX derivatives) | nelder-mead (derivative-free) (default: gradient)",
+    )
+    cal.add_argument(
+        "--max-iter", type=int, default=20, metavar="K", help="at most K evaluations of the targets (default: 20)"
+    )
+    _params_options(cal)
+    _out_option(cal)
     st = sub.add_parser(
         "study",
         help="the paper's studies: DIF vs strain rate (with and without inertia), the "
@@ -454,6 +493,34 @@ def _parser() -> argparse.ArgumentParser:
         help="small: ~300 particles; paper: the full specimen (default: small)",
     )
     nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
+    nt.add_argument(
+        "--platen",
+        default="fixed",
+        choices=["fixed", "hinged"],
+        help="top platen: fixed | hinged (free to rotate, the paper's boundary) (default: fixed)",
+    )
+    pp = ssub.add_parser(
+        "paper",
+        help="the paper's sections 6-7 for the printed set and another side by side, one report",
+        description="Reruns the DIF study in compression and tension (with and without inertia, at 3.3e-5, "
+        "3.3e-3, 0.2, 1 and 10/s) and the notched study (hinged top platen) for the printed set (cusatis2011) and "
+        "--params (default dilger-calibrated). Writes DIR/report.md (paper | printed | calibrated), DIR/paper.csv, "
+        "DIR/fig2a_stress_strain.png, DIR/fig2c_dif_compression.png, DIR/fig2f_dif_tension.png, "
+        "DIR/fig3b_notched.png and each set's study folders; runs cached (the same command resumes).",
+    )
+    pp.add_argument(
+        "--params",
+        default="dilger-calibrated",
+        metavar="FILE|NAME",
+        help="the set beside the printed one (default: dilger-calibrated)",
+    )
+    pp.add_argument(
+        "--size",
+        default="small",
+        choices=["small", "paper"],
+        help="small: the studies' small specimens; paper: the paper's specimens (default: small)",
+    )
+    pp.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
     cr = ssub.add_parser(
         "creep",
         help="a lattice prism under sustained compression with the MS law, its compliance against B3",
@@ -477,7 +544,7 @@ def _parser() -> argparse.ArgumentParser:
     cr.add_argument("--per-decade", type=int, default=5, help="time steps per decade (default: 5)")
     cr.add_argument("--seed", type=int, default=0, help="particle placement seed (default: 0)")
     cr.add_argument("--law", default="ms", choices=LAW_NAMES, help="strut law (default: ms, the full MS law)")
-    for q in (df, nt, cr):
+    for q in (df, nt, cr, pp):
         q.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
         q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
         q.add_argument(
@@ -714,6 +781,7 @@ def _lattice(args) -> int:
             seed=args.seed,
             params=params,
             end=args.end,
+            platen=args.platen,
             record_every=args.record_every,
             steps=args.steps,
             rtol=args.rtol,
@@ -781,6 +849,29 @@ def _lattice(args) -> int:
     return _finish(args, ["elastic.json"], None)
 
 
+def _calibrate(args) -> int:
+    print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
+    from .jobs.calibrate import calibrate
+
+    res = calibrate(
+        targets=args.targets,
+        free=args.free,
+        particles_scale=args.particles_scale,
+        seed=args.seed,
+        params=_parameter_set(args),
+        method=args.method,
+        max_iter=args.max_iter,
+        out=args.out,
+    )
+    problem = res["problem"]
+    for t, v in zip(problem.targets, res["best"].values):
+        print(f"{t.label}: {v:.4g} {t.unit} (goal {t.value:g} ± {t.tolerance:.0%})")
+    print("fitted: " + ", ".join(f"{n} = {getattr(res['parameters'].csl, n[4:]):.6g}" for n in problem.free))
+    print(f"stop: {res['reason']}")
+    stopped = res["reason"] if res["reason"].startswith("interrupted") else None
+    return _finish(args, res["files"], stopped, f"{len(res['evaluations'])} evaluations")
+
+
 def _laws(args) -> int:
     from . import registry
 
@@ -810,7 +901,20 @@ def _print_study_files(out) -> None:
 
 
 def _run_study(args) -> int:
-    from .studies import creep_study, dif_study, notched_study
+    from .studies import creep_study, dif_study, notched_study, paper_study
+
+    if args.study_command == "paper":
+        res = paper_study(
+            params=args.params,
+            size=args.size,
+            law=args.law,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            out=args.out,
+        )
+        print(res["table"].to_string(index=False))
+        _print_study_files(args.out)
+        return 0
 
     if args.study_command == "creep":
         try:
@@ -838,7 +942,14 @@ def _run_study(args) -> int:
         _print_study_files(args.out)
         return 0
     if args.study_command == "notched":
-        res = notched_study(size=args.size, law=args.law, scheduler=args.scheduler, workers=args.workers, out=args.out)
+        res = notched_study(
+            size=args.size,
+            law=args.law,
+            platen=args.platen,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            out=args.out,
+        )
         print(res["table"][["case", "peak_load_N", "fracture_energy_N_per_m"]].to_string(index=False))
         _print_study_files(args.out)
         return 0 if res["table"]["failed"].fillna("").eq("").all() else 3
@@ -882,9 +993,9 @@ def main(argv=None) -> int:
     try:
         cli_checks.check(args)
         out = getattr(args, "out", None)
-        # a study's folder holds its cache, so running again into it resumes
+        # a study's (a calibration's) folder holds its cache, so running again into it resumes
         folder = (
-            OutputFolder(out, overwrite=args.overwrite or args.command == "study")
+            OutputFolder(out, overwrite=args.overwrite or args.command in ("study", "calibrate"))
             if out is not None
             else contextlib.nullcontext()
         )
@@ -896,6 +1007,7 @@ def main(argv=None) -> int:
                 "creep": _creep,
                 "lattice": _lattice,
                 "study": _study,
+                "calibrate": _calibrate,
                 "laws": _laws,
             }[args.command](args)
     except ValueError as err:

@@ -184,6 +184,22 @@ def check(args) -> None:
             if args.rtol is not None:
                 number("--rtol", args.rtol, 0.0, 1.0, lo_open=True, hi_open=True)
             count("--snapshots", args.snapshots, 0)
+            if args.platen == "hinged" and args.integrator not in ("explicit", "quasistatic", "dynamic-relaxation"):
+                raise ValueError(
+                    f"--platen hinged needs --integrator explicit or quasistatic (the platen's rotation is a "
+                    f"free DOF of its dynamics), not {args.integrator!r}"
+                )
+    elif cmd == "calibrate":
+        existing_file("--targets", args.targets)
+        number("--particles-scale", args.particles_scale, 1e-3, 1e3)
+        count("--seed", args.seed, 0)
+        count("--max-iter", args.max_iter)
+        from .calibration.names import check_free
+
+        try:
+            check_free(args.free)
+        except ValueError as err:
+            raise ValueError(f"--free: {err}") from None
     elif cmd == "study":
         count("--workers", args.workers)
         from .studies.sweep import check_scheduler

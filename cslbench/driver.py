@@ -81,7 +81,7 @@ def _result(specimen, material, integrator, protocol, raw: dict, wall: float, la
             for t, e, s in raw["snapshots"]
         ]
     lattice = specimen.data if isinstance(specimen, LatticeSpecimen) else None
-    return Result(data, meta, snapshots=snapshots, lattice=lattice)
+    return Result(data, meta, snapshots=snapshots, lattice=lattice, tangents=raw.get("tangents"))
 
 
 def run(specimen, material, integrator, protocol, *, progress=None, law_name: str | None = None) -> Result:

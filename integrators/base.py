@@ -49,6 +49,37 @@ def recorded(rows: dict, interrupted: str | None) -> dict:
     return out
 
 
+def with_tangents(out: dict, d_rows: dict | None) -> dict:
+    """``out`` (recorded rows) with ``"tangents"``: {observation: (rows, p)}, the derivative rows
+    cut to the rows ``out`` kept; ``out`` as it is when no derivatives were propagated."""
+    import numpy as np
+
+    if d_rows is not None:
+        n = len(out["time_s"])
+        out["tangents"] = {k: np.stack(v[:n]) for k, v in d_rows.items()}
+    return out
+
+
+def zero_tangents(tree, n_p: int):
+    """Derivatives, all zero, of a pytree's inexact leaves with respect to ``n_p`` parameters:
+    the same pytree with a leading axis ``n_p`` (None on the other leaves)."""
+    import jax
+    import jax.numpy as jnp
+
+    def zero(x):
+        x = jnp.asarray(x)
+        return jnp.zeros((n_p, *x.shape), x.dtype) if jnp.issubdtype(x.dtype, jnp.inexact) else None
+
+    return jax.tree_util.tree_map(zero, tree)
+
+
+def tangent_count(tangents) -> int:
+    """How many parameters a law tangent (leading axis p on its leaves) is taken along."""
+    import jax
+
+    return int(jax.tree_util.tree_leaves(tangents)[0].shape[0])
+
+
 class AbstractIntegrator(eqx.Module):
     """Advances a specimen with a material along a loading protocol.
 

@@ -56,8 +56,10 @@ class DynamicRelaxation(AbstractIntegrator):
         zeta: damping ratio at ω (default 0.2: oscillations decay within a period, while
             the drag of the damping on the quasi-static velocity field, which makes
             σ_A − σ_R ∝ zeta/periods, stays at about 1 % of the stress).
-        record_every, safety, failure_dir, snapshot_times: as for ``ExplicitDynamics``
-            (record_every None: about 400 rows).
+        record_every, safety, failure_dir, snapshot_times, material_tangents: as for
+            ``ExplicitDynamics`` (record_every None: about 400 rows).  With
+            ``material_tangents`` the damping and time scale are those of the given law: the
+            derivatives are those of the relaxation with its settings held.
     """
 
     specimen_type: ClassVar[type] = AbstractLatticeSpecimen
@@ -69,6 +71,7 @@ class DynamicRelaxation(AbstractIntegrator):
     safety: float = 0.8
     failure_dir: str | None = None
     snapshot_times: tuple = ()
+    material_tangents: object = None
 
     def __check_init__(self):
         if not (np.isfinite(self.periods) and self.periods > 0):
@@ -99,6 +102,7 @@ class DynamicRelaxation(AbstractIntegrator):
             failure_dir=self.failure_dir,
             snapshot_times=self.snapshot_times,
             retime=True,
+            material_tangents=self.material_tangents,
         )
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:

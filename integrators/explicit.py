@@ -10,7 +10,16 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, recorded
+from .base import (
+    AbstractIntegrator,
+    check_count,
+    check_inputs,
+    interruption_reason,
+    recorded,
+    tangent_count,
+    with_tangents,
+    zero_tangents,
+)
 from .blocks import block_bounds, block_count, merge_struts, split_struts
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
 from .progress import Progress
@@ -86,6 +95,7 @@ def _chunk(
     mass,
     prescribed_idx,
     prescribed_v,
+    lever,
     t_ramp,
     obs_f_idx,
     obs_f_w,
@@ -104,7 +114,10 @@ def _chunk(
     the carry's law state, strains and stresses and ``k_el`` are tuples over the same blocks.
 
     ``prescribed_v`` is (p, 6): the driven DOFs' velocities, zero elsewhere; ``prescribed_idx``
-    (k, 2) lists the prescribed (particle, dof) pairs.  ``damping`` is static: at 0 the step
+    (k, 2) lists the prescribed (particle, dof) pairs.  ``lever`` (p, 6), zero but on a hinged
+    platen's DOFs: their lever arms (mm) about the hinge, whose rotation rate ω (the carry's
+    last entry, rad/s) adds lever·ω to their velocity and obeys I ω̇ = −Σ lever·f − damping·I ω,
+    I = Σ m lever² (a rigid platen free to rotate; ω stays 0 without one).  ``damping`` is static: at 0 the step
     has no drag terms at all.
 
     ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
@@ -114,6 +127,8 @@ def _chunk(
     # step's per-DOF arithmetic elementwise (no measurable change in speed on its own)
     held = jnp.zeros(mass.shape, bool).at[prescribed_idx[:, 0], prescribed_idx[:, 1]].set(True)
     inv_mass = 1.0 / mass
+    inertia_hinge = jnp.sum(mass * lever**2)
+    inv_hinge = jnp.where(inertia_hinge > 0, 1.0 / jnp.where(inertia_hinge > 0, inertia_hinge, 1.0), 0.0)
 
     def velocity_of(t):
         # prescribed velocity with a smooth (half-cosine) start over t_ramp
@@ -127,10 +142,11 @@ def _chunk(
         return a[prescribed_idx[:, 0], prescribed_idx[:, 1]]
 
     def step(c, _):
-        t, q, v_half, state, f_int, w_ext, w_int, w_damp, strain, stress = c
+        t, q, v_half, state, f_int, w_ext, w_int, w_damp, strain, stress, omega = c
         t1 = t + dt
         a = -(f_int + drag_of(v_half)) * inv_mass if damping else -f_int * inv_mass
-        v_new = jnp.where(held, velocity_of(t + 0.5 * dt), v_half + dt * a)
+        omega_new = omega - dt * (jnp.sum(lever * f_int) + damping * inertia_hinge * omega) * inv_hinge
+        v_new = jnp.where(held, velocity_of(t + 0.5 * dt) + omega_new * lever, v_half + dt * a)
         q_new = q + dt * v_new
         f_new, state_new, strain_new, stress_new = block_forces(
             blocks, material, state, q_new, t1 * time_scale + t_off, dt * time_scale
@@ -147,7 +163,9 @@ def _chunk(
             # work of the damping forces c m v on the free DOFs (the prescribed ones are
             # driven): force c m v_{n-1/2} over the step's mean velocity, the kick that removes it
             w_damp = w_damp + jnp.where(held, 0.0, dt * drag_of(v_half) * 0.5 * (v_half + v_new))
-        new = (t1, q_new, v_new, state_new, f_new, w_ext, w_int, w_damp, strain_new, stress_new)
+            # and of the hinge's rotational drag c I ω, spread over its DOFs as m lever² (sum: I)
+            w_damp = w_damp + dt * damping * mass * lever**2 * omega * 0.5 * (omega + omega_new)
+        new = (t1, q_new, v_new, state_new, f_new, w_ext, w_int, w_damp, strain_new, stress_new, omega_new)
         if watch is None:
             ys = None
         elif watch < 0:
@@ -170,18 +188,34 @@ def _chunk(
     carry, ys = jax.lax.scan(step, carry, None, length=steps)
     if watch is not None:
         return carry, ys
-    t, q, v, state, f_int, w_ext, w_int, w_damp, strain, stress = carry
+    t, q, v, state, f_int, w_ext, w_int, w_damp, strain, stress, omega = carry
     obs = jnp.sum(f_int[obs_f_idx[..., 0], obs_f_idx[..., 1]] * obs_f_w, axis=-1) + jnp.sum(
         q[obs_q_idx[..., 0], obs_q_idx[..., 1]] * obs_q_w, axis=-1
     )
     e_el = sum(elastic_energy(b, s, k) for b, s, k in zip(blocks, stress, k_el))
     # kinetic energy at the time of q (velocity-Verlet half kick): v_{n+1/2} alone would
     # lag the elastic energy by dt/2
-    v_now = jnp.where(held, velocity_of(t), v - 0.5 * dt * (f_int + drag_of(v)) * inv_mass)
+    v_now = jnp.where(held, velocity_of(t) + omega * lever, v - 0.5 * dt * (f_int + drag_of(v)) * inv_mass)
     e_kin = 0.5 * jnp.sum(mass * v_now**2)
     w_int = jnp.sum(w_int)
     energies = jnp.stack([w_ext, e_el, e_kin, w_int - e_el, jnp.sum(w_damp)])
     return carry, obs, energies, _all_finite((q, stress, state))
+
+
+@eqx.filter_jit
+def _chunk_tangents(dt, damping, time_scale, t_off, material, d_material, blocks, carry, d_carry, *rest):
+    """``_chunk`` with forward-mode derivatives: ``d_material`` and ``d_carry`` are the
+    derivatives of the law and of the carry with respect to p parameters (leaves with a leading
+    axis p).  Returns ``_chunk``'s outputs and the derivatives of the new carry and of the
+    observations, (p, ...): one primal pass and p tangent passes of the same scan (``vmap`` of
+    a ``jvp``, the primal unbatched), no tape."""
+
+    def one(dm, dc):
+        f = lambda m, c: _chunk(dt, damping, time_scale, t_off, m, blocks, c, *rest)
+        return eqx.filter_jvp(f, (material, carry), (dm, dc))
+
+    (c1, obs, energies, finite), (dc1, dobs, _, _) = jax.vmap(one, out_axes=(None, 0))(d_material, d_carry)
+    return c1, obs, energies, finite, dc1, dobs
 
 
 ENERGIES = (
@@ -249,6 +283,7 @@ class ExplicitDynamics(AbstractIntegrator):
     snapshot_times: tuple = ()
     retime: bool = False
     blocks: int | None = None
+    material_tangents: object = None
 
     def __check_init__(self):
         if not 0 < self.safety <= 1:
@@ -329,7 +364,8 @@ class ExplicitDynamics(AbstractIntegrator):
         f0, state, _, _ = block_forces(blocks, traced, split_struts(state, bounds), q0, 0.0, 0.0)
         zero = jnp.asarray(0.0)
         # (time, q, v, law states, internal forces, external work, internal work per DOF,
-        #  damping work per DOF, strains, stresses); per-strut entries are tuples over the blocks
+        #  damping work per DOF, strains, stresses, hinge rotation rate); per-strut entries are
+        #  tuples over the blocks
         carry = (
             zero,
             q0,
@@ -340,6 +376,7 @@ class ExplicitDynamics(AbstractIntegrator):
             jnp.zeros((p, 6)),
             jnp.zeros((p, 6)),
             *(tuple(jnp.zeros((b.struts.n, 3)) for b in blocks) for _ in range(2)),
+            zero,
         )
         k_el = split_struts(material.elastic_stiffness(specimen.struts), bounds)
         rows = {"time_s": [0.0], **{k: [0.0] for k in names}, **{k: [0.0] for k in ENERGIES}}
@@ -349,13 +386,36 @@ class ExplicitDynamics(AbstractIntegrator):
         v_p = np.zeros((p, 6))
         v_p[tuple(np.asarray(protocol.prescribed).T)] = np.asarray(protocol.prescribed_velocity, dtype=float) * s
         v_p = jnp.asarray(v_p)
-        args = (jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
+        lever = np.zeros((p, 6))
+        if protocol.hinge is not None:
+            lever[tuple(np.asarray(protocol.prescribed).T)] = np.asarray(protocol.hinge, dtype=float)
+        args = (jnp.asarray(lever), jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
 
         def run_chunk(index, c, steps, watch=None):
             _, scale, off = [e for e in schedule if e[0] <= index][-1]
             return _chunk(
                 dt, self.damping, scale, jnp.asarray(off), traced, blocks, c, mass_j, presc, v_p, *args, steps, watch
             )
+
+        d_material, d_carry, d_rows = self.material_tangents, None, None
+        if d_material is not None:
+            n_p = tangent_count(d_material)
+            # the start is the virgin, unloaded lattice whatever the parameters: zero derivative
+            d_carry = zero_tangents(carry, n_p)
+            d_rows = {k: [np.zeros(n_p)] for k in names}
+
+        def advance(index, c, steps):
+            nonlocal d_carry
+            if d_material is None:
+                return run_chunk(index, c, steps)
+            _, scale, off = [e for e in schedule if e[0] <= index][-1]
+            c1, obs, en, finite, d_carry, d_obs = _chunk_tangents(
+                dt, self.damping, scale, jnp.asarray(off), traced, d_material, blocks, c, d_carry,
+                mass_j, presc, v_p, *args, steps,
+            )  # fmt: skip
+            for r, k in enumerate(names):
+                d_rows[k].append(np.asarray(d_obs[:, r]))
+            return c1, obs, en, finite
 
         # a bar (or log lines) for runs of more than 10 recorded chunks
         bar = Progress(n_total, "explicit", progress if progress is not None else n_chunks > 10, long=0)
@@ -367,7 +427,7 @@ class ExplicitDynamics(AbstractIntegrator):
             for c in range(n_chunks):
                 steps = min(per_chunk, n_total - done)
                 prev = carry
-                carry, obs, en, finite = run_chunk(c, carry, steps)
+                carry, obs, en, finite = advance(c, carry, steps)
                 if not bool(finite):
                     from .failure import locate_failure
 
@@ -407,7 +467,7 @@ class ExplicitDynamics(AbstractIntegrator):
             interrupted = interruption_reason(exc)
         finally:
             bar.close()
-        out = recorded(rows, interrupted)
+        out = with_tangents(recorded(rows, interrupted), d_rows)
         out["dt_s"] = dt
         out["dt_stable_s"] = dt_stable
         out["steps"] = done

@@ -144,7 +144,9 @@ class AbstractLatticeProtocol(AbstractProtocol):
     - ``stop``: None or a callable on the recorded rows (dict of lists) that ends the run;
     - ``jump``: None or a callable on the recorded rows returning a rate factor once;
     - ``times``: None or the step times (s) of the load-stepping integrators;
-    - ``control``: None or a load control ``(observation name, target(t))``.
+    - ``control``: None or a load control ``(observation name, target(t))``;
+    - ``hinge``: None or (k,) lever arms (mm) of the prescribed entries about a hinge: the
+      driven platen, rigid, is free to rotate about it (explicit integrators only).
     """
 
     prescribed: np.ndarray
@@ -156,3 +158,4 @@ class AbstractLatticeProtocol(AbstractProtocol):
     jump: object
     times: object
     control: object
+    hinge: object

@@ -14,8 +14,17 @@ import jax.numpy as jnp
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason, recorded
-from .errors import ConvergenceError, NonFiniteStateError
+from .base import (
+    AbstractIntegrator,
+    check_count,
+    check_inputs,
+    interruption_reason,
+    recorded,
+    tangent_count,
+    with_tangents,
+    zero_tangents,
+)
+from .errors import ConvergenceError, IntegrationError, NonFiniteStateError
 from .explicit import ENERGIES, elastic_energy, internal_forces
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
 from .progress import Progress
@@ -45,6 +54,40 @@ def _strut_tangent(material, specimen, state, q, t, dt):
     return jnp.stack(cols, axis=2)
 
 
+@eqx.filter_jit
+def _force_tangents(material, d_material, specimen, state, d_state, q, dq, t, dt):
+    """Forward-mode derivatives of one force evaluation (``internal_forces`` from ``state`` at
+    ``q``) along p parameter directions: the law's ``d_material``, the start state's
+    ``d_state`` and the DOFs' ``dq`` (leading axis p each).  Returns (df (p, P, 6), the new
+    state's derivative)."""
+
+    def one(dm, ds, dqq):
+        f = lambda m, st, qq: internal_forces(specimen, m, st, qq, t, dt)[:2]
+        return eqx.filter_jvp(f, (material, state, q), (dm, ds, dqq))[1]
+
+    return jax.vmap(one)(d_material, d_state, dq)
+
+
+def _step_sensitivity(traced, d_material, specimen, state, d_state, q, t1, dt, K, free, p):
+    """Direct differentiation of one converged load step: with the prescribed DOFs fixed,
+    equilibrium f_free(q, state, law) = 0 gives Kt_ff dq_f = −(∂f/∂state · d_state + ∂f/∂law ·
+    d_law)_f, Kt the consistent tangent at the step's end (the derivative of the same force
+    evaluation).  Returns (dq (p, P, 6), df, the new state's derivative)."""
+    n_p = int(jax.tree_util.tree_leaves(d_material)[0].shape[0])
+    qj = jnp.asarray(q.reshape(p, 6))
+    zero = jnp.zeros((n_p, p, 6))
+    df0, _ = _force_tangents(traced, d_material, specimen, state, d_state, qj, zero, t1, dt)
+    kt = np.asarray(_strut_tangent(traced, specimen, state, qj, t1, dt))
+    # the regularisation Newton uses: struts at the peak of their boundary have zero tangent
+    Kt = (specimen.stiffness_matrix(kt) + 1e-9 * K).tocsc()[free][:, free]
+    rhs = -np.asarray(df0).reshape(n_p, -1)[:, free].T
+    dq = np.zeros((n_p, 6 * p))
+    dq[:, free] = spla.splu(Kt).solve(rhs).T
+    dq = jnp.asarray(dq.reshape(n_p, p, 6))
+    df, d_new = _force_tangents(traced, d_material, specimen, state, d_state, qj, dq, t1, dt)
+    return np.asarray(dq).reshape(n_p, -1), np.asarray(df).reshape(n_p, -1), d_new
+
+
 class LoadStepping(AbstractIntegrator):
     """Displacement- (or load-) controlled equilibrium at every load step, no inertia: the
     load-step loop shared by ``Newton`` (Newton) and ``SteppedRelaxation``, which
@@ -69,6 +112,13 @@ class LoadStepping(AbstractIntegrator):
     internal work − elastic; kinetic energy and damping work are 0 (no inertia).  So
     external − (elastic + dissipated) = −Σ f̄·Δq over the free DOFs: the work of the
     residual forces, a measure of how far the accepted steps are from equilibrium.
+
+    ``material_tangents`` (a law tangent as for ``ExplicitDynamics``; displacement control
+    only) adds ``tangents``: {observation: (rows, p)}, the observations' derivatives by direct
+    differentiation of each accepted step's equilibrium (``_step_sensitivity``: one sparse
+    solve with the consistent tangent per step, the law's partial derivatives by forward-mode
+    JAX).  Exact for converged steps; for a step accepted above ``rtol`` (``SteppedRelaxation``
+    where struts chatter) it is the derivative of the nearby equilibrium.
     """
 
     specimen_type: ClassVar[type] = AbstractLatticeSpecimen
@@ -79,6 +129,7 @@ class LoadStepping(AbstractIntegrator):
     max_iter: eqx.AbstractVar[int]
     max_cuts: eqx.AbstractVar[int]
     load_rtol: eqx.AbstractVar[float]
+    material_tangents: eqx.AbstractVar[object]
 
     def __check_init__(self):
         check_count("steps", self.steps)
@@ -127,12 +178,25 @@ class LoadStepping(AbstractIntegrator):
         v_p = np.asarray(protocol.prescribed_velocity, dtype=float)
         names = list(protocol.observations)
         control = protocol.control
+        if protocol.hinge is not None:
+            raise ValueError(
+                "a hinged platen needs the explicit or quasistatic integrator (its rotation is a free DOF of "
+                "the platen's dynamics); load steps hold the driven face's nodes"
+            )
         if protocol.jump is not None:
             raise ValueError(
                 "a rate jump needs DynamicRelaxation (its drive's time scale switches); load steps have fixed times"
             )
         if control is not None and control[0] not in protocol.observations:
             raise ValueError(f"control observation {control[0]!r} must be one of {names}")
+        d_material, d_state, d_rows = self.material_tangents, None, None
+        if d_material is not None:
+            if control is not None:
+                raise ValueError(
+                    "derivatives (material_tangents) need displacement control; the protocol is load-controlled"
+                )
+            d_state = zero_tangents(state, tangent_count(d_material))
+            d_rows = {k: [np.zeros(tangent_count(d_material))] for k in names}
         rows = {
             "time_s": [0.0],
             **{k: [0.0] for k in names},
@@ -215,6 +279,22 @@ class LoadStepping(AbstractIntegrator):
                 work = 0.5 * (f_old + f) * (trial - q)
                 w_ext, w_int = w_ext + work[pdof].sum(), w_int + work.sum()
                 new_state, stress = committed
+                if d_material is not None:
+                    dq, df, d_state = _step_sensitivity(
+                        traced,
+                        d_material,
+                        specimen,
+                        state,
+                        d_state,
+                        trial,
+                        jnp.asarray(t1),
+                        jnp.asarray(dt),
+                        K,
+                        free,
+                        p,
+                    )
+                    for name in names:
+                        d_rows[name].append(np.array([observe(name, df[i], dq[i]) for i in range(len(dq))]))
                 e_el = float(_stored_energy(specimen, stress, k_el))
                 q, state, t, u, f_old = trial, new_state, t1, u1, f
                 peak_scale = max(peak_scale, _load(f, pdof))
@@ -235,9 +315,13 @@ class LoadStepping(AbstractIntegrator):
                     break
         except KeyboardInterrupt as exc:  # stop here and keep every complete row
             interrupted = interruption_reason(exc)
+        except IntegrationError as err:  # the derivatives of the rows it carries go with them
+            if d_rows is not None and err.partial:
+                with_tangents(err.partial, d_rows)
+            raise
         finally:
             bar.close()
-        out = recorded(rows, interrupted)
+        out = with_tangents(recorded(rows, interrupted), d_rows)
         out["final_q"] = q.reshape(p, 6)
         out["final_state"] = state
         return out

@@ -33,6 +33,7 @@ class Newton(LoadStepping):
     switch_after: int = 15
     max_cuts: int = 6
     load_rtol: float = 1e-5
+    material_tangents: object = None
 
     def __check_init__(self):
         check_count("switch_after", self.switch_after)

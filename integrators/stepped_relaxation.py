@@ -65,6 +65,7 @@ class SteppedRelaxation(LoadStepping):
     accept_local: float = 0.05
     max_cuts: int = 4
     load_rtol: float = 1e-5
+    material_tangents: object = None
 
     def __check_init__(self):
         if not (0.0 <= self.momentum < 1.0):

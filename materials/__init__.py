@@ -32,6 +32,7 @@ from .parameters import (  # noqa: E402
     ParameterSet,
     load_parameters,
     parameter_set,
+    write_parameters,
 )
 from .strength import (  # noqa: E402
     boundary,
@@ -64,6 +65,7 @@ __all__ = [
     "crack_opening",
     "elastic_modulus",
     "load_parameters",
+    "write_parameters",
     "parameter_set",
     "maxwell_equivalent",
     "q_approx",

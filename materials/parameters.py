@@ -360,3 +360,21 @@ def parameter_set(params=None, *, sections=(), **overrides) -> ParameterSet:
     if params is None or isinstance(params, (str, Path)):
         return load_parameters(params, sections=sections, **overrides)
     raise ValueError(f"params = {params!r} must be None, a file path, a dict of overrides or a ParameterSet")
+
+
+def write_parameters(ps: ParameterSet, path, header: str = "") -> Path:
+    """Write ``ps`` as a complete parameter TOML file that ``load_parameters`` reads back to
+    the same values (E_c as a number; every field of [csl] and [ms], and the extra tables);
+    ``header`` lines become comments at the top.  Returns the path."""
+
+    import json
+
+    def value(v):
+        return json.dumps(v) if isinstance(v, (bool, str)) else repr(float(v))
+
+    lines = [f"# {line}".rstrip() for line in header.splitlines()]
+    for name, table in (("csl", module_to_dict(ps.csl)), ("ms", module_to_dict(ps.ms)), *ps.extra.items()):
+        lines += ["", f"[{name}]"] + [f"{k} = {value(v)}" for k, v in table.items()]
+    path = Path(path)
+    path.write_text("\n".join(lines).lstrip("\n") + "\n")
+    return path

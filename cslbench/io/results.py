@@ -23,12 +23,16 @@ class Result:
         snapshots: per-strut fields at the snapshot times, ``[(time_s, {name: (n,) array})]``
             (a lattice run's crack openings ``crack_opening_mm``; empty for a strut).
         lattice: the ``LatticeData`` the fields live on (VTK output), None for a strut.
+        tangents: with derivatives asked for (``lattice_run(free=...)``), {observation:
+            (rows, p) array}, each recorded observation's derivative with respect to the
+            logarithms of the p free parameters; None otherwise (not written by ``save``).
     """
 
     data: pd.DataFrame
     meta: dict = field(default_factory=dict)
     snapshots: list = field(default_factory=list)
     lattice: object = None
+    tangents: dict | None = None
     written: list = field(default_factory=list, repr=False)
     """The files the last ``save`` wrote."""
 

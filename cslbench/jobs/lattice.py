@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import equinox as eqx
@@ -35,6 +36,7 @@ def lattice_run(
     seed=0,
     params=None,
     end="free",
+    platen="fixed",
     record_every=None,
     steps=200,
     rtol=None,
@@ -44,6 +46,7 @@ def lattice_run(
     particles_scale=1.0,
     snapshots=10,
     jump=None,
+    differentiate=(),
     out=None,
 ) -> Result:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
@@ -61,8 +64,13 @@ def lattice_run(
     the gauge) by X^(1/3): about X times the particles of the same mix.  ``stop_fraction`` F
     ends the run at F × peak on the descending branch; ``jump = (fraction, factor)`` multiplies
     the loading rate by factor once σ_A has fallen to fraction × peak (dynamic relaxation only:
-    the paper's rate-jump tests).  ``record_every`` steps per recorded row; None (default):
-    about 400 rows over the run.
+    the paper's rate-jump tests).  ``platen`` "hinged" lets the rigid driven platen rotate
+    about the specimen's thickness axis (the notched test as the paper loads it, §7; explicit
+    and quasistatic integrators), "fixed" (default) holds it parallel.  ``record_every`` steps per recorded row; None (default):
+    about 400 rows over the run.  ``differentiate`` names parameters (``cslbench.calibration.FREEABLE``,
+    e.g. ``("csl.G_s",)``) to differentiate with respect to: the run then also propagates the
+    forward-mode derivatives of every observation with respect to their logarithms (explicit
+    and quasistatic integrators), returned as ``Result.tangents``.
 
     Returns the ``Result`` (and with ``out`` writes it: ``results.csv`` with time_s,
     nominal_strain, gauge_strain, sigma_A_MPa, sigma_R_MPa, the energies in N·mm, notched also
@@ -113,9 +121,24 @@ def lattice_run(
         ramp=ramp_fraction * duration,
         stop_fraction=stop_fraction,
         jump=None if jump is None else tuple(jump),
+        platen=platen,
     )
     # the loading duration sets the Maxwell parameters and the MS chain range
     material = registry.build_law(law, ps, loading)
+    derivatives = {}
+    if differentiate:
+        from ..calibration.free import law_tangents
+        from ..calibration.names import check_free
+
+        differentiate = check_free(differentiate)
+        if "material_tangents" not in {f.name for f in dataclasses.fields(integrator_cls)}:
+            raise ValueError(
+                f"integrator = {integrator!r} cannot propagate derivatives; differentiate needs "
+                "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
+            )
+        derivatives["material_tangents"] = law_tangents(
+            lambda p: registry.build_law(law, p, loading), ps, differentiate
+        )
     times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
     # rtol None: the integrator's own default; record_every None: about 400 rows (explicit)
     integ = integrator_cls.from_options(
@@ -124,6 +147,7 @@ def lattice_run(
         periods=periods,
         failure_dir=None if out is None else str(Path(out) / "failure"),
         snapshot_times=times,
+        **derivatives,
         **({} if rtol is None else {"rtol": rtol}),
     )
     stopped = None
@@ -150,6 +174,7 @@ def lattice_run(
             "particles_scale": particles_scale,
             "gauge_mm": gauge,
             "parameters": ps.to_dict(),
+            "differentiated": list(differentiate),
             "stopped": None if stopped is None else str(stopped),
             "title": f"{specimen}, {law}, {rate:g}/s, {integrator}, seed {seed}",
         }

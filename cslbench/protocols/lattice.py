@@ -45,6 +45,9 @@ class LatticeProtocol(AbstractLatticeProtocol):
     """Optional load control ``(observation name, target(t))`` for ``Newton``: the
     prescribed DOFs move as ``prescribed_velocity`` × u with u solved per step."""
     time_resolution: float | None = None
+    hinge: object = None
+    """Optional (k,) lever arms (mm) of the prescribed entries about the hinge of a driven
+    platen that is free to rotate (zero on the other entries); see ``uniaxial(platen=...)``."""
 
     @property
     def duration_s(self) -> float:
@@ -86,6 +89,8 @@ def rate_jump(fraction: float, factor: float, key: str = "sigma_A_MPa"):
 
 
 END_CONDITIONS = ("free", "bonded")
+PLATENS = ("fixed", "hinged")
+"""How the driven platen moves: translation only, or translation and a free rotation."""
 
 
 def supports(data: LatticeData, axis: int = 2, end: str = "free"):
@@ -128,13 +133,23 @@ def uniaxial(
     slab: float = 5.0,
     stop_fraction: float | None = None,
     jump: tuple | None = None,
+    platen: str = "fixed",
 ) -> LatticeProtocol:
     """Face axis = 0 held, the opposite face moved at ``strain_rate``·L (1/s; negative =
     compression), observing σ_A, σ_R (MPa, tension positive) and the gauge strain; with
     ``stop_fraction`` the run ends at that fraction of the peak σ_A on the descending branch;
     ``jump = (fraction, factor)`` multiplies the rate by factor once σ_A has fallen to that
     fraction of its peak (quasi-static integrator only).  Also observed: the driven end's
-    displacement ``end_displacement_mm`` (the nominal strain is it over L, rate jumps or not)."""
+    displacement ``end_displacement_mm`` (the nominal strain is it over L, rate jumps or not).
+
+    Observed too: ``platen_moment_Nmm``, the moment of the driven nodes' axial forces about the
+    hinge axis, and ``platen_rotation_rad``, the platen's rotation.  ``platen``: ``"fixed"``
+    (default), the driven face's nodes all move with the platen along the axis; ``"hinged"``, the rigid platen is also free to rotate about the axis through its
+    centre along the specimen's thickness (the second axis, y: the notched test's out-of-plane
+    axis), the paper's "hinge-like boundary condition at the top side" (§7); explicit and
+    quasistatic integrators only."""
+    if platen not in PLATENS:
+        raise ValueError(f"platen = {platen!r} must be one of {PLATENS}")
     if not np.isfinite(strain_rate) or strain_rate == 0:
         raise ValueError(f"strain_rate = {strain_rate!r} 1/s must be finite and non-zero")
     if not duration > 0:
@@ -143,6 +158,22 @@ def uniaxial(
         raise ValueError(f"ramp = {ramp!r} s must lie in [0, duration]")
     prescribed, driven, obs = _uniaxial_supports(data, axis, end, gauge, slab)
     vel = np.where(driven, strain_rate * data.shape.size[axis], 0.0)
+    # the lever of a driven node about the hinge: its distance from the face's centre along
+    # the first lateral axis (the rotation is about the second)
+    lateral = next(a for a in range(3) if a != axis)
+    x = data.positions[prescribed[:, 0], lateral]
+    lever = np.where(driven, x - x[driven].mean(), 0.0)
+    hinge = lever if platen == "hinged" else None
+    top = prescribed[driven]
+    arm = lever[driven]
+    none = (np.zeros((0, 2), int), np.zeros(0))
+    # the moment the platen's nodes carry about the hinge axis (N mm; ~0 on a hinge) and the
+    # platen's rotation (rad, the least-squares fit of its nodes' axial displacements)
+    obs = {
+        **obs,
+        "platen_moment_Nmm": (top, arm, *none),
+        "platen_rotation_rad": (*none, top, arm / max(float(arm @ arm), 1e-300)),
+    }
     return LatticeProtocol(
         prescribed,
         vel,
@@ -157,10 +188,12 @@ def uniaxial(
             "gauge_mm": gauge,
             "stop_fraction": stop_fraction,
             "jump": None if jump is None else {"fraction": jump[0], "factor": jump[1]},
+            "platen": platen,
         },
         None if stop_fraction is None else post_peak_stop(stop_fraction),
         None if jump is None else rate_jump(*jump),
         time_resolution=_strain_step_time(abs(strain_rate), float(duration)),
+        hinge=hinge,
     )
 
 
@@ -226,7 +259,10 @@ def sustained(
 def _uniaxial_supports(data, axis, end, gauge, slab):
     """Prescribed (particle, dof) pairs (face axis = 0 held, its opposite the driven
     platen), the mask of the driven ones, and the observations σ_A, σ_R (MPa, tension
-    positive), ``end_displacement_mm`` and ``gauge_strain`` (two slabs ``gauge`` apart)."""
+    positive), ``end_displacement_mm``, ``gauge_strain`` (two slabs ``gauge`` apart) and
+    ``lateral_strain``: the mean displacement normal to the two faces of the first lateral axis,
+    of their surface nodes within the gauge, difference over the faces' distance (Poisson's
+    ratio = −lateral/gauge strain on the elastic branch)."""
     L = data.shape.size[axis]
     fixed, driven = supports(data, axis, end)
     dofs = np.concatenate([fixed, driven])
@@ -241,6 +277,13 @@ def _uniaxial_supports(data, axis, end, gauge, slab):
     if not len(s_lo) or not len(s_hi):
         raise ValueError(f"no particle in the gauge slabs of {gauge:g} mm; use a shorter gauge or a thicker slab")
     span = x[s_hi].mean() - x[s_lo].mean()
+    lateral = next(a for a in range(3) if a != axis)
+    in_gauge = lambda nodes: nodes[np.abs(data.positions[nodes, axis] - 0.5 * L) <= 0.5 * gauge]
+    l_lo, l_hi = in_gauge(face_nodes(data, lateral, "min")), in_gauge(face_nodes(data, lateral, "max"))
+    if not len(l_lo) or not len(l_hi):
+        raise ValueError(f"no surface node on the lateral faces within the gauge of {gauge:g} mm")
+    width = data.positions[l_hi, lateral].mean() - data.positions[l_lo, lateral].mean()
+    lat_ax = lambda nodes: np.stack([nodes, np.full(len(nodes), lateral)], axis=1)
     none = (np.zeros((0, 2), int), np.zeros(0))
     obs = {
         "sigma_A_MPa": (ax(hi), np.full(len(hi), 1.0 / area), *none),
@@ -250,6 +293,11 @@ def _uniaxial_supports(data, axis, end, gauge, slab):
             *none,
             np.concatenate([ax(s_hi), ax(s_lo)]),
             np.concatenate([np.full(len(s_hi), 1 / (len(s_hi) * span)), np.full(len(s_lo), -1 / (len(s_lo) * span))]),
+        ),
+        "lateral_strain": (
+            *none,
+            np.concatenate([lat_ax(l_hi), lat_ax(l_lo)]),
+            np.concatenate([np.full(len(l_hi), 1 / (len(l_hi) * width)), np.full(len(l_lo), -1 / (len(l_lo) * width))]),
         ),
     }
     return prescribed, is_driven, obs

@@ -1,11 +1,12 @@
 """The paper's studies, each one command: DIF vs strain rate (``dif``), the notched
 specimen's rate effect and rate jumps (``notched``), and lattice creep under sustained
-compression against B3 (``creep``); their Dask sweep with its cache (``sweep``) and the code
+compression against B3 (``creep``), and the paper's sections rerun for two parameter sets side
+by side (``paper``); their Dask sweep with its cache (``sweep``) and the code
 reference curves (``references``).  The study functions are imported when first used."""
 
 import importlib
 
-_LAZY = {"creep_study": "creep", "dif_study": "dif", "notched_study": "notched"}
+_LAZY = {"creep_study": "creep", "dif_study": "dif", "notched_study": "notched", "paper_study": "paper"}
 
 __all__ = sorted(_LAZY)
 

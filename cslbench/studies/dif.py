@@ -84,8 +84,9 @@ def dif_study(
     rate-dependent cohesion with the Maxwell creep simplification, E*_c and η*_c from each
     rate's own loading duration).  The DIF denominator is the inertia-free strength at the
     slowest rate that ran (a failed slowest run is reported and the next rate taken), per seed.
-    ``params``: None (the paper's set) or a dict of overrides of it, e.g.
-    ``{"csl.long_strut_margin": 0.99}``, passed to every run (and part of the cache key).
+    ``params``: None (the paper's set), a shipped set's name or a parameter file, or a dict of
+    overrides of the paper's set, e.g. ``{"csl.long_strut_margin": 0.99}``, passed to every run
+    (and part of the cache key).
     ``static``: the inertia-free integrator, a key of ``STATIC``."""
     start = time.perf_counter()
     if size not in SIZES:
@@ -93,8 +94,8 @@ def dif_study(
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise ValueError(f"seeds = {seeds!r} must be an integer >= 1")
     rs = rates(mode, n_rates) if rate_list is None else np.asarray(rate_list, dtype=float)
-    if params is not None and not isinstance(params, dict):
-        raise ValueError(f"params = {params!r} must be None or a dict of parameter overrides")
+    if params is not None and not isinstance(params, (dict, str)):
+        raise ValueError(f"params = {params!r} must be None, a set's name or file, or a dict of parameter overrides")
     if static not in STATIC:
         raise ValueError(f"static = {static!r} must be one of {sorted(STATIC)}")
     scale = SIZES[size]
@@ -109,7 +110,7 @@ def dif_study(
         "snapshots": 2,
     }
     if params:  # only when given, so that the caches of earlier studies stay valid
-        base["params"] = dict(params)
+        base["params"] = dict(params) if isinstance(params, dict) else str(params)
     settings = {k: (v[mode] if isinstance(v, dict) else v) for k, v in STATIC[static].items()}
     static_run = lambda seed, r: {**base, **settings, "rate": r, "seed": seed, "integrator": static}
     runs, plan = [], []
@@ -236,6 +237,12 @@ def _references(t):
     return t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
 
 
+def _params_words(params) -> str:
+    if isinstance(params, str):
+        return f"`{params}`"
+    return "the paper's set" + (", overrides " + json.dumps(params, sort_keys=True) if params else "")
+
+
 STATIC_WORDS = {
     "stepped-relaxation": "load-stepped relaxation, the law at each step's physical rate",
     "quasistatic": "dynamic relaxation with the law at the physical rate",
@@ -256,8 +263,8 @@ def _report(result, mode, size, law, seeds, params, static, out):
         f"driven end) and without ({STATIC_WORDS[static]}, σ*), "
         f"{seeds} seed(s){' (band: min-max over seeds)' if seeds > 1 else ''}, law `{law}`, size `{size}` "
         f"(particles_scale {SIZES[size]}); dotted: code reference curves.  The DIF denominator is the "
-        f"inertia-free strength at the slowest rate that ran, per seed.  Parameters: the paper's set"
-        f"{', overrides ' + json.dumps(params, sort_keys=True) if params else ''}.*",
+        f"inertia-free strength at the slowest rate that ran, per seed.  Parameters: "
+        f"{_params_words(params)}.*",
         "",
         "![stress-strain](stress_strain.png)",
         "",

@@ -31,7 +31,7 @@ PAPER = {"peak_load_N": (5088.0, 5728.0), "fracture_energy_N_per_m": (47.46, 52.
 """Slow and fast values the paper reports (EQUATIONS.md §8)."""
 
 
-def _cases(scale, law):
+def _cases(scale, law, params=None, platen="fixed"):
     h = NOTCHED_SIZE_MM[2] * scale ** (1 / 3)
     slow, fast = (v / h for v in RATES_MM_PER_S)
     base = {
@@ -44,6 +44,11 @@ def _cases(scale, law):
         "stop_fraction": END_FRACTION,
         "snapshots": 2,
     }
+    # only when not the defaults, so that the caches of earlier studies stay valid
+    if params is not None:
+        base["params"] = params
+    if platen != "fixed":
+        base["platen"] = platen
     return {
         "slow": {**base, "rate": slow},
         "fast": {**base, "rate": fast},
@@ -58,15 +63,20 @@ def ligament_area_mm2(scale: float) -> float:
     return (w - 2 * NOTCH_DEPTH_MM) * t
 
 
-def notched_study(*, size="small", law="csl-rate", scheduler=None, workers=1, processes=True, out) -> dict:
+def notched_study(
+    *, size="small", law="csl-rate", params=None, platen="fixed", scheduler=None, workers=1, processes=True, out
+) -> dict:
     """Run the four cases into ``out``: ``notched.csv`` (case, peak_load_N,
     fracture_energy_N_per_m, ...), ``notched.png`` and ``report.md``; runs cached under
-    ``out/cache``."""
+    ``out/cache``.  ``params``: a set's name or file (default the paper's); ``platen``:
+    ``"fixed"`` (default) or ``"hinged"``, the paper's top boundary (``lattice_run``)."""
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
     scale = SIZES[size]
-    cases = _cases(scale, law)
+    if platen not in ("fixed", "hinged"):
+        raise ValueError(f"platen = {platen!r} must be 'fixed' or 'hinged'")
+    cases = _cases(scale, law, params, platen)
     out = Path(out)
     records = run_sweep(
         "cslbench.jobs.lattice.lattice_run",

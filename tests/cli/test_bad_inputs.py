@@ -16,6 +16,7 @@ K = ["creep", "--law", "maxwell"]
 R = ["lattice", "run", "--specimen", "prism", "--mode", "tension", "--rate", "1e-3", "--integrator", "newton"]
 D = ["study", "dif", "--mode", "tension"]
 CR = ["study", "creep"]
+CAL = ["calibrate", "--targets", str(Path(__file__).resolve().parent / "targets_strength.toml")]
 
 # (argv without --out, expected exit code, text the one-line message must contain)
 CASES = [
@@ -103,6 +104,18 @@ CASES = [
     ([*CR, "--stress-fraction", "1.5"], 2, "--stress-fraction"),
     ([*CR, "--per-decade", "0"], 2, "--per-decade"),
     (["study", "notched", "--size", "huge"], 2, "--size"),
+    (["study", "paper", "--size", "huge"], 2, "--size"),
+    ([*R, "--platen", "hinged"], 2, "--platen"),
+    ([*R, "--platen", "tilted"], 2, "--platen"),
+    # calibrate
+    (["calibrate", "--targets", "nope.toml", "--free", "csl.G_s"], 2, "--targets"),
+    ([*CAL, "--free", " , "], 2, "--free"),
+    ([*CAL, "--free", "csl.G_s", "--max-iter", "0"], 2, "--max-iter"),
+    ([*CAL, "--free", "csl.G_s", "--particles-scale", "0"], 2, "--particles-scale"),
+    ([*CAL, "--free", "csl.G_s", "--method", "newton"], 2, "--method"),
+    ([*CAL, "--free", "csl.nope"], 2, "csl.nope"),
+    ([*CAL, "--free", "G_s"], 2, "did you mean 'csl.G_s'"),
+    ([*CAL, "--free", "csl.G_s", "--params", "nope"], 2, "--params"),
 ]
 
 
@@ -121,6 +134,23 @@ def test_bad_input(tmp_path, capsys, monkeypatch, argv, code, option):
     assert option in lines[0], lines[0]
     assert "Traceback" not in err and "np.float64" not in err
     assert not out.exists(), sorted(p.name for p in out.rglob("*"))
+
+
+@pytest.mark.parametrize(
+    "text, option",
+    [
+        ('[[target]]\nquantity = "toughness"\nvalue = 1.0\n', "quantity = 'toughness'"),
+        ('[[target]]\nquantity = "strength"\nvalue = 22.0\ntolerance = 2.0\n', "tolerance = 2.0"),
+    ],
+)
+def test_bad_targets_file(tmp_path, capsys, text, option):
+    targets = tmp_path / "targets.toml"
+    targets.write_text(text)
+    out = tmp_path / "out"
+    rc = main(["calibrate", "--targets", str(targets), "--free", "csl.G_s", "--out", str(out)])
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip() and "loading JAX" not in line]
+    assert rc == 2 and len(lines) == 1 and option in lines[0], lines
+    assert not out.exists()
 
 
 def test_there_are_at_least_sixty_cases():

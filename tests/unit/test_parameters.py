@@ -162,7 +162,8 @@ def test_strut_geometry_validation():
 
 
 def test_shipped_sets_by_name(tmp_path):
-    """``cusatis2011`` is the default (as printed); ``cusatis2011-si`` differs in E_a and c0 only."""
+    """``cusatis2011`` is the default (as printed); ``cusatis2011-si`` differs in E_a and c0, and in
+    the long-strut margin this reading needs (l_s shorter than the longest struts)."""
     import math
 
     from cslbench.cli import main
@@ -172,7 +173,8 @@ def test_shipped_sets_by_name(tmp_path):
     si = load_parameters("cusatis2011-si")
     assert si.csl.E_a == 30000.0 and si.csl.c0 == 1e-2
     a, b = printed.to_dict(), si.to_dict()
-    assert {k for k in a["csl"] if a["csl"][k] != b["csl"][k]} == {"E_a", "c0"} and a["ms"] == b["ms"]
+    assert {k for k in a["csl"] if a["csl"][k] != b["csl"][k]} == {"E_a", "c0", "long_strut_margin"}
+    assert a["ms"] == b["ms"]
     # through the command line: the rate factor of Eq 10 with c0 = 1e-2 mm/s, F = 1 + c1 asinh(l rate / c0)
     out = tmp_path / "si"
     assert (

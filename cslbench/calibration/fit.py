@@ -1,0 +1,326 @@
+"""The fit: weighted relative residuals of the targets, bounded least squares in the
+logarithms of the free parameters (scipy ``least_squares`` fed the JAX Jacobian, or
+derivative-free Nelder-Mead), every evaluation cached so that an interrupted calibration
+resumes where it stopped."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from integrators.errors import ConvergenceError, IntegrationError
+from integrators.progress import status
+
+from .free import values, with_values
+from .names import check_free
+from .quantities import RunRows, measure
+from .targets import Target, run_key
+
+METHODS = ("gradient", "nelder-mead")
+DERIVATIVE_INTEGRATOR = "stepped-relaxation"
+"""The integrator whose runs give the derivatives of a target measured with an integrator
+that cannot give reliable ones.  ``quasistatic`` (dynamic relaxation) propagates forward-mode
+derivatives, but once struts crack its damped ringing makes them grow without bound (measured:
+noise from 60 % of the peak on, 1e7 at the peak); load-stepped relaxation's equilibria are
+differentiated exactly (``integrators.load_stepping``).  Such a target's derivative is the
+stepped run's relative one times the target's own value; a hinged notched platen's, that of
+the fixed platen (load steps hold the driven face)."""
+BOUND_FACTOR = 10.0
+"""Default bounds of a free parameter: its start value divided and multiplied by this."""
+
+
+@dataclass
+class Evaluation:
+    """The targets at one point: log-parameters ``x``, ``values`` (m,), ``jacobian`` (m, p)
+    of d value / d log p (None for a values-only evaluation), ``curves`` per run, ``error``
+    (why the runs failed, else None)."""
+
+    x: np.ndarray
+    values: np.ndarray
+    jacobian: np.ndarray | None = None
+    curves: dict = field(default_factory=dict)
+    error: str | None = None
+    wall_s: float = 0.0
+
+    def to_json(self) -> dict:
+        return {
+            "x": self.x.tolist(),
+            "values": [None if not np.isfinite(v) else float(v) for v in self.values],
+            "jacobian": None if self.jacobian is None else self.jacobian.tolist(),
+            "curves": self.curves,
+            "error": self.error,
+            "wall_s": self.wall_s,
+        }
+
+    @classmethod
+    def from_json(cls, d: dict) -> Evaluation:
+        jac = d["jacobian"]
+        return cls(
+            np.asarray(d["x"], float),
+            np.array([np.nan if v is None else v for v in d["values"]], float),
+            None if jac is None else np.asarray(jac, float),
+            d["curves"],
+            d["error"],
+            d["wall_s"],
+        )
+
+
+class TargetsMet(Exception):
+    """Raised inside the optimiser's objective when every target is within its tolerance."""
+
+
+class Problem:
+    """The targets, the free parameters and their bounds, the start set and the lattice
+    (``particles_scale``, ``seed``); evaluations are cached under ``cache``."""
+
+    def __init__(self, targets, free, start, *, particles_scale, seed, bounds=None, cache=None):
+        self.targets: tuple[Target, ...] = tuple(targets)
+        self.free = check_free(free)
+        self.start = start
+        self.particles_scale = float(particles_scale)
+        self.seed = int(seed)
+        p0 = [float(v) for v in values(start, self.free)]
+        bad = [(n, v) for n, v in zip(self.free, p0) if not v > 0]
+        if bad:
+            raise ValueError(
+                f"free parameter {bad[0][0]} = {bad[0][1]!r} must be > 0 in the start set (the fit is in log-parameters)"
+            )
+        bounds = dict(bounds or {})
+        unknown = sorted(set(bounds) - set(self.free))
+        if unknown:
+            raise ValueError(f"[bounds] names {unknown}, which are not free; free: {list(self.free)}")
+        lo, hi = [], []
+        for n, v in zip(self.free, p0):
+            a, b = bounds.get(n, (v / BOUND_FACTOR, v * BOUND_FACTOR))
+            if n == "csl.alpha":
+                b = min(b, 1.0)
+            if not a <= v <= b:
+                raise ValueError(f"free parameter {n} starts at {v!r}, outside its bounds [{a!r}, {b!r}]")
+            lo.append(a)
+            hi.append(b)
+        self.lower, self.upper = np.log(lo), np.log(hi)
+        self.x0 = np.log(p0)
+        self.cache = None if cache is None else Path(cache)
+        self.runs = {}
+        for t in self.targets:
+            for inputs in t.runs():
+                self.runs.setdefault(run_key(inputs), inputs)
+        self.lattice_runs = 0
+
+    @property
+    def goals(self) -> np.ndarray:
+        return np.array([t.value for t in self.targets])
+
+    @property
+    def sqrt_weights(self) -> np.ndarray:
+        return np.sqrt([t.weight for t in self.targets])
+
+    def residuals(self, v) -> np.ndarray:
+        """Weighted relative residuals √w (v/V − 1); a failed evaluation counts as 10 per target."""
+        r = self.sqrt_weights * (np.asarray(v) / self.goals - 1.0)
+        return np.where(np.isfinite(r), r, 10.0)
+
+    def met(self, v) -> bool:
+        return bool(np.all(np.abs(np.asarray(v) / self.goals - 1.0) <= [t.tolerance for t in self.targets]))
+
+    def parameters(self, x):
+        return with_values(self.start, self.free, [float(v) for v in np.exp(x)])
+
+    # --- evaluations -------------------------------------------------------------------
+    def _key(self, x, kind) -> str:
+        d = {
+            "x": [float(f"{v:.15g}") for v in x],
+            "kind": kind,
+            "runs": self.runs,
+            "targets": [t.__dict__ for t in self.targets],
+            "free": self.free,
+            "start": self.start.to_dict(),
+            "particles_scale": self.particles_scale,
+            "seed": self.seed,
+        }
+        return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:20]
+
+    def evaluate(self, x, jacobian: bool = False) -> Evaluation:
+        """The targets at log-parameters ``x`` (with their derivatives when ``jacobian``),
+        from the cache when this point was evaluated before."""
+        x = np.asarray(x, float)
+        kind = "jacobian" if jacobian else "values"
+        path = None if self.cache is None else self.cache / f"{kind}-{self._key(x, kind)}.json"
+        if path is not None and path.is_file():
+            return Evaluation.from_json(json.loads(path.read_text()))
+        start = time.perf_counter()
+        try:
+            ev = self._compute(x, jacobian)
+        except (ValueError, IntegrationError) as err:
+            ev = Evaluation(x, np.full(len(self.targets), np.nan), error=" ".join(str(err).split()))
+        ev.wall_s = time.perf_counter() - start
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".tmp{os.getpid()}")
+            tmp.write_text(json.dumps(ev.to_json()))
+            tmp.replace(path)
+        return ev
+
+    def _run(self, inputs, ps, differentiate=()):
+        from .. import registry
+        from ..jobs.lattice import lattice_run
+        from ..specimens import Notched
+
+        self.lattice_runs += 1
+        inputs = dict(inputs)
+        scale = inputs.pop("particles_scale", None) or self.particles_scale
+        kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0)
+        try:
+            res = lattice_run(differentiate=differentiate, **kw)
+        except ConvergenceError as err:  # Newton's snap-back: the rows to there hold the peak
+            if err.result is None:
+                raise
+            res = err.result
+        shape = registry.specimens.get(inputs["specimen"], "specimen")
+        size, gauge = shape.scaled(scale)
+        ligament = float("nan")
+        if shape is Notched:
+            from ..studies.notched import ligament_area_mm2
+
+            ligament = ligament_area_mm2(scale)
+        cols = {k: res.data[k].to_numpy() for k in ("sigma_A_MPa", "gauge_strain", "lateral_strain")}
+        return RunRows(cols, res.tangents, float(size[0] * size[1]), gauge, ligament)
+
+    def _compute(self, x, jacobian) -> Evaluation:
+        if jacobian:
+            # the values come from their own (cached) evaluation; here only the derivative runs
+            base = self.evaluate(x)
+            if base.error is not None:
+                return base
+            return Evaluation(base.x, base.values, self._jacobian(x, base.values), base.curves)
+        ps = self.parameters(x)
+        rows = {k: self._run(inputs, ps) for k, inputs in self.runs.items()}
+        vals = np.array([measure(t.quantity, [rows[run_key(i)] for i in t.runs()])[0] for t in self.targets])
+        curves = {
+            k: {
+                "strain": np.abs(r.columns["gauge_strain"]).tolist(),
+                "stress": np.abs(r.columns["sigma_A_MPa"]).tolist(),
+            }
+            for k, r in rows.items()
+        }
+        return Evaluation(np.asarray(x, float), vals, None, curves)
+
+    def _jacobian(self, x, vals) -> np.ndarray:
+        ps = self.parameters(x)
+        diff = {}
+        for k, inputs in self.runs.items():
+            own = inputs["integrator"] in ("stepped-relaxation", "newton")
+            # load steps hold the driven face: a hinged platen's derivatives are the fixed one's
+            companion = {**inputs, "integrator": DERIVATIVE_INTEGRATOR}
+            if "platen" in companion:
+                companion["platen"] = "fixed"
+            diff[k] = self._run(inputs if own and inputs.get("platen") != "hinged" else companion, ps, self.free)
+        jac = []
+        for t, v in zip(self.targets, vals):
+            v_d, g_d = measure(t.quantity, [diff[run_key(i)] for i in t.runs()])
+            jac.append(g_d * (v / v_d))  # the relative sensitivity, carried over to the target's value
+        return np.array(jac)
+
+
+def _report_line(problem: Problem, ev: Evaluation, n: int, kind: str) -> str:
+    parts = [f"{t.label} {v:.4g} (goal {t.value:g})" for t, v in zip(problem.targets, ev.values)]
+    obj = float(np.sum(problem.residuals(ev.values) ** 2))
+    return f"calibrate: evaluation {n} ({kind}): objective {obj:.3e}; " + ", ".join(parts)
+
+
+def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, history=None):
+    """Fit ``problem``; returns (best Evaluation, evaluations [(kind, Evaluation)], stop reason).
+
+    ``max_iter`` bounds the evaluations of the targets (each one lattice run per target's run;
+    with derivatives, one more per run).  The stop reason is ``"targets met"``, ``"budget"``
+    (``max_iter`` evaluations), the optimiser's own convergence message, or
+    ``"interrupted"``.  ``history(evaluations)`` is called after every evaluation."""
+    import scipy.optimize as so
+
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r} must be one of {list(METHODS)}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
+        raise ValueError(f"max_iter = {max_iter!r} must be an integer >= 1")
+    evals: list[tuple[str, Evaluation]] = []
+
+    def record(kind, ev):
+        evals.append((kind, ev))
+        status(_report_line(problem, ev, len(evals), kind))
+        if history is not None:
+            history(evals)
+
+    def values_at(x):
+        if sum(k == "values" for k, _ in evals) >= max_iter:
+            raise _Budget
+        ev = problem.evaluate(x)
+        record("values", ev)
+        if ev.error is None and problem.met(ev.values):
+            raise TargetsMet
+        return problem.residuals(ev.values)
+
+    def jacobian_at(x):
+        ev = problem.evaluate(x, jacobian=True)
+        record("jacobian", ev)
+        if ev.jacobian is None:
+            raise ValueError(f"the derivative runs failed at {np.exp(x)}: {ev.error}")
+        return (problem.sqrt_weights / problem.goals)[:, None] * ev.jacobian
+
+    reason = None
+    try:
+        if method == "gradient":
+            sol = so.least_squares(
+                values_at,
+                problem.x0,
+                jac=jacobian_at,
+                bounds=(problem.lower, problem.upper),
+                method="trf",
+                x_scale=1.0,
+                xtol=1e-4,
+                ftol=1e-8,
+                gtol=1e-10,
+                max_nfev=10 * max_iter,
+            )
+        else:
+            sol = so.minimize(
+                lambda x: float(np.sum(values_at(x) ** 2)),
+                problem.x0,
+                method="Nelder-Mead",
+                bounds=list(zip(problem.lower, problem.upper)),
+                options={"maxfev": 10 * max_iter, "xatol": 1e-4, "fatol": 1e-10, "initial_simplex": _simplex(problem)},
+            )
+        reason = f"optimiser converged: {sol.message}"
+    except TargetsMet:
+        reason = "targets met"
+    except _Budget:
+        reason = f"budget: {max_iter} evaluations (--max-iter)"
+    except KeyboardInterrupt as exc:
+        reason = f"interrupted ({str(exc) or 'SIGINT'}): the evaluations so far are cached"
+    vals = [ev for k, ev in evals if k == "values" and ev.error is None]
+    if not vals:
+        raise RuntimeError("no evaluation of the targets succeeded: " + (evals[-1][1].error if evals else "none ran"))
+    best = min(vals, key=lambda ev: float(np.sum(problem.residuals(ev.values) ** 2)))
+    return best, evals, reason
+
+
+class _Budget(Exception):
+    pass
+
+
+def _simplex(problem: Problem) -> np.ndarray:
+    """Nelder-Mead's first simplex: the start and, per parameter, a step of log(1.2) (20 %)
+    towards the middle of its bounds."""
+    p = problem.x0.size
+    pts = [problem.x0]
+    for i in range(p):
+        x = problem.x0.copy()
+        toward = 1.0 if problem.upper[i] - x[i] >= x[i] - problem.lower[i] else -1.0
+        x[i] += toward * math.log(1.2)
+        pts.append(x)
+    return np.array(pts)

@@ -1,0 +1,81 @@
+"""The calibration job: fit free parameters so that lattice runs hit measured targets
+(``cslbench calibrate``), and write what it found."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import materials
+
+from .. import registry
+from ..calibration.fit import Problem, fit
+from ..calibration.report import write_figures, write_history, write_report
+from ..calibration.targets import load_targets
+from ..io.output import staged
+
+
+def calibrate(
+    *,
+    targets,
+    free,
+    particles_scale: float = 0.15,
+    seed: int = 0,
+    params=None,
+    method: str = "gradient",
+    max_iter: int = 20,
+    out,
+) -> dict:
+    """Fit the parameters ``free`` (``"csl.G_s,csl.c0"`` or a sequence; see
+    ``cslbench.calibration.FREEABLE``) of the set ``params`` (file, shipped name or
+    ``ParameterSet``; default the paper's) so that the ``targets`` (a TOML file,
+    ``cslbench.calibration.targets``) measured on the lattice at ``particles_scale`` and
+    ``seed`` reach their goals.  ``method``: ``"gradient"`` (bounded least squares, scipy's
+    trust-region reflective, on forward-mode JAX derivatives) or ``"nelder-mead"``;
+    ``max_iter``: at most this many evaluations of the targets.
+
+    Writes into ``out``: ``params.toml`` (the complete fitted set), ``report.md``,
+    ``history.csv``, ``convergence.png``, ``curves.png``, and ``cache/`` (every evaluation:
+    the same call resumes from it).  Returns {"parameters", "best", "evaluations", "reason",
+    "wall_time_s", "files", "problem"}.  An interrupt stops the fit: the files are written for
+    the best point so far and "reason" starts with "interrupted"."""
+    start = time.perf_counter()
+    if not isinstance(particles_scale, (int, float)) or not 1e-3 <= particles_scale <= 1e3:
+        raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
+    target_list, bounds = load_targets(targets)
+    ps = materials.parameter_set(params, sections=registry.law_sections())
+    out = Path(out)
+    problem = Problem(
+        target_list, free, ps, particles_scale=particles_scale, seed=seed, bounds=bounds, cache=out / "cache"
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    best, evals, reason = fit(
+        problem, method=method, max_iter=max_iter, history=lambda e: write_history(problem, e, out)
+    )
+    first = next(ev for kind, ev in evals if kind == "values")
+    fitted = problem.parameters(best.x)
+    header = "\n".join(
+        [
+            "Written by cslbench calibrate: a complete parameter set (--params FILE).",
+            f"Start set: {ps.source}; targets: {Path(targets).name}; free: {', '.join(problem.free)};",
+            f"lattice particles_scale {problem.particles_scale:g}, seed {problem.seed}; method {method}; stop: {reason}.",
+            "Every value not freed is the start set's (E_c written as the number it was).",
+        ]
+    )
+    wall = time.perf_counter() - start
+    # the final files all at once (a failing writer leaves the folder as it was)
+    with staged(out) as d:
+        materials.write_parameters(fitted, d / "params.toml", header)
+        write_history(problem, evals, d)
+        write_report(problem, best, first, evals, reason, d, method=method, wall_s=wall)
+        figures = write_figures(problem, first, best, evals, d)
+    result = {
+        "parameters": fitted,
+        "best": best,
+        "evaluations": evals,
+        "reason": reason,
+        "wall_time_s": wall,
+        "files": ["params.toml", "report.md", "history.csv", *figures],
+        "problem": problem,
+    }
+    return result

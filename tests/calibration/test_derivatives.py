@@ -1,0 +1,77 @@
+"""Forward-mode derivatives through whole lattice runs against central finite differences of
+the same runs (the independent truth of a derivative)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import materials
+from cslbench import registry
+from cslbench.calibration import law_tangents, values, with_values
+from cslbench.protocols.lattice import uniaxial
+from integrators import DynamicRelaxation, SteppedRelaxation
+
+FREE = ("csl.E_a", "csl.sigma_t", "csl.c0")
+BASE = materials.load_parameters("cusatis2011-si")
+
+
+def _run(bar, integrator, ps, protocol, free=()):
+    data, spec = bar
+    law = registry.build_law("csl-rate", ps, protocol)
+    if free:
+        integrator = dataclasses.replace(integrator, material_tangents=law_tangents(
+            lambda p: registry.build_law("csl-rate", p, protocol), ps, free))  # fmt: skip
+    return integrator.integrate(spec, law, protocol, progress=False)
+
+
+def _fd(bar, integrator, protocol, name, h, row):
+    out = []
+    for sign in (1, -1):
+        ps = with_values(BASE, [name], values(BASE, [name]) * np.exp(sign * h))
+        out.append(_run(bar, integrator, ps, protocol)["sigma_A_MPa"][row])
+    return (out[0] - out[1]) / (2 * h)
+
+
+@pytest.fixture(scope="module")
+def tension(bar):
+    data, _ = bar
+    # to 80 % of the tensile peak strain of this bar (about 1.6e-4): cracking has started
+    return uniaxial(data, 1e-3, 1.3e-4 / 1e-3, ramp=0.0, gauge=80.0)
+
+
+def test_load_stepping_derivatives_match_central_differences(bar, tension):
+    """Direct differentiation of the load-stepped equilibria: stress at the last step of a
+    pre-peak tension run, d/d log p, against central differences (step 1e-5 in log p)."""
+    integ = SteppedRelaxation(steps=12, rtol=1e-9, max_iter=2000, patience=2000)
+    out = _run(bar, integ, BASE, tension, FREE)
+    stress = out["sigma_A_MPa"][-1]
+    assert stress > 1.0  # loaded
+    for j, name in enumerate(FREE):
+        fd = _fd(bar, integ, tension, name, 1e-5, -1)
+        jvp = out["tangents"]["sigma_A_MPa"][-1, j]
+        assert abs(jvp - fd) <= 1e-3 * max(abs(fd), 1e-3 * stress), (name, jvp, fd)
+
+
+def test_relaxation_derivatives_match_central_differences_before_cracking(bar):
+    """Forward-mode through dynamic relaxation's explicit chunks, the settings (dt, damping,
+    time scale) held: the elastic stress at a fixed time, against central differences."""
+    data, spec = bar
+    protocol = uniaxial(data, 1e-3, 4e-5 / 1e-3, ramp=0.0, gauge=80.0)
+    law = registry.build_law("csl-rate", BASE, protocol)
+    explicit = DynamicRelaxation(periods=10.0, record_every=50).settings(spec, law, protocol)
+    from integrators.explicit import stable_time_step
+
+    explicit = dataclasses.replace(explicit, dt=0.8 * stable_time_step(spec, law, np.asarray(spec.mass)))
+    out = _run(bar, explicit, BASE, protocol, ("csl.E_a", "csl.E_c"))
+    for j, name in enumerate(("csl.E_a", "csl.E_c")):
+        fd = _fd(bar, explicit, protocol, name, 1e-5, -1)
+        jvp = out["tangents"]["sigma_A_MPa"][-1, j]
+        assert abs(jvp - fd) <= 1e-3 * abs(fd), (name, jvp, fd)
+
+
+def test_law_tangent_is_the_parameter_itself_for_a_plain_field():
+    """d law / d log p of a law that holds the parameter as a field is p on that field only."""
+    t = law_tangents(lambda p: registry.build_law("csl", p), BASE, ("csl.G_s",))
+    assert float(t.params.G_s[0]) == pytest.approx(BASE.csl.G_s)
+    assert t.params.G_t is None  # no dependence: no tangent (a zero to the integrators)

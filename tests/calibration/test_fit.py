@@ -1,0 +1,106 @@
+"""The fit, the cache and the report on a problem whose targets are analytic functions of the
+parameters (power laws), so that the solution is known in closed form."""
+
+import numpy as np
+import pytest
+
+import materials
+from cslbench.calibration.fit import Evaluation, Problem, fit
+from cslbench.calibration.report import unpinned, write_history, write_report
+from cslbench.calibration.targets import Target
+
+START = materials.load_parameters("cusatis2011-si")
+FREE = ("csl.E_a", "csl.G_s")
+# strength = 30 (G_s/0.2)^0.3 (E_a/3e4)^0.2 MPa, modulus = 2e4 (E_a/3e4)^0.8 MPa
+A = np.array([[0.2, 0.3], [0.8, 0.0]])
+C = np.array([30.0, 2e4])
+REF = np.log([3e4, 0.2])
+
+
+class PowerLaws(Problem):
+    def _compute(self, x, jacobian):
+        self.computed = getattr(self, "computed", 0) + 1
+        v = C * np.exp(A @ (np.asarray(x) - REF))
+        return Evaluation(np.asarray(x), v, (A * v[:, None]) if jacobian else None, {})
+
+
+def _problem(tmp_path, goals=(22.0, 21000.0), tol=0.01):
+    targets = [Target("strength", goals[0], tol), Target("modulus", goals[1], tol)]
+    return PowerLaws(targets, FREE, START, particles_scale=0.15, seed=0, cache=tmp_path / "cache")
+
+
+def _exact(goals):
+    # log(v/C) = A (x - REF): solve the 2 x 2 system
+    return np.exp(REF + np.linalg.solve(A, np.log(np.asarray(goals) / C)))
+
+
+@pytest.mark.parametrize("method", ["gradient", "nelder-mead"])
+def test_fit_reaches_the_closed_form_solution(tmp_path, method):
+    problem = _problem(tmp_path)
+    best, evals, reason = fit(problem, method=method, max_iter=200)
+    assert reason == "targets met"
+    assert problem.met(best.values)
+    # each target within 1 % and the power laws' exponents bound the parameters' error
+    np.testing.assert_allclose(np.exp(best.x), _exact((22.0, 21000.0)), rtol=0.1)
+
+
+def test_gradient_fit_needs_few_evaluations(tmp_path):
+    """Exact derivatives of targets linear in the log-parameters: the trust-region steps reach
+    the targets in a handful of evaluations (Nelder-Mead needs tens)."""
+    best, evals, reason = fit(_problem(tmp_path), method="gradient", max_iter=20)
+    _, evals_nm, _ = fit(_problem(tmp_path / "nm"), method="nelder-mead", max_iter=200)
+    assert reason == "targets met"
+    assert sum(k == "values" for k, _ in evals) <= 6 < sum(k == "values" for k, _ in evals_nm)
+
+
+def test_a_rerun_resumes_from_the_cache(tmp_path):
+    p1 = _problem(tmp_path)
+    best1, evals1, _ = fit(p1, method="gradient", max_iter=20)
+    p2 = _problem(tmp_path)
+    best2, evals2, _ = fit(p2, method="gradient", max_iter=20)
+    assert getattr(p2, "computed", 0) == 0  # every evaluation came from the cache
+    np.testing.assert_array_equal(best1.x, best2.x)
+    assert len(evals1) == len(evals2)
+
+
+def test_budget_stops_and_says_so(tmp_path):
+    _, evals, reason = fit(_problem(tmp_path, tol=1e-9), method="nelder-mead", max_iter=4)
+    assert reason.startswith("budget")
+    assert sum(k == "values" for k, _ in evals) == 4
+
+
+def test_unpinned_direction_is_named(tmp_path):
+    """One target, two parameters: the direction the strength does not see is reported."""
+    problem = PowerLaws([Target("strength", 22.0)], FREE, START, particles_scale=0.15, seed=0)
+    cond, notes = unpinned(problem, A[:1] * 30.0 / 22.0)
+    assert cond == float("inf") and len(notes) == 1
+    assert "csl.E_a" in notes[0] and "csl.G_s" in notes[0]
+
+
+def test_report_and_history_name_every_target_and_parameter(tmp_path):
+    problem = _problem(tmp_path)
+    best, evals, reason = fit(problem, method="gradient", max_iter=20)
+    write_history(problem, evals, tmp_path)
+    first = next(ev for k, ev in evals if k == "values")
+    write_report(problem, best, first, evals, reason, tmp_path, method="gradient", wall_s=0.0)
+    text = (tmp_path / "report.md").read_text()
+    for word in ("strength", "modulus", "csl.E_a", "csl.G_s", "targets met", "Condition number"):
+        assert word in text
+    import pandas as pd
+
+    hist = pd.read_csv(tmp_path / "history.csv")
+    assert list(hist["evaluation"]) == list(range(1, len(evals) + 1))
+    assert {"objective", "csl.E_a", "csl.G_s", "strength", "modulus"} <= set(hist.columns)
+
+
+def test_start_outside_bounds_is_refused():
+    with pytest.raises(ValueError, match=r"csl.G_s starts at 0.2, outside its bounds"):
+        Problem(
+            [Target("strength", 22.0)], ("csl.G_s",), START, particles_scale=0.15, seed=0, bounds={"csl.G_s": (0.3, 1)}
+        )
+
+
+def test_a_zero_parameter_cannot_be_freed():
+    ps = materials.load_parameters("cusatis2011-si", **{"csl.c1": 0.0})
+    with pytest.raises(ValueError, match=r"csl.c1 = 0.0 must be > 0"):
+        Problem([Target("strength", 22.0)], ("csl.c1",), ps, particles_scale=0.15, seed=0)

@@ -1,0 +1,94 @@
+"""A targets file: every problem refused with the file, the target and the field named."""
+
+import pytest
+
+from cslbench.calibration import check_free
+from cslbench.calibration.targets import load_targets
+
+
+def _write(tmp_path, text):
+    p = tmp_path / "targets.toml"
+    p.write_text(text)
+    return p
+
+
+GOOD = '[[target]]\nquantity = "strength"\nvalue = 22.0\ntolerance = 0.03\n'
+
+
+def test_a_good_file_loads_with_its_defaults(tmp_path):
+    (t,), bounds = load_targets(_write(tmp_path, GOOD + '[bounds]\n"csl.G_s" = [0.05, 2.0]\n'))
+    assert (t.quantity, t.value, t.tolerance, t.weight, t.mode, t.rate_per_s) == (
+        "strength", 22.0, 0.03, 1.0, "compression", 3.3e-5
+    )  # fmt: skip
+    assert bounds == {"csl.G_s": (0.05, 2.0)}
+    assert t.runs()[0]["integrator"] == "quasistatic"
+
+
+def test_notched_targets_default_to_the_papers_slow_rate(tmp_path):
+    (t,), _ = load_targets(_write(tmp_path, '[[target]]\nquantity = "work_of_fracture_N_per_m"\nvalue = 47.5\n'))
+    assert t.runs()[0]["specimen"] == "notched" and t.runs()[0]["mode"] == "tension"
+    assert t.rate_per_s == pytest.approx(1e-4 / 100.0)
+    assert t.runs()[0]["stop_fraction"] == 0.2
+
+
+def test_dif_has_two_runs(tmp_path):
+    text = '[[target]]\nquantity = "dif"\nvalue = 1.4\nrate_per_s = 10.0\nreference_rate_per_s = 1e-5\n'
+    (t,), _ = load_targets(_write(tmp_path, text))
+    assert [r["rate"] for r in t.runs()] == [10.0, 1e-5]
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ('[[target]]\nquantity = "toughness"\nvalue = 1.0\n', r"quantity = 'toughness' must be one of"),
+        ('[[target]]\nquantity = "strength"\n', r"target 1: missing field 'value'"),
+        (GOOD + 'colour = "red"\n', r"unknown field\(s\) \['colour'\]"),
+        ('[[target]]\nquantity = "strength"\nvalue = -3.0\n', r"value = -3.0 must lie in \(0, inf\]"),
+        ('[[target]]\nquantity = "strength"\nvalue = 22.0\ntolerance = 1.5\n', r"tolerance = 1.5 must lie in"),
+        ('[[target]]\nquantity = "strength"\nvalue = 22.0\nweight = 0\n', r"weight = 0 must lie in"),
+        ('[[target]]\nquantity = "strength"\nvalue = 22.0\nmode = "shear"\n', r"mode = 'shear' must be"),
+        ('[[target]]\nquantity = "strength"\nvalue = 22.0\nrate_per_s = 1e9\n', r"rate_per_s = 1000000000.0 must"),
+        (GOOD + "reference_rate_per_s = 1e-5\n", r"reference_rate_per_s belongs to quantity 'dif' only"),
+        (GOOD + 'integrator = "strut-control"\n', r"integrator = 'strut-control' must be one of"),
+        (GOOD + 'law = "nope"\n', r"law"),
+        ('[[target]]\nquantity = "notched_peak_load_N"\nvalue = 5000.0\nmode = "compression"\n', r"in tension"),
+        (GOOD + '[bounds]\n"csl.G_s" = [2.0, 1.0]\n', r"\[bounds\] csl.G_s = \[2.0, 1.0\] must be"),
+        ("[target]\n", r"no \[\[target\]\] table"),
+        (GOOD + "[extra]\n", r"unknown table\(s\) \['extra'\]"),
+        ("[[target\n", r"is not valid TOML"),
+    ],
+)
+def test_bad_targets_are_refused_before_any_run(tmp_path, text, message):
+    with pytest.raises(ValueError, match=message):
+        load_targets(_write(tmp_path, text))
+
+
+def test_missing_file_is_named(tmp_path):
+    with pytest.raises(ValueError, match=r"no such file"):
+        load_targets(tmp_path / "nope.toml")
+
+
+@pytest.mark.parametrize(
+    "names, message",
+    [
+        ("G_s", r"'G_s' is not one a calibration can free \(did you mean 'csl.G_s'\?\)"),
+        ("csl.long_strut_margin", r"not one a calibration can free"),
+        ("ms.q1c", r"not one a calibration can free"),
+        ("csl.G_s,csl.G_s", r"names a parameter twice"),
+        ("", r"names no parameter"),
+    ],
+)
+def test_bad_free_names_are_refused(names, message):
+    with pytest.raises(ValueError, match=message):
+        check_free(names)
+
+
+def test_freeable_names_are_the_csl_leaves():
+    """The JAX-free list of freeable names is every [csl] field but the static margin."""
+    import dataclasses
+
+    import materials
+    from cslbench.calibration import FREEABLE
+
+    fields = [f"csl.{f.name}" for f in dataclasses.fields(materials.CSLParameters) if f.name != "long_strut_margin"]
+    assert list(FREEABLE) == fields
