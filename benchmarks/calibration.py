@@ -1,8 +1,8 @@
 """What a calibration costs at 0.15 scale (the Dilger prism, ~900 particles, compression at
-the quasi-static rate to 80 % past the peak): one forward run of each kind, one forward run with
-the derivatives along p = 3 parameters (forward-mode JAX through every load step), their
-ratio (goal <= 1 + p), and, with ``--whole``, a whole 3-parameter calibration against the
-paper's targets (goal <= 15 min on 2 cores).
+the quasi-static rate to 80 % past the peak): a forward run of each inertia-free integrator and
+the same run with the derivatives along p = 3 parameters (forward-mode JAX through every chunk
+or load step), their ratio (goal <= 1 + p), and, with ``--whole``, the whole 3-parameter
+calibration of ``dilger-calibrated`` against the paper's targets (goal <= 15 min on 2 cores).
 
     python benchmarks/calibration.py [--particles-scale 0.15] [--whole] [--json FILE]
 """
@@ -36,26 +36,25 @@ def main(argv=None):
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     s = args.particles_scale
-    # a first run of each kind compiles; the timed ones below reuse the compiled steps
-    _timed(integrator="quasistatic", particles_scale=s)
-    _timed(integrator="stepped-relaxation", particles_scale=s, differentiate=FREE)
     records = []
-    qs = _timed(integrator="quasistatic", particles_scale=s)
-    sr = _timed(integrator="stepped-relaxation", particles_scale=s)
-    jac = _timed(integrator="stepped-relaxation", particles_scale=s, differentiate=FREE)
-    records += [
-        {"case": "forward, quasistatic", "particles_scale": s, "seconds": qs},
-        {"case": "forward, stepped-relaxation", "particles_scale": s, "seconds": sr},
-        {
-            "case": f"forward + Jacobian (p = {len(FREE)}), stepped-relaxation",
-            "particles_scale": s,
-            "seconds": jac,
-            "ratio_to_forward": jac / sr,
-            "goal_ratio": 1 + len(FREE),
-        },
-    ]
+    for integrator in ("quasistatic", "stepped-relaxation"):
+        # a first run of each kind compiles; the timed ones reuse the compiled steps
+        _timed(integrator=integrator, particles_scale=s)
+        _timed(integrator=integrator, particles_scale=s, differentiate=FREE)
+        forward = _timed(integrator=integrator, particles_scale=s)
+        jac = _timed(integrator=integrator, particles_scale=s, differentiate=FREE)
+        records += [
+            {"case": f"forward, {integrator}", "particles_scale": s, "seconds": forward},
+            {
+                "case": f"forward + Jacobian (p = {len(FREE)}), {integrator}",
+                "particles_scale": s,
+                "seconds": jac,
+                "ratio_to_forward": jac / forward,
+                "goal_ratio": 1 + len(FREE),
+            },
+        ]
     if args.whole:
-        targets = resources.files("materials").joinpath("data", "dilger-targets.toml")
+        targets = resources.files("materials").joinpath("data", "dilger-calibrated", "targets.toml")
         with tempfile.TemporaryDirectory() as out:
             start = time.perf_counter()
             res = calibrate(

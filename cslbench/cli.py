@@ -80,7 +80,8 @@ def _params_options(s):
         default=None,
         metavar="FILE|NAME",
         help="parameter TOML file, or a shipped set: cusatis2011 (the paper's, as printed; the default) | "
-        "cusatis2011-si (E_a = 30 000 MPa and c0 = 1e-2 mm/s: the misprint hypothesis)",
+        "cusatis2011-si (E_a = 30 000 MPa and c0 = 1e-2 mm/s: the misprint hypothesis) | dilger-calibrated "
+        "(fitted by cslbench calibrate to the paper's results)",
     )
     _set_option(s)
 
@@ -995,7 +996,7 @@ def main(argv=None) -> int:
         out = getattr(args, "out", None)
         # a study's (a calibration's) folder holds its cache, so running again into it resumes
         folder = (
-            OutputFolder(out, overwrite=args.overwrite or args.command in ("study", "calibrate"))
+            OutputFolder(out, overwrite=getattr(args, "overwrite", False) or args.command in ("study", "calibrate"))
             if out is not None
             else contextlib.nullcontext()
         )

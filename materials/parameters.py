@@ -251,15 +251,18 @@ def _build(cls, table: dict, section: str, ranges: dict, defaults: dict | None =
 
 
 DEFAULT_PARAMETERS = "cusatis2011.toml"
-SHIPPED_SETS = ("cusatis2011", "cusatis2011-si")
+SHIPPED_SETS = ("cusatis2011", "cusatis2011-si", "dilger-calibrated")
 """Parameter sets shipped in ``materials/data`` and selected by name (``--params NAME``):
 ``cusatis2011``, the paper's set as printed (the default); ``cusatis2011-si``, the same with
-E_a = 30 000 MPa and c0 = 1e-2 mm/s, labelled as the misprint hypothesis it is."""
+E_a = 30 000 MPa and c0 = 1e-2 mm/s, labelled as the misprint hypothesis it is;
+``dilger-calibrated``, the output of ``cslbench calibrate`` from ``cusatis2011-si`` against the
+paper's own results (its targets and report in ``materials/data/dilger-calibrated/``)."""
 
 
 def load_parameters(path: str | Path | None = None, *, sections=(), **overrides) -> ParameterSet:
     """Load and validate a parameter file (the paper's set when ``path`` is None); ``path``
-    may also name a shipped set (``SHIPPED_SETS``: ``"cusatis2011"``, ``"cusatis2011-si"``).
+    may also name a shipped set (``SHIPPED_SETS``: ``"cusatis2011"``, ``"cusatis2011-si"``,
+    ``"dilger-calibrated"``).
 
     The file has tables ``[csl]`` and ``[ms]``.  ``csl.E_c`` may be given as a number
     (MPa) or left out in favour of ``csl.E_c_from_ms_duration_s``: then E_c is the

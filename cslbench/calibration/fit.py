@@ -1,6 +1,7 @@
 """The fit: weighted relative residuals of the targets, bounded least squares in the
-logarithms of the free parameters (scipy ``least_squares`` fed the JAX Jacobian, or
-derivative-free Nelder-Mead), every evaluation cached so that an interrupted calibration
+logarithms of the free parameters (scipy ``least_squares`` fed the targets' Jacobian: JAX
+forward mode where the targets are smooth, secants across the strut failures where they are
+not), or derivative-free Nelder-Mead; every evaluation cached so that an interrupted calibration
 resumes where it stopped."""
 
 from __future__ import annotations
@@ -24,14 +25,16 @@ from .quantities import RunRows, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
-DERIVATIVE_INTEGRATOR = "stepped-relaxation"
-"""The integrator whose runs give the derivatives of a target measured with an integrator
-that cannot give reliable ones.  ``quasistatic`` (dynamic relaxation) propagates forward-mode
-derivatives, but once struts crack its damped ringing makes them grow without bound (measured:
-noise from 60 % of the peak on, 1e7 at the peak); load-stepped relaxation's equilibria are
-differentiated exactly (``integrators.load_stepping``).  Such a target's derivative is the
-stepped run's relative one times the target's own value; a hinged notched platen's, that of
-the fixed platen (load steps hold the driven face)."""
+SMOOTH = ("modulus", "poisson")
+"""Targets measured on the elastic branch: their derivatives are forward-mode JAX through the
+target's own runs (``lattice_run(differentiate=...)``)."""
+SECANT_STEP = math.log(1.05)
+"""Step in log p of the differences that give the other targets' derivatives (5 %).  A peak of
+a lattice is where struts fail one after another: a jagged function of the parameters, whose
+forward-mode derivative is exact for the branch it is on but does not describe the response
+over a step of the fit (measured: the wrong sign for the strength against G_s through stepped
+relaxation, 10^7 MPa through dynamic relaxation, docs/calibration.md).  The difference over
+5 % is a secant across the failures."""
 BOUND_FACTOR = 10.0
 """Default bounds of a free parameter: its start value divided and multiplied by this."""
 
@@ -139,7 +142,8 @@ class Problem:
             "x": [float(f"{v:.15g}") for v in x],
             "kind": kind,
             "runs": self.runs,
-            "targets": [t.__dict__ for t in self.targets],
+            # what is measured, not the goals: a new goal, tolerance or weight reuses the runs
+            "measured": [(t.quantity, t.runs()) for t in self.targets],
             "free": self.free,
             "start": self.start.to_dict(),
             "particles_scale": self.particles_scale,
@@ -213,20 +217,30 @@ class Problem:
         return Evaluation(np.asarray(x, float), vals, None, curves)
 
     def _jacobian(self, x, vals) -> np.ndarray:
-        ps = self.parameters(x)
-        diff = {}
-        for k, inputs in self.runs.items():
-            own = inputs["integrator"] in ("stepped-relaxation", "newton")
-            # load steps hold the driven face: a hinged platen's derivatives are the fixed one's
-            companion = {**inputs, "integrator": DERIVATIVE_INTEGRATOR}
-            if "platen" in companion:
-                companion["platen"] = "fixed"
-            diff[k] = self._run(inputs if own and inputs.get("platen") != "hinged" else companion, ps, self.free)
-        jac = []
-        for t, v in zip(self.targets, vals):
-            v_d, g_d = measure(t.quantity, [diff[run_key(i)] for i in t.runs()])
-            jac.append(g_d * (v / v_d))  # the relative sensitivity, carried over to the target's value
-        return np.array(jac)
+        """d target / d log p: forward-mode JAX for the ``SMOOTH`` targets, forward differences
+        of ``SECANT_STEP`` (towards the inside of the bounds) for the others."""
+        jac = np.zeros((len(self.targets), len(self.free)))
+        smooth = [i for i, t in enumerate(self.targets) if t.quantity in SMOOTH]
+        if smooth:
+            ps = self.parameters(x)
+            diff = {}
+            for i in smooth:
+                for inputs in self.targets[i].runs():
+                    k = run_key(inputs)
+                    if k not in diff:
+                        diff[k] = self._run(inputs, ps, self.free)
+                jac[i] = measure(self.targets[i].quantity, [diff[run_key(r)] for r in self.targets[i].runs()])[1]
+        rest = [i for i in range(len(self.targets)) if i not in smooth]
+        if rest:
+            for j in range(len(self.free)):
+                h = SECANT_STEP if x[j] + SECANT_STEP <= self.upper[j] else -SECANT_STEP
+                step = np.array(x, float)
+                step[j] += h
+                ev = self.evaluate(step)
+                if ev.error is not None:
+                    raise ValueError(f"the difference step of {self.free[j]} failed: {ev.error}")
+                jac[rest, j] = (ev.values[rest] - vals[rest]) / h
+        return jac
 
 
 def _report_line(problem: Problem, ev: Evaluation, n: int, kind: str) -> str:

@@ -122,10 +122,10 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
             "",
             "## Sensitivities",
             "",
-            "∂target/∂log p in the target's unit (in brackets: ∂log target/∂log p), by forward-mode JAX "
-            "through the lattice runs. Targets measured with an integrator whose derivatives are not "
-            f"reliable (quasistatic) take the relative derivative of a `{'stepped-relaxation'}` run of the same "
-            "settings.",
+            "∂target/∂log p in the target's unit (in brackets: ∂log target/∂log p): forward-mode JAX "
+            "through the runs for the elastic-branch targets (modulus, poisson); for the others, whose "
+            "peaks are where struts fail one after another, differences over a 5 % step (a secant across "
+            "the failures; docs/calibration.md).",
             "",
         ]
         for title, ev in (("at the start", jac_evals[0]), ("nearest the result", last)):

@@ -31,7 +31,8 @@ def calibrate(
     ``ParameterSet``; default the paper's) so that the ``targets`` (a TOML file,
     ``cslbench.calibration.targets``) measured on the lattice at ``particles_scale`` and
     ``seed`` reach their goals.  ``method``: ``"gradient"`` (bounded least squares, scipy's
-    trust-region reflective, on forward-mode JAX derivatives) or ``"nelder-mead"``;
+    trust-region reflective, on the targets' derivatives: forward-mode JAX for the elastic-branch
+    targets, 5 % secants for the peak ones, ``calibration.fit.SECANT_STEP``) or ``"nelder-mead"``;
     ``max_iter``: at most this many evaluations of the targets.
 
     Writes into ``out``: ``params.toml`` (the complete fitted set), ``report.md``,

@@ -53,6 +53,7 @@ def test_load_stepping_derivatives_match_central_differences(bar, tension):
         assert abs(jvp - fd) <= 1e-3 * max(abs(fd), 1e-3 * stress), (name, jvp, fd)
 
 
+@pytest.mark.slow  # 40 s; the load-stepping derivatives above are the default suite's check
 def test_relaxation_derivatives_match_central_differences_before_cracking(bar):
     """Forward-mode through dynamic relaxation's explicit chunks, the settings (dt, damping,
     time scale) held: the elastic stress at a fixed time, against central differences."""

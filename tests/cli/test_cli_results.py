@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -181,3 +182,30 @@ def test_result_save_load_roundtrip(tmp_path, paper):
     assert back.meta["protocol"]["kind"] == "monotonic"
     fig = back.plot()
     assert len(fig.axes) == 3
+
+
+@pytest.mark.parametrize("study", ["notched", "paper"])
+def test_study_commands_reach_their_study(tmp_path, monkeypatch, capsys, study):
+    """The study commands open their folder (reused to resume) and call their study; the study
+    itself is replaced by a stand-in here (the real runs are the slow tests')."""
+    import importlib
+
+    seen = {}
+
+    def stand_in(**kwargs):
+        seen.update(kwargs)
+        Path(kwargs["out"]).mkdir(exist_ok=True)
+        return {
+            "table": pd.DataFrame(
+                {"case": ["slow"], "peak_load_N": [1.0], "fracture_energy_N_per_m": [1.0], "failed": [""]}
+            )
+        }
+
+    name = f"{study}_study"
+    monkeypatch.setattr(importlib.import_module(f"cslbench.studies.{study}"), name, stand_in)
+    out = tmp_path / "study"
+    for _ in range(2):  # a second call into the same folder resumes (no --overwrite needed)
+        assert main(["study", study, "--out", str(out)]) == 0
+    assert Path(seen["out"]) == out
+    if study == "paper":
+        assert seen["params"] == "dilger-calibrated" and seen["size"] == "small"
