@@ -478,7 +478,7 @@ def _parser() -> argparse.ArgumentParser:
         choices=LAW_NAMES,
         help="strut law (default: maxwell, the paper's section 6 combination)",
     )
-    _set_option(df)
+    _params_options(df)
     nt = ssub.add_parser(
         "notched",
         help="notched direct tension: two rates 1000x apart and the two rate jumps on the descending branch",
@@ -494,6 +494,9 @@ def _parser() -> argparse.ArgumentParser:
         help="small: ~300 particles; paper: the full specimen (default: small)",
     )
     nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
+    nt.add_argument(
+        "--params", default=None, metavar="FILE|NAME", help="parameter file or shipped set (default: the paper's)"
+    )
     nt.add_argument(
         "--platen",
         default="fixed",
@@ -946,6 +949,7 @@ def _run_study(args) -> int:
         res = notched_study(
             size=args.size,
             law=args.law,
+            params=args.params,
             platen=args.platen,
             scheduler=args.scheduler,
             workers=args.workers,
@@ -960,7 +964,7 @@ def _run_study(args) -> int:
         seeds=args.seeds,
         size=args.size,
         law=args.law,
-        params=cli_checks.overrides(args.overrides) or None,
+        params=args.params or cli_checks.overrides(args.overrides) or None,
         scheduler=args.scheduler,
         workers=args.workers,
         static=args.static,

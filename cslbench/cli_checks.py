@@ -206,6 +206,8 @@ def check(args) -> None:
 
         check_scheduler(args.scheduler)  # at once, not after the first runs
         if args.study_command == "dif":
+            if args.params is not None and args.overrides:
+                raise ValueError("--params and --set: give one (a study's cache key is the set or the overrides)")
             count("--rates", args.rates, 2)
             count("--seeds", args.seeds)
         elif args.study_command == "creep":

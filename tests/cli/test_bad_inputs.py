@@ -105,6 +105,8 @@ CASES = [
     ([*CR, "--per-decade", "0"], 2, "--per-decade"),
     (["study", "notched", "--size", "huge"], 2, "--size"),
     (["study", "paper", "--size", "huge"], 2, "--size"),
+    ([*D, "--params", "cusatis2011-si", "--set", "csl.c1=0"], 2, "--params and --set"),
+    (["study", "notched", "--params", "nope"], 2, "--params"),
     ([*R, "--platen", "hinged"], 2, "--platen"),
     ([*R, "--platen", "tilted"], 2, "--platen"),
     # calibrate
