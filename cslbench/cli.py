@@ -414,7 +414,8 @@ def _parser() -> argparse.ArgumentParser:
         help="fit free parameters so that lattice runs hit targets (inverse analysis, JAX derivatives)",
         description="Reads [[target]] tables (quantity, value, tolerance, weight, run settings; optional "
         "[bounds]) from --targets, fits the --free parameters of --params by bounded least squares in "
-        "log-parameters with forward-mode JAX derivatives through the lattice runs (or Nelder-Mead), and "
+        "log-parameters (derivatives: forward-mode JAX through the runs for the elastic-branch targets, 5 %% "
+        "secants for the peak ones) or by Nelder-Mead, and "
         "writes DIR/params.toml (a complete set for --params), DIR/report.md, DIR/history.csv, "
         "DIR/convergence.png and DIR/curves.png; evaluations cached under DIR/cache (the same command resumes).",
     )
@@ -434,7 +435,8 @@ def _parser() -> argparse.ArgumentParser:
         "--method",
         default="gradient",
         choices=["gradient", "nelder-mead"],
-        help="gradient (least squares on JAX derivatives) | nelder-mead (derivative-free) (default: gradient)",
+        help="gradient (bounded least squares on the targets' derivatives) | nelder-mead (derivative-free) "
+        "(default: gradient)",
     )
     cal.add_argument(
         "--max-iter", type=int, default=20, metavar="K", help="at most K evaluations of the targets (default: 20)"
