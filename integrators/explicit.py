@@ -117,8 +117,8 @@ def _chunk(
     (k, 2) lists the prescribed (particle, dof) pairs.  ``lever`` (p, 6), zero but on a hinged
     platen's DOFs: their lever arms (mm) about the hinge, whose rotation rate ω (the carry's
     last entry, rad/s) adds lever·ω to their velocity and obeys I ω̇ = −Σ lever·f − damping·I ω,
-    I = Σ m lever² (a rigid platen free to rotate; ω stays 0 without one).  ``damping`` is static: at 0 the step
-    has no drag terms at all.
+    I = Σ m lever² (a rigid platen free to rotate; ω stays 0 without one).  ``damping`` is
+    static: at 0 the step has no drag terms at all.
 
     ``watch`` (static) is for failure replay: -1 records, per step, whether any strut went
     non-finite and the first such strut; k >= 0 records strut k's (numbered over all
@@ -391,8 +391,12 @@ class ExplicitDynamics(AbstractIntegrator):
             lever[tuple(np.asarray(protocol.prescribed).T)] = np.asarray(protocol.hinge, dtype=float)
         args = (jnp.asarray(lever), jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
 
+        def segment(index):
+            # (time scale, time offset) of the schedule entry chunk ``index`` runs under
+            return [e for e in schedule if e[0] <= index][-1][1:]
+
         def run_chunk(index, c, steps, watch=None):
-            _, scale, off = [e for e in schedule if e[0] <= index][-1]
+            scale, off = segment(index)
             return _chunk(
                 dt, self.damping, scale, jnp.asarray(off), traced, blocks, c, mass_j, presc, v_p, *args, steps, watch
             )
@@ -408,7 +412,7 @@ class ExplicitDynamics(AbstractIntegrator):
             nonlocal d_carry
             if d_material is None:
                 return run_chunk(index, c, steps)
-            _, scale, off = [e for e in schedule if e[0] <= index][-1]
+            scale, off = segment(index)
             c1, obs, en, finite, d_carry, d_obs = _chunk_tangents(
                 dt, self.damping, scale, jnp.asarray(off), traced, d_material, blocks, c, d_carry,
                 mass_j, presc, v_p, *args, steps,

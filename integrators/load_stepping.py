@@ -72,8 +72,8 @@ def _step_sensitivity(traced, d_material, specimen, state, d_state, q, t1, dt, K
     """Direct differentiation of one converged load step: with the prescribed DOFs fixed,
     equilibrium f_free(q, state, law) = 0 gives Kt_ff dq_f = −(∂f/∂state · d_state + ∂f/∂law ·
     d_law)_f, Kt the consistent tangent at the step's end (the derivative of the same force
-    evaluation).  Returns (dq (p, P, 6), df, the new state's derivative)."""
-    n_p = int(jax.tree_util.tree_leaves(d_material)[0].shape[0])
+    evaluation).  Returns (dq (p, 6P), df (p, 6P), the new state's derivative)."""
+    n_p = tangent_count(d_material)
     qj = jnp.asarray(q.reshape(p, 6))
     zero = jnp.zeros((n_p, p, 6))
     df0, _ = _force_tangents(traced, d_material, specimen, state, d_state, qj, zero, t1, dt)

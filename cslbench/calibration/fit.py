@@ -21,7 +21,7 @@ from integrators.progress import status
 
 from .free import values, with_values
 from .names import check_free
-from .quantities import RunRows, measure
+from .quantities import COLUMNS, RunRows, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
@@ -77,6 +77,10 @@ class Evaluation:
 
 class TargetsMet(Exception):
     """Raised inside the optimiser's objective when every target is within its tolerance."""
+
+
+class _Budget(Exception):
+    """Raised inside the objective once ``max_iter`` evaluations have been made."""
 
 
 class Problem:
@@ -141,7 +145,6 @@ class Problem:
         d = {
             "x": [float(f"{v:.15g}") for v in x],
             "kind": kind,
-            "runs": self.runs,
             # what is measured, not the goals: a new goal, tolerance or weight reuses the runs
             "measured": [(t.quantity, t.runs()) for t in self.targets],
             "free": self.free,
@@ -194,7 +197,7 @@ class Problem:
             from ..studies.notched import ligament_area_mm2
 
             ligament = ligament_area_mm2(scale)
-        cols = {k: res.data[k].to_numpy() for k in ("sigma_A_MPa", "gauge_strain", "lateral_strain")}
+        cols = {k: res.data[k].to_numpy() for k in COLUMNS}
         return RunRows(cols, res.tangents, float(size[0] * size[1]), gauge, ligament)
 
     def _compute(self, x, jacobian) -> Evaluation:
@@ -321,10 +324,6 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
         raise RuntimeError("no evaluation of the targets succeeded: " + (evals[-1][1].error if evals else "none ran"))
     best = min(vals, key=lambda ev: float(np.sum(problem.residuals(ev.values) ** 2)))
     return best, evals, reason
-
-
-class _Budget(Exception):
-    pass
 
 
 def _simplex(problem: Problem) -> np.ndarray:

@@ -10,6 +10,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+import materials  # noqa: F401  (float64 everywhere: importing materials switches JAX to x64)
+
 ELASTIC_BRANCH = (0.1, 0.4)
 """Rows whose |sigma_A| lies between these fractions of the peak, before it: the elastic
 branch the modulus and Poisson's ratio are fitted on (the 40 % chord of ASTM C469)."""
@@ -31,8 +33,9 @@ class RunRows:
 
 
 class _Choices:
-    """The discrete choices of a measurement (the peak row, the elastic rows), made on the
-    values at the first, concrete, evaluation and replayed in order under ``jvp``."""
+    """The discrete choices of one measurement (the peak row, the elastic rows), made on the
+    values at its first, concrete, evaluation and replayed in the same order when the
+    measurement is traced for its ``jvp``."""
 
     def __init__(self):
         self.made, self.at = [], None
@@ -48,13 +51,10 @@ class _Choices:
         self.at = 0
 
 
-_choices = _Choices()
-
-
-def _peak(y):
+def _peak(ch, y):
     """(peak value, fractional row u of the peak, k): the vertex of the parabola through the
     three rows about the largest ``y`` (the row itself at either end)."""
-    k = _choices(lambda v: int(np.argmax(v)), y)
+    k = ch(lambda v: int(np.argmax(v)), y)
     if k == 0 or k == y.shape[0] - 1:
         return y[k], 0.0, k
     a, b, c = y[k - 1], y[k], y[k + 1]
@@ -76,9 +76,9 @@ def _branch(yv):
     return np.flatnonzero((yv >= lo * yv[k]) & (yv <= hi * yv[k]) & (np.arange(yv.size) < k))
 
 
-def _elastic_rows(y):
+def _elastic_rows(ch, y):
     lo, hi = ELASTIC_BRANCH
-    rows = _choices(_branch, y)
+    rows = ch(_branch, y)
     if rows.size < 3:
         raise ValueError(
             f"only {rows.size} recorded rows on the elastic branch ({lo:g}-{hi:g} of the peak): record more rows "
@@ -92,62 +92,55 @@ def _slope(x, y):
     return jnp.sum(x * y) / jnp.sum(x * x)
 
 
-def _strength(c):
-    return _peak(jnp.abs(c["sigma_A_MPa"]))[0]
+def _strength(ch, c):
+    return _peak(ch, jnp.abs(c["sigma_A_MPa"]))[0]
 
 
-def _strain_at_peak(c):
-    _, u, k = _peak(jnp.abs(c["sigma_A_MPa"]))
+def _strain_at_peak(ch, c):
+    _, u, k = _peak(ch, jnp.abs(c["sigma_A_MPa"]))
     return jnp.abs(_at(c["gauge_strain"], u, k))
 
 
-def _modulus(c):
-    rows = _elastic_rows(jnp.abs(c["sigma_A_MPa"]))
+def _modulus(ch, c):
+    rows = _elastic_rows(ch, jnp.abs(c["sigma_A_MPa"]))
     return _slope(c["gauge_strain"][rows], c["sigma_A_MPa"][rows])
 
 
-def _poisson(c):
-    rows = _elastic_rows(jnp.abs(c["sigma_A_MPa"]))
+def _poisson(ch, c):
+    rows = _elastic_rows(ch, jnp.abs(c["sigma_A_MPa"]))
     return -_slope(c["gauge_strain"][rows], c["lateral_strain"][rows])
+
+
+_SINGLE = {"strength": _strength, "modulus": _modulus, "poisson": _poisson, "strain_at_peak": _strain_at_peak}
+"""The quantities of one prism run."""
 
 
 def measure(quantity: str, runs: list[RunRows]):
     """(value, derivative (p,) with respect to the log-parameters, or None) of ``quantity``
     (``targets.QUANTITIES``) on ``runs`` (two for ``dif``: at the rate, at the reference)."""
     first = runs[0]
-
-    def notched(c, r):
-        load = c["sigma_A_MPa"] * r.area
-        if quantity == "notched_peak_load_N":
-            return _peak(load)[0]
-        opening = c["gauge_strain"] * r.gauge
-        return 1e3 * jnp.sum(0.5 * (load[1:] + load[:-1]) * jnp.diff(opening)) / r.ligament
-
-    single = {
-        "strength": _strength,
-        "modulus": _modulus,
-        "poisson": _poisson,
-        "strain_at_peak": _strain_at_peak,
-    }
+    ch = _Choices()
 
     def f(*cols):
         if quantity == "dif":
-            return _strength(cols[0]) / _strength(cols[1])
-        if quantity in single:
-            return single[quantity](cols[0])
-        return notched(cols[0], first)
+            return _strength(ch, cols[0]) / _strength(ch, cols[1])
+        if quantity in _SINGLE:
+            return _SINGLE[quantity](ch, cols[0])
+        load = cols[0]["sigma_A_MPa"] * first.area
+        if quantity == "notched_peak_load_N":
+            return _peak(ch, load)[0]
+        opening = cols[0]["gauge_strain"] * first.gauge
+        return 1e3 * jnp.sum(0.5 * (load[1:] + load[:-1]) * jnp.diff(opening)) / first.ligament
 
     cols = [{k: jnp.asarray(r.columns[k]) for k in COLUMNS if k in r.columns} for r in runs]
-    global _choices
-    _choices = _Choices()
     value = float(f(*cols))
     if any(r.tangents is None for r in runs):
         return value, None
-    n_p = next(iter(first.tangents.values())).shape[1]
     tang = [{k: jnp.asarray(r.tangents[k]) for k in c} for c, r in zip(cols, runs)]
 
-    def along(i):
-        _choices.replay()
-        return jax.jvp(f, tuple(cols), tuple({k: v[:, i] for k, v in t.items()} for t in tang))[1]
+    def along(*directions):
+        ch.replay()
+        return jax.jvp(f, tuple(cols), directions)[1]
 
-    return value, np.array([float(along(i)) for i in range(n_p)])
+    # every parameter's direction at once: the tangents' parameter axis (1) mapped
+    return value, np.asarray(jax.vmap(along, in_axes=1)(*tang))

@@ -19,7 +19,7 @@ import hashlib
 import json
 import math
 import tomllib
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..constants import MAX_RATE_PER_S
@@ -213,7 +213,3 @@ def load_targets(path) -> tuple[tuple[Target, ...], dict]:
             raise ValueError(f"{p}: [bounds] {name} = {pair!r} must be [lower, upper] with 0 < lower < upper")
         bounds[name] = (float(pair[0]), float(pair[1]))
     return targets, bounds
-
-
-def describe(target: Target) -> dict:
-    return asdict(target)

@@ -60,11 +60,12 @@ def paper_study(*, params="dilger-calibrated", size="small", law="csl-rate", sch
 
 def _elastic(dif) -> dict:
     """E and Poisson's ratio of the slowest (quasi-static) compression run, on its 10-40 % rows."""
-    from ..calibration.quantities import RunRows, measure
+    from ..calibration.quantities import COLUMNS, RunRows, measure
 
+    # the records run in the order of RATES: the first inertia-free one is the slowest
     rec = next(r for r in dif["records"] if r["inputs"]["integrator"] != "explicit" and r["status"] == "done")
     d = pd.read_csv(Path(rec["directory"]) / "results.csv")
-    rows = RunRows({k: d[k].to_numpy() for k in ("sigma_A_MPa", "gauge_strain", "lateral_strain")}, None, 1.0, 1.0)
+    rows = RunRows({k: d[k].to_numpy() for k in COLUMNS}, None, 1.0, 1.0)
     return {q: measure(q, [rows])[0] for q in ("modulus", "poisson", "strain_at_peak")}
 
 
