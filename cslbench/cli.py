@@ -414,8 +414,8 @@ def _parser() -> argparse.ArgumentParser:
         help="fit free parameters so that lattice runs hit targets (inverse analysis, JAX derivatives)",
         description="Reads [[target]] tables (quantity, value, tolerance, weight, run settings; optional "
         "[bounds]) from --targets, fits the --free parameters of --params by bounded least squares in "
-        "log-parameters (derivatives: forward-mode JAX through the runs for the elastic-branch targets, 5 % "
-        "secants for the peak ones) or by Nelder-Mead, and "
+        "log-parameters (derivatives: forward-mode JAX through the runs for the elastic-branch targets and for "
+        "peak targets whose load steps all converged, 5 % secants elsewhere) or by Nelder-Mead, and "
         "writes DIR/params.toml (a complete set for --params), DIR/report.md, DIR/history.csv, "
         "DIR/convergence.png and DIR/curves.png; evaluations cached under DIR/cache (the same command resumes).",
     )

@@ -346,6 +346,8 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
     else:
         e_c_source = "file"
     csl = _build(CSLParameters, csl_table, "csl", _CSL_RANGES, _CSL_DEFAULTS)
+    if overrides:  # the label says what was changed, so a header or report built from it does too
+        source += " with " + ", ".join(f"{k} = {v!r}" for k, v in overrides.items())
     return ParameterSet(csl=csl, ms=ms, source=source, E_c_source=e_c_source, extra=extra)
 
 

@@ -1,8 +1,8 @@
 """The fit: weighted relative residuals of the targets, bounded least squares in the
 logarithms of the free parameters (scipy ``least_squares`` fed the targets' Jacobian: JAX
-forward mode where the targets are smooth, secants across the strut failures where they are
-not), or derivative-free Nelder-Mead; every evaluation cached so that an interrupted calibration
-resumes where it stopped."""
+forward mode where it is the derivative of the response, secants across the strut failures
+where it is not), or derivative-free Nelder-Mead; every evaluation cached so that an
+interrupted calibration resumes where it stopped."""
 
 from __future__ import annotations
 
@@ -21,20 +21,21 @@ from integrators.progress import status
 
 from .free import values, with_values
 from .names import check_free
-from .quantities import COLUMNS, RunRows, measure
+from .quantities import COLUMNS, ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
-SMOOTH = ("modulus", "poisson")
-"""Targets measured on the elastic branch: their derivatives are forward-mode JAX through the
-target's own runs (``lattice_run(differentiate=...)``)."""
+LOAD_STEPPED = ("stepped-relaxation", "newton")
+"""Integrators whose peak derivatives can hold (direct differentiation of converged steps);
+a peak target run by one of them gets forward-mode JAX where ``derivative_caveat`` finds every
+step to the peak converged."""
 SECANT_STEP = math.log(1.05)
 """Step in log p of the differences that give the other targets' derivatives (5 %).  A peak of
 a lattice is where struts fail one after another: a jagged function of the parameters, whose
 forward-mode derivative is exact for the branch it is on but does not describe the response
-over a step of the fit (measured: the wrong sign for the strength against G_s through stepped
-relaxation, 10^7 MPa through dynamic relaxation, docs/calibration.md).  The difference over
-5 % is a secant across the failures."""
+over a step of the fit where a step snapped back or was accepted unconverged (measured: the
+wrong sign for the strength against G_s through stepped relaxation, 10^7 MPa through dynamic
+relaxation, docs/calibration.md).  The difference over 5 % is a secant across the failures."""
 BOUND_FACTOR = 10.0
 """Default bounds of a free parameter: its start value divided and multiplied by this."""
 
@@ -51,6 +52,8 @@ class Evaluation:
     curves: dict = field(default_factory=dict)
     error: str | None = None
     wall_s: float = 0.0
+    sources: list | None = None
+    """Per target, where its row of ``jacobian`` came from (``"jax"`` or ``"secant: why"``)."""
 
     def to_json(self) -> dict:
         return {
@@ -60,6 +63,7 @@ class Evaluation:
             "curves": self.curves,
             "error": self.error,
             "wall_s": self.wall_s,
+            "sources": self.sources,
         }
 
     @classmethod
@@ -72,6 +76,7 @@ class Evaluation:
             d["curves"],
             d["error"],
             d["wall_s"],
+            d.get("sources"),
         )
 
 
@@ -148,10 +153,13 @@ class Problem:
             # what is measured, not the goals: a new goal, tolerance or weight reuses the runs
             "measured": [(t.quantity, t.runs()) for t in self.targets],
             "free": self.free,
-            "start": self.start.to_dict(),
+            # the start set's values, not its label (a set written to a file and read back is the same)
+            "start": {k: v for k, v in self.start.to_dict().items() if k != "source"},
             "particles_scale": self.particles_scale,
             "seed": self.seed,
         }
+        if kind == "jacobian":  # where each row comes from (derivative_caveat) is part of the result
+            d["derivatives"] = "jax where the steps converged, else secants"
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
     def evaluate(self, x, jacobian: bool = False) -> Evaluation:
@@ -198,7 +206,16 @@ class Problem:
 
             ligament = ligament_area_mm2(scale)
         cols = {k: res.data[k].to_numpy() for k in COLUMNS}
-        return RunRows(cols, res.tangents, float(size[0] * size[1]), gauge, ligament)
+        stepped = "residual_ratio" in res.data  # written by the load-stepping integrators only
+        return RunRows(
+            cols,
+            res.tangents,
+            float(size[0] * size[1]),
+            gauge,
+            ligament,
+            res.data["residual_ratio"].to_numpy() if stepped else None,
+            float(res.meta["integrator"]["rtol"]) if stepped else None,
+        )
 
     def _compute(self, x, jacobian) -> Evaluation:
         if jacobian:
@@ -206,7 +223,8 @@ class Problem:
             base = self.evaluate(x)
             if base.error is not None:
                 return base
-            return Evaluation(base.x, base.values, self._jacobian(x, base.values), base.curves)
+            jac, sources = self._jacobian(x, base.values)
+            return Evaluation(base.x, base.values, jac, base.curves, sources=sources)
         ps = self.parameters(x)
         rows = {k: self._run(inputs, ps) for k, inputs in self.runs.items()}
         vals = np.array([measure(t.quantity, [rows[run_key(i)] for i in t.runs()])[0] for t in self.targets])
@@ -219,21 +237,29 @@ class Problem:
         }
         return Evaluation(np.asarray(x, float), vals, None, curves)
 
-    def _jacobian(self, x, vals) -> np.ndarray:
-        """d target / d log p: forward-mode JAX for the ``SMOOTH`` targets, forward differences
-        of ``SECANT_STEP`` (towards the inside of the bounds) for the others."""
+    def _jacobian(self, x, vals):
+        """(d target / d log p, and per target where its row came from): forward-mode JAX
+        through the target's runs for the elastic-branch targets, and for the peak targets of
+        load-stepped runs where ``derivative_caveat`` finds every step to the peak converged;
+        forward differences of ``SECANT_STEP`` (towards the inside of the bounds) for the rest."""
         jac = np.zeros((len(self.targets), len(self.free)))
-        smooth = [i for i, t in enumerate(self.targets) if t.quantity in SMOOTH]
-        if smooth:
-            ps = self.parameters(x)
-            diff = {}
-            for i in smooth:
-                for inputs in self.targets[i].runs():
-                    k = run_key(inputs)
-                    if k not in diff:
-                        diff[k] = self._run(inputs, ps, self.free)
-                jac[i] = measure(self.targets[i].quantity, [diff[run_key(r)] for r in self.targets[i].runs()])[1]
-        rest = [i for i in range(len(self.targets)) if i not in smooth]
+        sources = [None] * len(self.targets)
+        ps, diff = self.parameters(x), {}
+        for i, t in enumerate(self.targets):
+            if t.quantity not in ELASTIC_QUANTITIES and t.integrator not in LOAD_STEPPED:
+                sources[i] = f"secant: {t.integrator} is not load-stepped (its tangents do not hold past cracking)"
+                continue
+            for inputs in t.runs():
+                k = run_key(inputs)
+                if k not in diff:
+                    diff[k] = self._run(inputs, ps, self.free)
+            runs = [diff[run_key(r)] for r in t.runs()]
+            caveat = derivative_caveat(t.quantity, runs)
+            if caveat is None:
+                jac[i], sources[i] = measure(t.quantity, runs)[1], "jax"
+            else:
+                sources[i] = f"secant: {caveat}"
+        rest = [i for i, src in enumerate(sources) if src != "jax"]
         if rest:
             for j in range(len(self.free)):
                 h = SECANT_STEP if x[j] + SECANT_STEP <= self.upper[j] else -SECANT_STEP
@@ -243,7 +269,7 @@ class Problem:
                 if ev.error is not None:
                     raise ValueError(f"the difference step of {self.free[j]} failed: {ev.error}")
                 jac[rest, j] = (ev.values[rest] - vals[rest]) / h
-        return jac
+        return jac, sources
 
 
 def _report_line(problem: Problem, ev: Evaluation, n: int, kind: str) -> str:

@@ -23,13 +23,18 @@ COLUMNS = ("sigma_A_MPa", "gauge_strain", "lateral_strain")
 class RunRows:
     """One run's rows as a quantity reads them: ``columns`` {name: (rows,)}, their
     derivatives ``tangents`` {name: (rows, p)} (None without), and the specimen's ``area``
-    (mm², of the loaded face), ``gauge`` (mm) and ``ligament`` (mm², notched)."""
+    (mm², of the loaded face), ``gauge`` (mm) and ``ligament`` (mm², notched).  For a
+    load-stepped run, ``residual_ratio`` (rows,) of its accepted steps and the ``rtol`` they
+    were solved to (None for dynamic relaxation and explicit runs): what
+    ``derivative_caveat`` reads."""
 
     columns: dict
     tangents: dict | None
     area: float
     gauge: float
     ligament: float = float("nan")
+    residual_ratio: np.ndarray | None = None
+    rtol: float | None = None
 
 
 class _Choices:
@@ -113,6 +118,44 @@ def _poisson(ch, c):
 
 _SINGLE = {"strength": _strength, "modulus": _modulus, "poisson": _poisson, "strain_at_peak": _strain_at_peak}
 """The quantities of one prism run."""
+
+
+ELASTIC_QUANTITIES = ("modulus", "poisson")
+"""Quantities of the elastic branch, before the struts crack: their forward-mode derivative is
+that of the response through every integrator (tested against central differences)."""
+CONVERGED = 2.0
+"""A step counts as converged when its ``residual_ratio`` is at most this many times the
+``rtol`` it was solved to (the test is ``r <= rtol * reaction + 1e-9 N``, so a converged step
+can sit a little above ``rtol``)."""
+
+
+def derivative_caveat(quantity: str, runs: list[RunRows]) -> str | None:
+    """None where the forward-mode derivative of ``quantity`` on ``runs`` is the derivative of
+    the response; else why not, in words for the report.
+
+    The derivative of a load-stepped run is exact for every converged step (direct
+    differentiation of its equilibrium).  A step accepted above its ``rtol`` is where struts
+    chatter or the lattice snaps back to another equilibrium: there, and for every row after
+    it, the derivative is that of a nearby equilibrium, not of the path.  So a peak quantity's
+    derivative holds when every step up to the row after the peak converged; the work of
+    fracture's, when every step did.  Through dynamic relaxation and explicit dynamics the
+    tangent of the damped pseudo-dynamics grows without bound once struts crack, so only the
+    elastic-branch quantities hold there."""
+    if quantity in ELASTIC_QUANTITIES:
+        return None
+    for r in runs:
+        if r.rtol is None or r.residual_ratio is None:
+            return "not load-stepped: dynamic relaxation's tangents do not hold once struts crack"
+        y = np.abs(np.asarray(r.columns["sigma_A_MPa"]))
+        last = y.size if quantity == "work_of_fracture_N_per_m" else min(int(np.argmax(y)) + 2, y.size)
+        ratio = np.asarray(r.residual_ratio)[:last]
+        bad = np.flatnonzero(ratio > CONVERGED * r.rtol)
+        if bad.size:
+            return (
+                f"step {int(bad[0])} accepted at residual ratio {ratio[bad[0]]:.2g} > rtol {r.rtol:g} "
+                "(chattering struts or a snap-back) before the measured rows end"
+            )
+    return None
 
 
 def measure(quantity: str, runs: list[RunRows]):

@@ -74,9 +74,10 @@ def _path_check(problem: Problem, evals) -> list[str]:
 
 def _sensitivity_rows(problem, ev: Evaluation) -> list[str]:
     rows = []
-    for t, v, g in zip(problem.targets, ev.values, ev.jacobian):
+    sources = ev.sources or ["?"] * len(problem.targets)
+    for t, v, g, src in zip(problem.targets, ev.values, ev.jacobian, sources):
         cells = " | ".join(f"{gi:+.4g} ({gi / v:+.3f})" for gi in g)
-        rows.append(f"| {t.label} ({t.unit}) | {cells} |")
+        rows.append(f"| {t.label} ({t.unit}) | {cells} | {src} |")
     return rows
 
 
@@ -122,15 +123,20 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
             "",
             "## Sensitivities",
             "",
-            "∂target/∂log p in the target's unit (in brackets: ∂log target/∂log p): forward-mode JAX "
-            "through the runs for the elastic-branch targets (modulus, poisson); for the others, whose "
-            "peaks are where struts fail one after another, differences over a 5 % step (a secant across "
-            "the failures; docs/calibration.md).",
+            "∂target/∂log p in the target's unit (in brackets: ∂log target/∂log p). The last column "
+            "says where each row came from: `jax`, forward mode through the runs (the elastic-branch "
+            "targets, and the peak targets of load-stepped runs whose every step to the peak converged); "
+            "or a difference over a 5 % step (`secant`, a secant across the strut failures), with the "
+            "reason the forward-mode derivative does not hold there (docs/calibration.md).",
             "",
         ]
         for title, ev in (("at the start", jac_evals[0]), ("nearest the result", last)):
-            lines += [f"{title} (p = {', '.join(f'{v:.4g}' for v in np.exp(ev.x))}):", "", f"| target | {head} |"]
-            lines += ["|---|" + "---|" * len(free)] + _sensitivity_rows(problem, ev) + [""]
+            lines += [
+                f"{title} (p = {', '.join(f'{v:.4g}' for v in np.exp(ev.x))}):",
+                "",
+                f"| target | {head} | derivative |",
+            ]
+            lines += ["|---|" + "---|" * (len(free) + 1)] + _sensitivity_rows(problem, ev) + [""]
         jac_r = (problem.sqrt_weights / problem.goals)[:, None] * last.jacobian
         cond, notes = unpinned(problem, jac_r)
         lines += [f"Condition number of the weighted residuals' Jacobian (log-parameters): {cond:.3g}."]

@@ -32,7 +32,8 @@ def calibrate(
     ``cslbench.calibration.targets``) measured on the lattice at ``particles_scale`` and
     ``seed`` reach their goals.  ``method``: ``"gradient"`` (bounded least squares, scipy's
     trust-region reflective, on the targets' derivatives: forward-mode JAX for the elastic-branch
-    targets, 5 % secants for the peak ones, ``calibration.fit.SECANT_STEP``) or ``"nelder-mead"``;
+    targets and for peak targets of load-stepped runs whose every step to the peak converged,
+    5 % secants elsewhere, ``calibration.fit``) or ``"nelder-mead"``;
     ``max_iter``: at most this many evaluations of the targets.
 
     Writes into ``out``: ``params.toml`` (the complete fitted set), ``report.md``,

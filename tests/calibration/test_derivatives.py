@@ -9,6 +9,7 @@ import pytest
 import materials
 from cslbench import registry
 from cslbench.calibration import law_tangents, values, with_values
+from cslbench.calibration.quantities import COLUMNS, RunRows, derivative_caveat, measure
 from cslbench.protocols.lattice import uniaxial
 from integrators import DynamicRelaxation, SteppedRelaxation
 
@@ -36,21 +37,49 @@ def _fd(bar, integrator, protocol, name, h, row):
 @pytest.fixture(scope="module")
 def tension(bar):
     data, _ = bar
-    # to 80 % of the tensile peak strain of this bar (about 1.6e-4): cracking has started
-    return uniaxial(data, 1e-3, 1.3e-4 / 1e-3, ramp=0.0, gauge=80.0)
+    # 26 steps of 1e-5 to 2.6e-4: this bar's tensile peak (the rate-dependent law at 1e-3/s)
+    # is at 2.5e-4, after the struts have been cracking since about 1.4e-4 (the step matters:
+    # with steps of 2e-5 this bar localises at 2.2e-4)
+    return uniaxial(data, 1e-3, 2.6e-4 / 1e-3, ramp=0.0, gauge=80.0)
+
+
+def _strength(out):
+    rows = RunRows(
+        {k: np.asarray(out[k]) for k in COLUMNS},
+        None,
+        1.0,
+        1.0,
+        residual_ratio=np.asarray(out["residual_ratio"]),
+        rtol=1e-9,
+    )
+    if "tangents" in out:
+        rows.tangents = {k: np.asarray(out["tangents"][k]) for k in COLUMNS}
+    return rows
 
 
 def test_load_stepping_derivatives_match_central_differences(bar, tension):
-    """Direct differentiation of the load-stepped equilibria: stress at the last step of a
-    pre-peak tension run, d/d log p, against central differences (step 1e-5 in log p)."""
-    integ = SteppedRelaxation(steps=12, rtol=1e-9, max_iter=2000, patience=2000)
+    """Direct differentiation of the load-stepped equilibria, every step converged, against
+    central differences (step 1e-5 in log p): the stress at a pre-peak step where struts crack
+    (within 1e-3), and the strength, the vertex of the parabola through the rows about the
+    peak (within 5 %, the issue's bar; it is what the fit uses where the steps converged)."""
+    integ = SteppedRelaxation(steps=26, rtol=1e-9, max_iter=2000, patience=2000)
     out = _run(bar, integ, BASE, tension, FREE)
-    stress = out["sigma_A_MPa"][-1]
-    assert stress > 1.0  # loaded
+    sigma = np.asarray(out["sigma_A_MPa"])
+    assert int(np.argmax(sigma)) == 25  # the peak is resolved: one row after it
+    pre = 20  # 2e-4
+    assert sigma[pre] < 0.95 * pre * sigma[1]  # struts have cracked by then: below the elastic line
+    value, jvp = measure("strength", [_strength(out)])
+    assert derivative_caveat("strength", [_strength(out)]) is None
     for j, name in enumerate(FREE):
-        fd = _fd(bar, integ, tension, name, 1e-5, -1)
-        jvp = out["tangents"]["sigma_A_MPa"][-1, j]
-        assert abs(jvp - fd) <= 1e-3 * max(abs(fd), 1e-3 * stress), (name, jvp, fd)
+        runs = []
+        for sign in (1, -1):
+            ps = with_values(BASE, [name], values(BASE, [name]) * np.exp(sign * 1e-5))
+            runs.append(_run(bar, integ, ps, tension))
+        fd = (runs[0]["sigma_A_MPa"][pre] - runs[1]["sigma_A_MPa"][pre]) / 2e-5
+        d = out["tangents"]["sigma_A_MPa"][pre, j]
+        assert abs(d - fd) <= 1e-3 * max(abs(fd), 1e-3 * sigma[pre]), (name, d, fd)
+        fd = (measure("strength", [_strength(runs[0])])[0] - measure("strength", [_strength(runs[1])])[0]) / 2e-5
+        assert abs(jvp[j] - fd) <= 0.05 * max(abs(fd), 1e-3 * value), (name, jvp[j], fd)
 
 
 @pytest.mark.slow  # 40 s; the load-stepping derivatives above are the default suite's check

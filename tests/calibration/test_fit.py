@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 import materials
+from cslbench.calibration import values
 from cslbench.calibration.fit import Evaluation, Problem, fit
+from cslbench.calibration.quantities import RunRows
 from cslbench.calibration.report import unpinned, write_history, write_report
 from cslbench.calibration.targets import Target
 
@@ -104,3 +106,51 @@ def test_a_zero_parameter_cannot_be_freed():
     ps = materials.load_parameters("cusatis2011-si", **{"csl.c1": 0.0})
     with pytest.raises(ValueError, match=r"csl.c1 = 0.0 must be > 0"):
         Problem([Target("strength", 22.0)], ("csl.c1",), ps, particles_scale=0.15, seed=0)
+
+
+class Parabolas(Problem):
+    """Runs whose curve is σ = −(a ε − b ε²), a = 2e4 E_a/3e4, b = 5e6 (0.2/G_s): strength a²/4b,
+    so ∂ strength/∂ log E_a = 2 strength and ∂ strength/∂ log G_s = strength exactly; a
+    load-stepped run (``integrator`` not quasistatic) carries residual ratios, converged or not."""
+
+    unconverged_row = None
+
+    def _run(self, inputs, ps, differentiate=()):
+        e_a, g_s = (float(v) for v in values(ps, FREE))
+        a, b = 2e4 * e_a / 3e4, 5e6 * 0.2 / g_s
+        eps = np.linspace(0.0, 3e-3, 61)
+        cols = {"sigma_A_MPa": -(a * eps - b * eps**2), "gauge_strain": -eps, "lateral_strain": 0.2 * eps}
+        tangents = None
+        if differentiate:
+            zero = np.zeros((eps.size, 2))
+            tangents = {
+                "sigma_A_MPa": -np.stack([a * eps, b * eps**2], 1),
+                "gauge_strain": zero,
+                "lateral_strain": zero,
+            }
+        if inputs["integrator"] == "quasistatic":
+            return RunRows(cols, tangents, 1.0, 1.0)
+        ratio = np.full(eps.size, 1e-6)
+        if self.unconverged_row is not None:
+            ratio[self.unconverged_row] = 1e-2
+        return RunRows(cols, tangents, 1.0, 1.0, residual_ratio=ratio, rtol=1e-5)
+
+
+@pytest.mark.parametrize("unconverged_row", [None, 20])
+def test_jacobian_takes_jax_where_the_steps_converged_and_secants_elsewhere(unconverged_row):
+    targets = [Target("strength", 22.0, integrator="stepped-relaxation"), Target("strength", 22.0)]
+    problem = Parabolas(targets, FREE, START, particles_scale=0.15, seed=0)
+    problem.unconverged_row = unconverged_row
+    ev = problem.evaluate(problem.x0, jacobian=True)
+    strength = ev.values[0]
+    assert strength == pytest.approx(2e4**2 / (4 * 5e6), rel=1e-12) == ev.values[1]
+    # the quasistatic run: a secant over 5 % (strength ∝ E_a² G_s), whatever the steps did
+    secant = strength * (np.array([1.05**2, 1.05]) - 1.0) / np.log(1.05)
+    np.testing.assert_allclose(ev.jacobian[1], secant, rtol=1e-12)
+    assert ev.sources[1].startswith("secant: quasistatic is not load-stepped")
+    if unconverged_row is None:
+        assert ev.sources[0] == "jax"
+        np.testing.assert_allclose(ev.jacobian[0], [2 * strength, strength], rtol=1e-12)
+    else:
+        assert ev.sources[0].startswith("secant: step 20 accepted")
+        np.testing.assert_allclose(ev.jacobian[0], secant, rtol=1e-12)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cslbench.calibration.quantities import RunRows, measure
+from cslbench.calibration.quantities import RunRows, derivative_caveat, measure
 
 A, B = 2e4, 5e6  # σ = a ε − b ε² (compression): peak a²/4b at ε = a/2b
 EPS = np.linspace(0.0, 3e-3, 61)
@@ -35,3 +35,31 @@ def test_poisson_and_the_modulus_derivative_on_the_held_rows():
 def test_dif_of_a_run_against_itself_is_one_and_does_not_move():
     value, grad = measure("dif", [_rows(), _rows()])
     assert value == pytest.approx(1.0, rel=1e-12) and abs(grad[0]) < 1e-12
+
+
+def _stepped(bad_row=None, rtol=1e-5):
+    rows = _rows()
+    rows.rtol = rtol
+    rows.residual_ratio = np.full(EPS.size, 0.5 * rtol)
+    if bad_row is not None:
+        rows.residual_ratio[bad_row] = 100 * rtol  # a step accepted far above its tolerance
+    return rows
+
+
+def test_derivative_caveat_follows_the_steps_convergence_to_the_peak():
+    peak = int(np.argmax(np.abs(_rows().columns["sigma_A_MPa"])))  # ε = a/2b: row 40
+    assert peak == 40
+    assert derivative_caveat("strength", [_stepped()]) is None
+    assert derivative_caveat("modulus", [_stepped(bad_row=5)]) is None  # the elastic branch holds
+    caveat = derivative_caveat("strength", [_stepped(bad_row=peak)])
+    assert caveat is not None and "step 40" in caveat
+    assert derivative_caveat("strength", [_stepped(bad_row=peak + 1)]) is not None  # the parabola reads it
+    assert derivative_caveat("strength", [_stepped(bad_row=peak + 2)]) is None  # after the measured rows
+    assert derivative_caveat("work_of_fracture_N_per_m", [_stepped(bad_row=peak + 2)]) is not None  # all rows
+    assert derivative_caveat("dif", [_stepped(), _stepped(bad_row=3)]) is not None  # either run
+
+
+def test_derivative_caveat_of_a_run_that_is_not_load_stepped():
+    caveat = derivative_caveat("strength", [_rows()])  # no residual ratios: dynamic relaxation
+    assert caveat is not None and "load-stepped" in caveat
+    assert derivative_caveat("poisson", [_rows()]) is None
