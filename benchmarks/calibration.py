@@ -1,8 +1,9 @@
 """What a calibration costs at 0.15 scale (the Dilger prism, ~900 particles, compression at
 the quasi-static rate to 80 % past the peak): a forward run of each inertia-free integrator and
 the same run with the derivatives along p = 3 parameters (forward-mode JAX through every chunk
-or load step), their ratio (goal <= 1 + p), and, with ``--whole``, the whole 3-parameter
-calibration of ``dilger-calibrated`` against the paper's targets (goal <= 15 min on 2 cores).
+or load step), their ratio (goal <= 1 + p), and, with ``--whole``, a whole 3-parameter
+calibration against the paper's targets of ``dilger-calibrated`` (free G_s, G_t, c0 from
+``cusatis2011-si``; the shipped set frees four, docs/calibration.md) (goal <= 15 min on 2 cores).
 
     python benchmarks/calibration.py [--particles-scale 0.15] [--whole] [--json FILE]
 """

@@ -87,7 +87,7 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
     lines = [
         "# Calibration report",
         "",
-        f"Stop: **{reason}**. Method: {method}; {len(evals)} evaluations, "
+        f"Stop: **{reason.rstrip('.')}**. Method: {method}; {len(evals)} evaluations, "
         f"{problem.lattice_runs} lattice runs computed in this session (the rest from the cache), {wall_s:.0f} s.",
         f"Lattice: particles_scale {problem.particles_scale:g}, seed {problem.seed}. "
         f"Start set: `{problem.start.source}`.",

@@ -60,7 +60,7 @@ def calibrate(
         [
             "Written by cslbench calibrate: a complete parameter set (--params FILE).",
             f"Start set: {ps.source}; targets: {Path(targets).name}; free: {', '.join(problem.free)};",
-            f"lattice particles_scale {problem.particles_scale:g}, seed {problem.seed}; method {method}; stop: {reason}.",
+            f"lattice particles_scale {problem.particles_scale:g}, seed {problem.seed}; method {method}; stop: {reason.rstrip('.')}.",
             "Every value not freed is the start set's (E_c written as the number it was).",
         ]
     )

@@ -7,7 +7,7 @@ import pytest
 import materials
 from cslbench.jobs.lattice import lattice_run
 
-FITTED = {"sigma_t", "G_t", "c0"}
+FITTED = {"sigma_t", "G_t", "sigma_s", "c0"}
 
 
 def test_it_differs_from_its_start_only_in_the_fitted_parameters():
