@@ -472,7 +472,7 @@ def _parser() -> argparse.ArgumentParser:
         "--size",
         default="small",
         choices=["small", "paper"],
-        help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)",
+        help="small: ~900 particles; paper: the 60 x 60 x 240 mm prism, ~3 900 (default: small)",
     )
     df.add_argument(
         "--law",
@@ -493,7 +493,7 @@ def _parser() -> argparse.ArgumentParser:
         "--size",
         default="small",
         choices=["small", "paper"],
-        help="small: ~300 particles; paper: the full specimen (default: small)",
+        help="small: ~800 particles; paper: the full specimen, ~2 000 (default: small)",
     )
     nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
     nt.add_argument(
@@ -540,7 +540,7 @@ def _parser() -> argparse.ArgumentParser:
         "--size",
         default="small",
         choices=["small", "paper"],
-        help="small: ~300 particles; paper: the 60 x 60 x 240 mm prism (default: small)",
+        help="small: ~900 particles; paper: the 60 x 60 x 240 mm prism, ~3 900 (default: small)",
     )
     cr.add_argument(
         "--stress-fraction", type=float, default=0.3, help="held stress / measured strength, in (0, 1) (default: 0.3)"

@@ -26,7 +26,7 @@ def paper():
 
 @pytest.fixture(scope="session")
 def bar():
-    """A 30 x 30 x 120 mm bar of the Dilger mix (≈ 300 particles): the lattice-dynamics
+    """A 30 x 30 x 120 mm bar of the Dilger mix (≈ 700 particles): the lattice-dynamics
     tests' specimen.  Returns (LatticeData, LatticeSpecimen)."""
     from cslbench.lattice import MixDesign, Shape, build_lattice
     from cslbench.specimens import LatticeSpecimen

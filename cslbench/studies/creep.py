@@ -27,7 +27,7 @@ from ..jobs.strut_creep import DAY
 from .sweep import cache_size, run_sweep
 
 SIZES = {"small": 0.15, "paper": 1.0}
-"""particles_scale per size: small ≈ 300 particles; paper = the 60 x 60 x 240 mm prism."""
+"""particles_scale per size: small ≈ 900 particles; paper = the 60 x 60 x 240 mm prism (≈ 3 900)."""
 STRENGTH_RATE = 3.3e-5
 """1/s: the rate of the strength run (the slowest of the paper's Dilger rates)."""
 STRENGTH_MAX_STRAIN = 4e-3

@@ -23,8 +23,8 @@ from .sweep import cache_size, run_sweep
 RANGES = {"compression": (1e-6, 10.0), "tension": (1e-9, 10.0)}
 """The paper's rate ranges, 1/s."""
 SIZES = {"small": 0.15, "paper": 1.0}
-"""particles_scale per size: small ≈ 300 particles (tests, a quick look), paper = the
-60 x 60 x 240 mm prism (≈ 2 000 particles)."""
+"""particles_scale per size: small ≈ 900 particles (tests, a quick look), paper = the
+60 x 60 x 240 mm prism (≈ 3 900 particles)."""
 MAX_STRAIN = {"compression": 6e-3, "tension": 5e-4}
 MAX_EXPLICIT_STEPS = 200_000
 """Above this many explicit steps (at dt ≈ 3e-7 s: rates below ~1e-1/s in compression) the

@@ -20,7 +20,7 @@ from ..lattice.shapes import NOTCH_DEPTH_MM, NOTCHED_SIZE_MM
 from .sweep import cache_size, run_sweep
 
 SIZES = {"small": 0.3, "paper": 1.0}
-"""particles_scale per size: small ≈ 300 particles; paper = 100 x 40 x 100 mm (≈ 1 000)."""
+"""particles_scale per size: small ≈ 800 particles; paper = 100 x 40 x 100 mm (≈ 2 000)."""
 RATES_MM_PER_S = (1e-4, 1e-1)
 """The paper's slow and fast displacement rates, mm/s (over the specimen height)."""
 JUMP_AT = 0.9
