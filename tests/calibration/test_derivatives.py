@@ -57,20 +57,24 @@ def _strength(out):
     return rows
 
 
-def test_load_stepping_derivatives_match_central_differences(bar, tension):
+@pytest.mark.parametrize(
+    "free",
+    [("csl.sigma_t",), pytest.param(FREE, marks=pytest.mark.slow)],  # 3 runs by default, 7 in all (80 s)
+)
+def test_load_stepping_derivatives_match_central_differences(bar, tension, free):
     """Direct differentiation of the load-stepped equilibria, every step converged, against
     central differences (step 1e-5 in log p): the stress at a pre-peak step where struts crack
     (within 1e-3), and the strength, the vertex of the parabola through the rows about the
     peak (within 5 %, the issue's bar; it is what the fit uses where the steps converged)."""
     integ = SteppedRelaxation(steps=26, rtol=1e-9, max_iter=2000, patience=2000)
-    out = _run(bar, integ, BASE, tension, FREE)
+    out = _run(bar, integ, BASE, tension, free)
     sigma = np.asarray(out["sigma_A_MPa"])
     assert int(np.argmax(sigma)) == 25  # the peak is resolved: one row after it
     pre = 20  # 2e-4
     assert sigma[pre] < 0.95 * pre * sigma[1]  # struts have cracked by then: below the elastic line
     value, jvp = measure("strength", [_strength(out)])
     assert derivative_caveat("strength", [_strength(out)]) is None
-    for j, name in enumerate(FREE):
+    for j, name in enumerate(free):
         runs = []
         for sign in (1, -1):
             ps = with_values(BASE, [name], values(BASE, [name]) * np.exp(sign * 1e-5))

@@ -73,7 +73,8 @@ def test_energy_balance_through_fracture(bar, tmp_path, blocks):
     np.testing.assert_allclose(m.cell_data["crack_opening_mm"][1], w)
 
 
-@pytest.mark.parametrize("law_name", ["elastic", "csl-rate"])
+# the elastic law through the same split: slow; csl-rate, with its cracking, is the default check
+@pytest.mark.parametrize("law_name", [pytest.param("elastic", marks=pytest.mark.slow), "csl-rate"])
 def test_strut_blocks_give_the_unsplit_run(bar, law_name):
     """Split into 3 strut blocks, the explicit run is the unsplit one to rounding (only the
     order of each particle's force sum changes): every row and energy, and (elastic law) the
