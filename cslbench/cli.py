@@ -121,6 +121,13 @@ def _strut_options(s, defaults):
 OVERWRITE_HELP = "replace the results of an earlier run in --out (its files are removed first)"
 
 
+def _size_option(s, small, paper):
+    """--size small|paper of a study, each size described."""
+    s.add_argument(
+        "--size", default="small", choices=["small", "paper"], help=f"small: {small}; paper: {paper} (default: small)"
+    )
+
+
 def _out_option(s, required=True, default=None):
     """--out DIR and --overwrite."""
     s.add_argument(
@@ -468,12 +475,7 @@ def _parser() -> argparse.ArgumentParser:
         "step's rate) | quasistatic (dynamic relaxation; its rate-law peaks are a few %% low in tension) "
         "(default: stepped-relaxation)",
     )
-    df.add_argument(
-        "--size",
-        default="small",
-        choices=["small", "paper"],
-        help="small: ~900 particles; paper: the 60 x 60 x 240 mm prism, ~3 900 (default: small)",
-    )
+    _size_option(df, "~900 particles", "the 60 x 60 x 240 mm prism, ~3 900")
     df.add_argument(
         "--law",
         default="maxwell",
@@ -489,12 +491,7 @@ def _parser() -> argparse.ArgumentParser:
         "(quasistatic). Writes DIR/notched.csv (case, peak_load_N, fracture_energy_N_per_m), DIR/notched.png and "
         "DIR/report.md; runs cached under DIR/cache.",
     )
-    nt.add_argument(
-        "--size",
-        default="small",
-        choices=["small", "paper"],
-        help="small: ~800 particles; paper: the full specimen, ~2 000 (default: small)",
-    )
+    _size_option(nt, "~800 particles", "the full specimen, ~2 000")
     nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
     nt.add_argument(
         "--params", default=None, metavar="FILE|NAME", help="parameter file or shipped set (default: the paper's)"
@@ -520,12 +517,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="FILE|NAME",
         help="the set beside the printed one (default: dilger-calibrated)",
     )
-    pp.add_argument(
-        "--size",
-        default="small",
-        choices=["small", "paper"],
-        help="small: the studies' small specimens; paper: the paper's specimens (default: small)",
-    )
+    _size_option(pp, "the studies' small specimens", "the paper's specimens")
     pp.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
     cr = ssub.add_parser(
         "creep",
@@ -536,12 +528,7 @@ def _parser() -> argparse.ArgumentParser:
         "coefficient must equal the strut's B3 curve). Writes DIR/creep.csv, DIR/creep.png and DIR/report.md; "
         "runs cached under DIR/cache.",
     )
-    cr.add_argument(
-        "--size",
-        default="small",
-        choices=["small", "paper"],
-        help="small: ~900 particles; paper: the 60 x 60 x 240 mm prism, ~3 900 (default: small)",
-    )
+    _size_option(cr, "~900 particles", "the 60 x 60 x 240 mm prism, ~3 900")
     cr.add_argument(
         "--stress-fraction", type=float, default=0.3, help="held stress / measured strength, in (0, 1) (default: 0.3)"
     )
@@ -909,15 +896,10 @@ def _print_study_files(out) -> None:
 def _run_study(args) -> int:
     from .studies import creep_study, dif_study, notched_study, paper_study
 
+    # what every study takes from the command line
+    common = {"size": args.size, "law": args.law, "scheduler": args.scheduler, "workers": args.workers, "out": args.out}
     if args.study_command == "paper":
-        res = paper_study(
-            params=args.params,
-            size=args.size,
-            law=args.law,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            out=args.out,
-        )
+        res = paper_study(params=args.params, **common)
         print(res["table"].to_string(index=False))
         _print_study_files(args.out)
         return 0
@@ -925,16 +907,12 @@ def _run_study(args) -> int:
     if args.study_command == "creep":
         try:
             res = creep_study(
-                size=args.size,
                 stress_fraction=args.stress_fraction,
                 duration_days=args.duration_days,
                 age_days=args.age_days,
                 per_decade=args.per_decade,
                 seed=args.seed,
-                law=args.law,
-                scheduler=args.scheduler,
-                workers=args.workers,
-                out=args.out,
+                **common,
             )
         except RuntimeError as err:  # a failed run of the study, reported with its inputs
             print(f"cslbench study creep: {err}", file=sys.stderr)
@@ -948,15 +926,7 @@ def _run_study(args) -> int:
         _print_study_files(args.out)
         return 0
     if args.study_command == "notched":
-        res = notched_study(
-            size=args.size,
-            law=args.law,
-            params=args.params,
-            platen=args.platen,
-            scheduler=args.scheduler,
-            workers=args.workers,
-            out=args.out,
-        )
+        res = notched_study(params=args.params, platen=args.platen, **common)
         print(res["table"][["case", "peak_load_N", "fracture_energy_N_per_m"]].to_string(index=False))
         _print_study_files(args.out)
         return 0 if res["table"]["failed"].fillna("").eq("").all() else 3
@@ -964,13 +934,9 @@ def _run_study(args) -> int:
         mode=args.mode,
         n_rates=args.rates,
         seeds=args.seeds,
-        size=args.size,
-        law=args.law,
         params=args.params or cli_checks.overrides(args.overrides) or None,
-        scheduler=args.scheduler,
-        workers=args.workers,
         static=args.static,
-        out=args.out,
+        **common,
     )
     print(res["table"][["rate_per_s", "seed", "dif_inertia", "dif_no_inertia"]].to_string(index=False))
     print(

@@ -21,7 +21,7 @@ from integrators.progress import status
 
 from .free import values, with_values
 from .names import check_free
-from .quantities import COLUMNS, ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
+from .quantities import ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
@@ -205,17 +205,7 @@ class Problem:
             from ..studies.notched import ligament_area_mm2
 
             ligament = ligament_area_mm2(scale)
-        cols = {k: res.data[k].to_numpy() for k in COLUMNS}
-        stepped = "residual_ratio" in res.data  # written by the load-stepping integrators only
-        return RunRows(
-            cols,
-            res.tangents,
-            float(size[0] * size[1]),
-            gauge,
-            ligament,
-            res.data["residual_ratio"].to_numpy() if stepped else None,
-            float(res.meta["integrator"]["rtol"]) if stepped else None,
-        )
+        return RunRows.from_result(res, float(size[0] * size[1]), gauge, ligament)
 
     def _compute(self, x, jacobian) -> Evaluation:
         if jacobian:

@@ -36,6 +36,22 @@ class RunRows:
     residual_ratio: np.ndarray | None = None
     rtol: float | None = None
 
+    @classmethod
+    def from_result(cls, res, area: float = 1.0, gauge: float = 1.0, ligament: float = float("nan")) -> RunRows:
+        """The rows of a ``lattice_run`` result: its ``COLUMNS``, their tangents, and for a
+        load-stepped run (the only kind that records ``residual_ratio``) the residual ratios
+        and the ``rtol`` its integrator solved to."""
+        stepped = "residual_ratio" in res.data
+        return cls(
+            {k: res.data[k].to_numpy() for k in COLUMNS},
+            res.tangents,
+            area,
+            gauge,
+            ligament,
+            res.data["residual_ratio"].to_numpy() if stepped else None,
+            float(res.meta["integrator"]["rtol"]) if stepped else None,
+        )
+
 
 class _Choices:
     """The discrete choices of one measurement (the peak row, the elastic rows), made on the

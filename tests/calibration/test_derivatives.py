@@ -59,7 +59,7 @@ def _strength(out):
 
 @pytest.mark.parametrize(
     "free",
-    [("csl.sigma_t",), pytest.param(FREE, marks=pytest.mark.slow)],  # 3 runs by default, 7 in all (80 s)
+    [("csl.sigma_t",), pytest.param(FREE, marks=pytest.mark.slow)],  # 3 runs by default, 7 in all
 )
 def test_load_stepping_derivatives_match_central_differences(bar, tension, free):
     """Direct differentiation of the load-stepped equilibria, every step converged, against
