@@ -132,6 +132,21 @@ TABLES = [
         ],
     ),
     (
+        "quasistatic",
+        "Inertia-free runs: the converged quasistatic default against dynamic relaxation, same cases",
+        "python benchmarks/quasistatic.py --json benchmarks/results/quasistatic.json",
+        [
+            ("case", "case", "{}"),
+            ("integrator", "integrator", "{}"),
+            ("seconds", "seconds", "{:.1f}"),
+            ("ratio", "ratio_to_dynamic_relaxation", "{:.2f}"),
+            ("peak (MPa)", "peak_MPa", "{:.4g}"),
+            ("worst imbalance after the peak", "worst_imbalance_after_peak", "{:.1e}"),
+            ("work of fracture (N/m)", "fracture_energy_N_per_m", "{:.2f}"),
+            ("end / peak", "end_fraction_of_peak", "{:.3f}"),
+        ],
+    ),
+    (
         "dif_sweep",
         "Study sweep: the small DIF study with 1 and 2 Dask workers",
         "python benchmarks/dif_sweep.py --json benchmarks/results/dif_sweep.json",

@@ -140,6 +140,17 @@ def _out_option(s, required=True, default=None):
     s.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
 
 
+REFINE_HELP = (
+    "divide the integrator's numerical resolution by K: K x the load steps (and rtol / K), K x the "
+    "relaxation's drive, dt / K of the explicit and strut steps; a converged answer does not move (default: 1)"
+)
+
+
+def _refine_option(s):
+    """--refine K: every command that runs an integrator takes it (``AbstractIntegrator.refine``)."""
+    s.add_argument("--refine", type=int, default=1, metavar="K", help=REFINE_HELP)
+
+
 def _output_options(s):
     """Parameter file and overrides, output directory and figure switch, common to the run commands."""
     _params_options(s)
@@ -179,6 +190,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     _out_option(d, required=False, default="demo_out")
     _params_options(d)
+    _refine_option(d)
     d.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
 
     s = sub.add_parser(
@@ -237,6 +249,7 @@ def _parser() -> argparse.ArgumentParser:
         help=f"effective strain per step, - (default: {protocols.DEFAULT_STRAIN_STEP:g})",
     )
     _strut_options(s, strut_defaults)
+    _refine_option(s)
     s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
     c = sub.add_parser(
@@ -266,6 +279,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     c.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"], help="ms creep solver")
     _strut_options(c, strut_defaults)
+    _refine_option(c)
 
     k = sub.add_parser(
         "creep",
@@ -294,6 +308,7 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("--l-a", type=float, default=6.0, metavar="MM", help="aggregate length l_a, mm (default: 6)")
     k.add_argument("--l-c", type=float, default=4.0, metavar="MM", help="mortar length l_c, mm (default: 4)")
     _output_options(k)
+    _refine_option(k)
 
     lat = sub.add_parser("lattice", help="3D particle lattices: build, inspect, elastic check")
     lsub = lat.add_subparsers(dest="lattice_command", required=True)
@@ -337,7 +352,7 @@ def _parser() -> argparse.ArgumentParser:
         default="fixed",
         choices=["fixed", "hinged"],
         help="driven platen: fixed (translates only) | hinged (also free to rotate about the thickness axis, "
-        "the paper's notched test; explicit and quasistatic integrators) (default: fixed)",
+        "the paper's notched test) (default: fixed)",
     )
     rn.add_argument(
         "--mode",
@@ -364,11 +379,11 @@ def _parser() -> argparse.ArgumentParser:
         "--integrator",
         default="explicit",
         choices=lattice_integrators,
-        help="explicit (inertia) | quasistatic (the recommended inertia-free integrator: dynamic "
-        "relaxation, the law at the physical rate, follows the descending branch) | dynamic-relaxation "
-        "(the same) | stepped-relaxation (no inertia: relaxation per load step, the law at each step's "
-        "rate, follows the descending branch; the one for rate-dependent peaks) | newton (no inertia, "
-        "Newton per load step; fails where the descending branch snaps back) (default: explicit)",
+        help="explicit (inertia) | quasistatic (the recommended inertia-free integrator: load steps "
+        "relaxed to equilibrium, the law at each step's rate, steps cut where the load bends, snap-backs "
+        "crossed and recorded) | stepped-relaxation (the same) | dynamic-relaxation (damped pseudo-dynamics "
+        "through the whole run; its damping carries part of the load) | newton (no inertia, Newton per load "
+        "step; fails where the descending branch snaps back) (default: explicit)",
     )
     rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
     rn.add_argument(
@@ -402,18 +417,32 @@ def _parser() -> argparse.ArgumentParser:
         help="explicit steps per recorded row (default: about 400 rows over the run)",
     )
     rn.add_argument(
-        "--periods", type=float, default=50.0, help="quasistatic: drive time in loading-mode periods (default: 50)"
+        "--periods",
+        type=float,
+        default=50.0,
+        help="dynamic-relaxation: drive time in loading-mode periods (default: 50)",
     )
-    rn.add_argument("--steps", type=int, default=200, help="stepped-relaxation, newton: load steps (default: 200)")
+    rn.add_argument(
+        "--steps", type=int, default=200, help="quasistatic, stepped-relaxation, newton: load steps (default: 200)"
+    )
     rn.add_argument(
         "--rtol",
         type=float,
         default=None,
-        help="stepped-relaxation, newton: equilibrium when max |residual| <= RTOL x max |reaction| "
-        "(default: stepped-relaxation 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
+        help="quasistatic, stepped-relaxation, newton: equilibrium when max |residual| <= RTOL x max |reaction| "
+        "(default: quasistatic 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
         "near 1.3e-6 once struts soften)",
     )
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
+    rn.add_argument(
+        "--control",
+        default="platen",
+        choices=["platen", "opening"],
+        help="what grows at the rate: platen (the driven platen's displacement) | opening (notched only: the "
+        "opening across the notches over the gauge grows at rate x height, as a laboratory test keeps the "
+        "post-peak stable; load-stepping integrators) (default: platen)",
+    )
+    _refine_option(rn)
     _params_options(rn)
     _out_option(rn)
     cal = sub.add_parser(
@@ -448,6 +477,7 @@ def _parser() -> argparse.ArgumentParser:
     cal.add_argument(
         "--max-iter", type=int, default=20, metavar="K", help="at most K evaluations of the targets (default: 20)"
     )
+    _refine_option(cal)
     _params_options(cal)
     _out_option(cal)
     st = sub.add_parser(
@@ -469,11 +499,11 @@ def _parser() -> argparse.ArgumentParser:
     df.add_argument("--seeds", type=int, default=1, metavar="K", help="placement seeds per rate (default: 1)")
     df.add_argument(
         "--static",
-        default="stepped-relaxation",
-        choices=["stepped-relaxation", "quasistatic"],
-        help="inertia-free integrator: stepped-relaxation (load-stepped relaxation, the law at each "
-        "step's rate) | quasistatic (dynamic relaxation; its rate-law peaks are a few %% low in tension) "
-        "(default: stepped-relaxation)",
+        default="quasistatic",
+        choices=["quasistatic", "dynamic-relaxation"],
+        help="inertia-free integrator: quasistatic (load steps relaxed to equilibrium, the law at each "
+        "step's rate) | dynamic-relaxation (damped pseudo-dynamics; its rate-law peaks move with its drive) "
+        "(default: quasistatic)",
     )
     _size_option(df, "~900 particles", "the 60 x 60 x 240 mm prism, ~3 900")
     df.add_argument(
@@ -538,6 +568,7 @@ def _parser() -> argparse.ArgumentParser:
     cr.add_argument("--seed", type=int, default=0, help="particle placement seed (default: 0)")
     cr.add_argument("--law", default="ms", choices=LAW_NAMES, help="strut law (default: ms, the full MS law)")
     for q in (df, nt, cr, pp):
+        _refine_option(q)
         q.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
         q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
         q.add_argument(
@@ -617,7 +648,14 @@ def _strut(args) -> int:
         law = registry.build_law(args.law, ps, pr, option="--law", solver=args.solver)
         if rate is not None and rate == runs[0][0]:
             _warn_coarse_step(args, ps, law, specimen)
-        res = run(specimen, law, StrutControl(), pr, progress=False if args.no_progress else None, law_name=args.law)
+        res = run(
+            specimen,
+            law,
+            StrutControl(refine=args.refine),
+            pr,
+            progress=False if args.no_progress else None,
+            law_name=args.law,
+        )
         frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
         metas.append({"rate_per_s": rate, **res.meta})
         if res.meta["interrupted"]:  # the rows so far, this run's and the finished ones'
@@ -667,7 +705,7 @@ def _demo(args) -> int:
 
     ps = _parameter_set(args)
     with staged(args.out) as out:
-        res = demo(out, parameter_set=ps, figure=not args.no_figure)
+        res = demo(out, parameter_set=ps, figure=not args.no_figure, refine=args.refine)
         written = sorted(p.name for p in out.iterdir())
     summary = res["summary"]
     cols = ["label", "direction", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]
@@ -676,6 +714,8 @@ def _demo(args) -> int:
 
 
 def _compare(args) -> int:
+    from integrators import StrutControl
+
     from . import protocols, registry
     from .io.output import staged
     from .jobs.compare import Case, comparison_figure, run_cases, write_comparison
@@ -696,7 +736,7 @@ def _compare(args) -> int:
     ]
     specimen = SingleStrut(args.strut_length, *args.diameters)
     _warn_coarse_step(args, ps, cases[0].material, specimen)
-    curves, summary, metas = run_cases(cases, specimen)
+    curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=args.refine))
     interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
     meta = {
         "command": "compare",
@@ -737,6 +777,7 @@ def _creep(args) -> int:
         solver=args.solver,
         per_decade=args.per_decade,
         params=overrides or args.params,
+        refine=args.refine,
     )
     with staged(args.out) as out:
         res.save(out)
@@ -783,6 +824,8 @@ def _lattice(args) -> int:
             stop_fraction=args.stop_fraction,
             particles_scale=args.particles_scale,
             snapshots=args.snapshots,
+            control=args.control,
+            refine=args.refine,
             out=args.out,
         )
         d = res.data
@@ -854,6 +897,7 @@ def _calibrate(args) -> int:
         params=_parameter_set(args),
         method=args.method,
         max_iter=args.max_iter,
+        refine=args.refine,
         out=args.out,
     )
     problem = res["problem"]
@@ -897,7 +941,14 @@ def _run_study(args) -> int:
     from .studies import creep_study, dif_study, notched_study, paper_study
 
     # what every study takes from the command line
-    common = {"size": args.size, "law": args.law, "scheduler": args.scheduler, "workers": args.workers, "out": args.out}
+    common = {
+        "size": args.size,
+        "law": args.law,
+        "refine": args.refine,
+        "scheduler": args.scheduler,
+        "workers": args.workers,
+        "out": args.out,
+    }
     if args.study_command == "paper":
         res = paper_study(params=args.params, **common)
         print(res["table"].to_string(index=False))

@@ -125,6 +125,8 @@ def control(text: str):
 def check(args) -> None:
     """Every option of the parsed command against its range (``ValueError``)."""
     cmd = args.command
+    if hasattr(args, "refine"):
+        count("--refine", args.refine)
     if hasattr(args, "overrides"):
         overrides(args.overrides)
     if hasattr(args, "params") and args.params is not None and args.params not in shipped_sets():
@@ -184,11 +186,17 @@ def check(args) -> None:
             if args.rtol is not None:
                 number("--rtol", args.rtol, 0.0, 1.0, lo_open=True, hi_open=True)
             count("--snapshots", args.snapshots, 0)
-            if args.platen == "hinged" and args.integrator not in ("explicit", "quasistatic", "dynamic-relaxation"):
-                raise ValueError(
-                    f"--platen hinged needs --integrator explicit or quasistatic (the platen's rotation is a "
-                    f"free DOF of its dynamics), not {args.integrator!r}"
-                )
+            if args.control == "opening":
+                if args.specimen != "notched":
+                    raise ValueError(
+                        f"--control opening needs --specimen notched (the opening across its notches), not "
+                        f"{args.specimen!r}"
+                    )
+                if args.integrator in ("explicit", "dynamic-relaxation"):
+                    raise ValueError(
+                        f"--control opening needs a load-stepping integrator (quasistatic, stepped-relaxation, "
+                        f"newton), not {args.integrator!r}: a dynamic run drives its platen at a set velocity"
+                    )
     elif cmd == "calibrate":
         existing_file("--targets", args.targets)
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)

@@ -40,3 +40,12 @@ EXIT_PHYSICS = 3
 EXIT_INTERRUPTED = 130
 """Exit codes: bad input; the physics refuses or the run cannot go on; interrupted (SIGINT,
 SIGTERM) with the rows so far written."""
+
+WORK_OF_FRACTURE_END = 0.01
+"""A notched run for its work of fracture goes on until the load has fallen to this fraction of
+its peak: the complete separation, to within the last 1 % (``studies.notched``, the calibration's
+``work_of_fracture_N_per_m``)."""
+NOTCHED_MAX_STRAIN = 1e-2
+"""End nominal strain of a notched run for its work of fracture (1 mm of the full specimen's
+100 mm height): the run stops before, at ``WORK_OF_FRACTURE_END`` of its peak; where it does
+not, the tail beyond is extrapolated (``studies.notched.fracture_energy``)."""

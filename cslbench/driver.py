@@ -56,6 +56,27 @@ def describe_material(material, name: str | None = None) -> dict:
     return {"name": name or type(material).__name__, "class": type(material).__name__, **_jsonable(material)}
 
 
+def equilibrium_summary(rows) -> dict:
+    """The worst of a lattice run's rows on how far they are from equilibrium (``meta.json``
+    "equilibrium"): the largest ``residual_ratio`` and ``imbalance_ratio`` (each over the
+    largest load so far), the largest imbalance after the peak load, the snap-back events and
+    the energy released at them (N·mm)."""
+    res = np.asarray(rows["residual_ratio"], dtype=float)
+    imb = np.asarray(rows["imbalance_ratio"], dtype=float)
+    load = next((np.abs(np.asarray(rows[k], dtype=float)) for k in ("sigma_A_MPa", "load_N") if k in rows), None)
+    peak = int(np.argmax(load)) if load is not None and len(load) else 0
+    snaps = np.asarray(rows.get("snap_back", np.zeros(len(res))), dtype=float)
+    released = np.asarray(rows.get("released_energy_Nmm", np.zeros(len(res))), dtype=float)
+    return {
+        "worst_residual_ratio": float(res.max()) if len(res) else 0.0,
+        "worst_imbalance_ratio": float(imb.max()) if len(imb) else 0.0,
+        "worst_imbalance_ratio_after_peak": float(imb[peak:].max()) if len(imb) else 0.0,
+        "snap_backs": int(snaps.sum()),
+        "snap_back_times_s": [float(t) for t in np.asarray(rows["time_s"])[snaps > 0]],
+        "released_energy_Nmm": float(released[-1]) if len(released) else 0.0,
+    }
+
+
 def _result(specimen, material, integrator, protocol, raw: dict, wall: float, law_name) -> Result:
     data = pd.DataFrame(specimen.table(raw, material))
     meta = {
@@ -71,6 +92,8 @@ def _result(specimen, material, integrator, protocol, raw: dict, wall: float, la
     for key in ("dt_s", "time_scale", "damping_per_s"):
         if key in raw:
             meta[key] = raw[key]
+    if "residual_ratio" in raw:
+        meta["equilibrium"] = equilibrium_summary(raw)
     snapshots = []
     if raw.get("snapshots"):
         # per-strut fields at the snapshot times: the crack openings (EQUATIONS.md §3)

@@ -7,7 +7,7 @@ One integrator per module, each named after what it does:
 - ``DynamicRelaxation`` (``dynamic_relaxation``): a lattice without inertia, by damped
   pseudo-dynamics through the whole protocol;
 - ``SteppedRelaxation`` (``stepped_relaxation``): a lattice without inertia, each load step
-  relaxed with the elastic stiffness as mass;
+  relaxed to equilibrium with the elastic stiffness as mass (``quasistatic``, the recommended one);
 - ``Newton`` (``newton``): a lattice without inertia, Newton equilibrium per load step.
 """
 
@@ -22,6 +22,7 @@ from .errors import NonFiniteStateError as NonFiniteStateError
 from .explicit import ExplicitDynamics as ExplicitDynamics
 from .explicit import stable_time_step as stable_time_step
 from .load_stepping import LoadStepping as LoadStepping
+from .load_stepping import Unknowns as Unknowns
 from .newton import Newton as Newton
 from .stepped_relaxation import SteppedRelaxation as SteppedRelaxation
 from .strut_control import StrutControl as StrutControl

@@ -60,6 +60,7 @@ class DynamicRelaxation(AbstractIntegrator):
             ``ExplicitDynamics`` (record_every None: about 400 rows).  With
             ``material_tangents`` the damping and time scale are those of the given law: the
             derivatives are those of the relaxation with its settings held.
+        refine: K drives the protocol over K × ``periods`` (default 1): K times less drag.
     """
 
     specimen_type: ClassVar[type] = AbstractLatticeSpecimen
@@ -72,8 +73,10 @@ class DynamicRelaxation(AbstractIntegrator):
     failure_dir: str | None = None
     snapshot_times: tuple = ()
     material_tangents: object = None
+    refine: int = 1
 
     def __check_init__(self):
+        check_count("refine", self.refine)
         if not (np.isfinite(self.periods) and self.periods > 0):
             raise ValueError(f"periods = {self.periods!r} must be finite and > 0")
         if not (np.isfinite(self.zeta) and self.zeta > 0):
@@ -88,12 +91,13 @@ class DynamicRelaxation(AbstractIntegrator):
             "zeta": self.zeta,
             "record_every": self.record_every,
             "safety": self.safety,
+            "refine": self.refine,
         }
 
     def settings(self, specimen, material, protocol) -> ExplicitDynamics:
         """The explicit integrator this relaxation runs (damping and time scale)."""
         omega = loading_frequency(specimen, material, protocol)
-        drive = self.periods * 2.0 * math.pi / omega
+        drive = self.periods * self.refine * 2.0 * math.pi / omega
         return ExplicitDynamics(
             safety=self.safety,
             damping=2.0 * self.zeta * omega,

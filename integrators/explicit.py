@@ -21,6 +21,8 @@ from .base import (
     zero_tangents,
 )
 from .blocks import block_bounds, block_count, merge_struts, split_struts
+from .equilibrium import load as load_of
+from .equilibrium import ratios
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
 from .progress import Progress
 from .strut_control import _all_finite, as_traced
@@ -230,6 +232,13 @@ ENERGIES = (
 work of the mass-proportional damping.  Balance: external = the other four."""
 
 
+BALANCE = ("residual_ratio", "imbalance_ratio")
+"""Rows of a dynamic lattice run on its forces out of balance (``equilibrium.ratios``): the
+largest free-DOF force and the net free force, each over the largest load so far.  With
+inertia they are the inertia and drag forces; in ``DynamicRelaxation`` they are what the
+relaxation's drag carries of the load, i.e. how far a row is from a static equilibrium."""
+
+
 class ExplicitDynamics(AbstractIntegrator):
     """Central-difference time stepping with lumped masses (translational mass and the
     diagonal of each particle's rotational inertia), prescribed velocities on the driven
@@ -268,6 +277,8 @@ class ExplicitDynamics(AbstractIntegrator):
             CPU backend then runs the blocks on its threads side by side; results equal to
             rounding); None (default): ``blocks.block_count`` of the struts, 1 on a GPU.  A
             specimen without ``split`` (one that is not a lattice) always runs as one block.
+        refine: K divides the time step by K (default 1); ``record_every`` is per step, so K × the
+            steps per row when it is given.
     """
 
     specimen_type: ClassVar[type] = AbstractLatticeSpecimen
@@ -284,8 +295,10 @@ class ExplicitDynamics(AbstractIntegrator):
     retime: bool = False
     blocks: int | None = None
     material_tangents: object = None
+    refine: int = 1
 
     def __check_init__(self):
+        check_count("refine", self.refine)
         if not 0 < self.safety <= 1:
             raise ValueError(f"safety = {self.safety!r} must lie in (0, 1]")
         if not (np.isfinite(self.damping) and self.damping >= 0):
@@ -307,6 +320,7 @@ class ExplicitDynamics(AbstractIntegrator):
             "record_every": self.record_every,
             "time_scale": self.time_scale,
             "blocks": self.blocks,
+            "refine": self.refine,
         }
 
     def strut_blocks(self, specimen) -> tuple:
@@ -334,7 +348,7 @@ class ExplicitDynamics(AbstractIntegrator):
         schedule = [(0, s, 0.0)]
         state = material.init_state(specimen.struts)
         dt_stable = stable_time_step(specimen, material, mass)
-        dt = self.safety * dt_stable if self.dt is None else float(self.dt)
+        dt = (self.safety * dt_stable if self.dt is None else float(self.dt)) / self.refine
         if dt > dt_stable:
             raise ValueError(f"dt = {dt!r} s is above the stable time step {dt_stable:.4g} s of this lattice")
         if self.damping * dt >= 1.0:
@@ -379,8 +393,16 @@ class ExplicitDynamics(AbstractIntegrator):
             zero,
         )
         k_el = split_struts(material.elastic_stiffness(specimen.struts), bounds)
-        rows = {"time_s": [0.0], **{k: [0.0] for k in names}, **{k: [0.0] for k in ENERGIES}}
+        rows = {
+            "time_s": [0.0],
+            **{k: [0.0] for k in names},
+            **{k: [0.0] for k in ENERGIES},
+            **{k: [0.0] for k in BALANCE},
+        }
         presc = jnp.asarray(protocol.prescribed)
+        pdof = 6 * np.asarray(protocol.prescribed)[:, 0] + np.asarray(protocol.prescribed)[:, 1]
+        free = np.setdiff1d(np.arange(6 * p), pdof)
+        peak = 0.0  # the largest load of the recorded rows, N
         mass_j = jnp.asarray(mass)
         # the supports move through the protocol's displacements in 1/s of the time
         v_p = np.zeros((p, 6))
@@ -455,6 +477,10 @@ class ExplicitDynamics(AbstractIntegrator):
                     rows[k].append(float(obs[r]))
                 for k, e in zip(ENERGIES, np.asarray(en)):
                     rows[k].append(float(e))
+                f_now = np.asarray(carry[4]).ravel()
+                peak = max(peak, load_of(f_now, pdof))
+                for k, v in zip(BALANCE, ratios(f_now, free, pdof, peak)):
+                    rows[k].append(v)
                 if (
                     len(snapshots) < len(self.snapshot_times)
                     and rows["time_s"][-1] >= self.snapshot_times[len(snapshots)]

@@ -12,6 +12,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from .base import (
@@ -24,6 +25,8 @@ from .base import (
     with_tangents,
     zero_tangents,
 )
+from .equilibrium import load as load_of
+from .equilibrium import net_free_force
 from .errors import ConvergenceError, IntegrationError, NonFiniteStateError
 from .explicit import ENERGIES, elastic_energy, internal_forces
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
@@ -68,24 +71,96 @@ def _force_tangents(material, d_material, specimen, state, d_state, q, dq, t, dt
     return jax.vmap(one)(d_material, d_state, dq)
 
 
-def _step_sensitivity(traced, d_material, specimen, state, d_state, q, t1, dt, K, free, p):
-    """Direct differentiation of one converged load step: with the prescribed DOFs fixed,
-    equilibrium f_free(q, state, law) = 0 gives Kt_ff dq_f = −(∂f/∂state · d_state + ∂f/∂law ·
-    d_law)_f, Kt the consistent tangent at the step's end (the derivative of the same force
-    evaluation).  Returns (dq (p, 6P), df (p, 6P), the new state's derivative)."""
+def _step_sensitivity(traced, d_material, specimen, state, d_state, q, t1, dt, K, unknowns, p):
+    """Direct differentiation of one converged load step: with the prescribed motion fixed,
+    equilibrium r(q, state, law) = Bᵀ f = 0 (B the ``Unknowns`` basis) gives Bᵀ Kt B dx =
+    −Bᵀ(∂f/∂state · d_state + ∂f/∂law · d_law), dq = B dx, Kt the consistent tangent at the
+    step's end (the derivative of the same force evaluation).  Returns (dq (p, 6P), df (p,
+    6P), the new state's derivative)."""
     n_p = tangent_count(d_material)
     qj = jnp.asarray(q.reshape(p, 6))
     zero = jnp.zeros((n_p, p, 6))
     df0, _ = _force_tangents(traced, d_material, specimen, state, d_state, qj, zero, t1, dt)
     kt = np.asarray(_strut_tangent(traced, specimen, state, qj, t1, dt))
     # the regularisation Newton uses: struts at the peak of their boundary have zero tangent
-    Kt = (specimen.stiffness_matrix(kt) + 1e-9 * K).tocsc()[free][:, free]
-    rhs = -np.asarray(df0).reshape(n_p, -1)[:, free].T
-    dq = np.zeros((n_p, 6 * p))
-    dq[:, free] = spla.splu(Kt).solve(rhs).T
-    dq = jnp.asarray(dq.reshape(n_p, p, 6))
+    Kt = unknowns.matrix(specimen.stiffness_matrix(kt) + 1e-9 * K).tocsc()
+    rhs = -np.stack([unknowns.reduce(d) for d in np.asarray(df0).reshape(n_p, -1)], axis=1)
+    dx = spla.splu(Kt).solve(rhs).T
+    dq = jnp.asarray(np.stack([unknowns.expand(d) for d in dx]).reshape(n_p, p, 6))
     df, d_new = _force_tangents(traced, d_material, specimen, state, d_state, qj, dq, t1, dt)
     return np.asarray(dq).reshape(n_p, -1), np.asarray(df).reshape(n_p, -1), d_new
+
+
+class Unknowns:
+    """The unknowns x of a load step and how they map to the DOFs: q = q̄ + B x, with q̄ the
+    prescribed motion.  Without a hinge, B selects the free DOFs.  A hinged platen
+    (``protocol.hinge``, its driven entries' lever arms) adds one column: the platen's
+    rotation, which moves each driven DOF by its lever × θ (θ scaled by the largest lever,
+    so that its residual, the moment about the hinge over that lever, is a force in N).  The
+    residual of x is r = Bᵀ f and the stiffness of x is Bᵀ K B: the hinge's equilibrium,
+    zero moment about its axis, is one more equation of each step."""
+
+    def __init__(self, n_dof: int, pdof: np.ndarray, lever=None):
+        self.pdof = pdof
+        self.free = np.setdiff1d(np.arange(n_dof), pdof)
+        self.column = None
+        if lever is not None:
+            lever = np.asarray(lever, dtype=float)
+            column = np.zeros(n_dof)
+            column[pdof] = lever / max(np.abs(lever).max(), 1e-300)
+            self.column = column
+        self.n = self.free.size + (self.column is not None)
+
+    def reduce(self, f: np.ndarray) -> np.ndarray:
+        """Bᵀ f: the residual of the unknowns."""
+        r = f[self.free]
+        return r if self.column is None else np.append(r, self.column @ f)
+
+    def expand(self, dx: np.ndarray) -> np.ndarray:
+        """B dx (6p,): the DOFs' motion of an increment of the unknowns."""
+        dq = np.zeros(self.pdof.size + self.free.size)
+        dq[self.free] = dx[: self.free.size]
+        if self.column is not None:
+            dq += self.column * dx[-1]
+        return dq
+
+    def matrix(self, K):
+        """Bᵀ K B (sparse): the stiffness of the unknowns."""
+        K = K.tocsr()
+        Kff = K[self.free][:, self.free]
+        if self.column is None:
+            return Kff
+        Kc = K @ self.column
+        c = sp.csr_matrix(Kc[self.free][:, None])
+        return sp.bmat([[Kff, c], [c.T, sp.csr_matrix([[self.column @ Kc]])]]).tocsc()
+
+
+@eqx.filter_jit
+def _path_dissipation(material, specimen, state, strain0, stress0, strain1, t0, dt, k_el, substeps: int):
+    """Energy the struts dissipate (N·mm) when their strains go from ``strain0`` to ``strain1``
+    along the straight path over [t0, t0 + dt], the law stepped ``substeps`` times from
+    ``state`` (its committed state at the start, with stresses ``stress0``): Σ A l σ̄·Δε over
+    the substeps less the change of the elastic energy.  The law sees the same rate as the one
+    step does; along that path its own softening curve is followed."""
+    vol = specimen.struts.area * specimen.struts.l
+
+    def sub(c, k):
+        st, sigma, work = c
+        e = strain0 + (k / substeps) * (strain1 - strain0)
+        s_new, st_new = material.update(st, e, t0 + dt * k / substeps, dt / substeps, specimen.struts)
+        work = work + jnp.sum(vol[:, None] * 0.5 * (sigma + s_new) * (strain1 - strain0) / substeps)
+        return (st_new, s_new, work), None
+
+    (_, sigma, work), _ = jax.lax.scan(sub, (state, stress0, jnp.asarray(0.0)), jnp.arange(1, substeps + 1))
+    return work - 0.5 * jnp.sum(vol[:, None] * (sigma**2 - stress0**2) / k_el)
+
+
+LOAD_STEP_ROWS = ("iterations", "residual_ratio", "imbalance_ratio", "snap_back", "released_energy_Nmm")
+"""Rows a load-stepped run adds to the observations and ``ENERGIES``: each step's iterations;
+``residual_ratio``, max |residual| over the largest load so far (N/N); ``imbalance_ratio``,
+the net force on the free DOFs (the two ends' reactions out of balance) over the largest load
+so far; ``snap_back`` 1 on a row that crossed a snap-back; ``released_energy_Nmm``, the energy
+released at the snap-backs so far (N·mm)."""
 
 
 class LoadStepping(AbstractIntegrator):
@@ -96,22 +171,38 @@ class LoadStepping(AbstractIntegrator):
     committed only at the end of the step.  A step whose solve fails is cut in half, up
     to ``max_cuts`` times; then ``ConvergenceError`` says where.
 
-    The specimen must offer ``stiffness_matrix(k)`` (the sparse K of a diagonal strut
-    stiffness k (n, 3)); the protocol is the same as for ``ExplicitDynamics`` (masses unused).
-    Two optional protocol attributes: ``times`` (the step times, s, from 0, e.g. log-spaced
-    for creep; default ``steps`` equal steps over the duration) and ``control = (name,
-    target)``: load control — the prescribed DOFs move as ``prescribed_velocity`` × u
-    (u an unknown of each step, found by secant iterations) so that the observation
-    ``name`` equals ``target(t)`` (see ``cslbench.lattice.loading.sustained``).
+    **Step control.**  With ``max_load_change`` set, a step is also cut in half while the load
+    at its end (``equilibrium.load``, N) departs from the previous step's secant extrapolation by more than
+    ``max_load_change`` × the largest load so far: the steps follow the curve's bends (the peak,
+    the knee of the softening) while the elastic branch and the long tail take the grid's steps;
+    after an accepted step the next try is twice as long, up to the grid's.  Where the smallest
+    step (the grid's / 2^``max_cuts``) still drops the load by more than that, and by nearly as
+    much as at twice its length (``SNAP_RATIO``), no neighbouring equilibrium exists under the
+    control: the lattice snaps back, and the step's solve carries it to the next equilibrium.  That row has ``snap_back`` = 1 and its energy is split: the
+    struts' own dissipation along the straight strain path between the two equilibria
+    (``_path_dissipation``) goes to ``dissipated_energy_Nmm``, the rest of the work done to
+    ``released_energy_Nmm`` (the energy a real specimen would radiate as kinetic energy).
 
-    Rows: the protocol's observations, ``iterations`` of each step and its
-    ``residual_ratio`` = max |free-DOF force| / max |reaction| at the accepted state, and
-    the energies of ``ExplicitDynamics`` (N·mm): external work Σ f̄·Δq over the prescribed
-    DOFs and internal work Σ f̄·Δq over all DOFs (f̄ the mean of the step's end forces,
-    exact for a response linear over the step), elastic energy Σ A l σ²/2k, dissipated =
-    internal work − elastic; kinetic energy and damping work are 0 (no inertia).  So
-    external − (elastic + dissipated) = −Σ f̄·Δq over the free DOFs: the work of the
-    residual forces, a measure of how far the accepted steps are from equilibrium.
+    The specimen must offer ``stiffness_matrix(k)`` (the sparse K of a diagonal strut
+    stiffness k (n, 3)); the protocol is the same as for ``ExplicitDynamics`` (masses unused),
+    its hinged platen included (``Unknowns``).  Optional protocol attributes: ``times`` (the
+    step times, s, from 0, e.g. log-spaced for creep; default ``steps`` equal steps over the
+    duration), ``control = (name, target)``: the prescribed DOFs move as
+    ``prescribed_velocity`` × u (u an unknown of each step, found by secant iterations) so
+    that the observation ``name`` equals ``target(t)`` (load control, ``sustained``; opening
+    control, ``uniaxial(control="opening")``), and ``jump``: a rate jump, after which the
+    remaining drive (displacement or target) is run ``factor`` times faster in physical time.
+
+    Rows: the protocol's observations, ``LOAD_STEP_ROWS`` and the energies of
+    ``ExplicitDynamics`` (N·mm): external work Σ f̄·Δq over the prescribed DOFs and internal
+    work Σ f̄·Δq over all DOFs (f̄ the mean of the step's end forces, exact for a response
+    linear over the step), elastic energy Σ A l σ²/2k, dissipated = internal work − elastic −
+    released; kinetic energy and damping work are 0 (no inertia).  So external − (elastic +
+    dissipated + released) = −Σ f̄·Δq over the free DOFs: the work of the residual forces, a
+    measure of how far the accepted steps are from equilibrium.
+
+    ``refine`` K divides the numerical resolution by K: K × the steps, ``rtol`` / K and
+    ``max_load_change`` / K.  A converged answer does not move with K.
 
     ``material_tangents`` (a law tangent as for ``ExplicitDynamics``; displacement control
     only) adds ``tangents``: {observation: (rows, p)}, the observations' derivatives by direct
@@ -130,35 +221,57 @@ class LoadStepping(AbstractIntegrator):
     max_cuts: eqx.AbstractVar[int]
     load_rtol: eqx.AbstractVar[float]
     material_tangents: eqx.AbstractVar[object]
+    max_load_change: eqx.AbstractVar[float | None]
+    refine: eqx.AbstractVar[int]
 
     def __check_init__(self):
         check_count("steps", self.steps)
         check_count("max_iter", self.max_iter)
         check_count("max_cuts", self.max_cuts, minimum=0)
+        check_count("refine", self.refine)
         for name in ("rtol", "load_rtol"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be > 0")
+        if self.max_load_change is not None and not (0 < self.max_load_change < 1):
+            raise ValueError(f"max_load_change = {self.max_load_change!r} must lie in (0, 1) (or None)")
+
+    @property
+    def tolerance(self) -> float:
+        """``rtol`` / ``refine``: the equilibrium tolerance the steps are solved to."""
+        return self.rtol / self.refine
+
+    def _settings(self) -> dict:
+        """The settings every load stepper describes (``describe``)."""
+        return {
+            "steps": self.steps,
+            "rtol": self.rtol,
+            "max_iter": self.max_iter,
+            "max_cuts": self.max_cuts,
+            "load_rtol": self.load_rtol,
+            "max_load_change": self.max_load_change,
+            "refine": self.refine,
+        }
 
     @abc.abstractmethod
-    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
-        """Equilibrium of the free DOFs with the prescribed ones fixed at ``trial`` (6p,),
-        ``solve`` the factorised elastic K of the free DOFs, ``peak_scale`` the largest
-        ``_load`` of the steps so far (N): (status "ok"|"nonfinite"|"stalled", q, f,
-        (new state, strut stresses) as ``_evaluate`` gives them, iterations, max |free force|,
+    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale):
+        """Equilibrium of the ``unknowns`` with the prescribed motion fixed at ``trial`` (6p,),
+        ``solve`` the factorised elastic stiffness of the unknowns, ``peak_scale`` the largest
+        ``equilibrium.load`` of the steps so far (N): (status "ok"|"nonfinite"|"stalled", q, f,
+        (new state, strut stresses) as ``_evaluate`` gives them, iterations, max |residual|,
         max |reaction|)."""
 
-    def _evaluate(self, traced, specimen, state, trial, t1, dt, free, pdof, p):
+    def _evaluate(self, traced, specimen, state, trial, t1, dt, unknowns, p):
         """Forces at ``trial`` with the law from ``state`` over dt: (f (6p,) or None where
-        non-finite, (new state, strut stresses), max |free force|, max |reaction|, converged
-        to ``rtol``).  The stresses stay on the device until an iterate is accepted (its
+        non-finite, (new state, strut stresses), max |residual|, max |reaction|, converged
+        to ``tolerance``).  The stresses stay on the device until an iterate is accepted (its
         elastic energy)."""
         f, new_state, stress, finite = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
         if not bool(finite):
             return None, None, math.nan, math.nan, False
         f = np.asarray(f).ravel()
-        r = np.abs(f[free]).max()
-        scale = max(np.abs(f[pdof]).max(), 1e-300)
-        return f, (new_state, stress), r, scale, r <= self.rtol * scale + 1e-9
+        r = np.abs(unknowns.reduce(f)).max()
+        scale = max(np.abs(f[unknowns.pdof]).max(), 1e-300)
+        return f, (new_state, stress), r, scale, r <= self.tolerance * scale + 1e-9
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         check_inputs(specimen, material, protocol, self.specimen_type, self.protocol_type)
@@ -168,25 +281,19 @@ class LoadStepping(AbstractIntegrator):
         p = specimen.positions.shape[0]
         presc = np.asarray(protocol.prescribed)
         pdof = 6 * presc[:, 0] + presc[:, 1]
-        free = np.setdiff1d(np.arange(6 * p), pdof)
+        unknowns = Unknowns(6 * p, pdof, protocol.hinge)
         # K is symmetric positive definite: a symmetric fill-reducing ordering without pivoting
         # leaves 30 % fewer nonzeros in L + U than the default COLAMD, and stepped's iterations
         # are mostly this solve (docs/notes/performance-decisions.md)
         solve = spla.splu(
-            K[free][:, free], permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+            unknowns.matrix(K).tocsc(),
+            permc_spec="MMD_AT_PLUS_A",
+            diag_pivot_thresh=0.0,
+            options={"SymmetricMode": True},
         ).solve
         v_p = np.asarray(protocol.prescribed_velocity, dtype=float)
         names = list(protocol.observations)
         control = protocol.control
-        if protocol.hinge is not None:
-            raise ValueError(
-                "a hinged platen needs the explicit or quasistatic integrator (its rotation is a free DOF of "
-                "the platen's dynamics); load steps hold the driven face's nodes"
-            )
-        if protocol.jump is not None:
-            raise ValueError(
-                "a rate jump needs DynamicRelaxation (its drive's time scale switches); load steps have fixed times"
-            )
         if control is not None and control[0] not in protocol.observations:
             raise ValueError(f"control observation {control[0]!r} must be one of {names}")
         d_material, d_state, d_rows = self.material_tangents, None, None
@@ -200,18 +307,23 @@ class LoadStepping(AbstractIntegrator):
         rows = {
             "time_s": [0.0],
             **{k: [0.0] for k in names},
-            "iterations": [0],
-            "residual_ratio": [0.0],
+            **{k: [0.0] for k in LOAD_STEP_ROWS},
             **{k: [0.0] for k in ENERGIES},
         }
         q = np.zeros(6 * p)
         k_el = material.elastic_stiffness(specimen.struts)
-        f_old, *_ = _residual(traced, specimen, state, jnp.zeros((p, 6)), jnp.asarray(0.0), jnp.asarray(0.0))
+        zero = jnp.zeros((p, 6))
+        f_old, _, stress_old, _ = _residual(traced, specimen, state, zero, jnp.asarray(0.0), jnp.asarray(0.0))
         f_old = np.asarray(f_old).ravel()
-        w_ext = w_int = 0.0
-        t, T = 0.0, float(protocol.duration)
+        strain_old = specimen.strain(zero[:, :3], zero[:, 3:])
+        w_ext = w_int = released = dissipated = e_el_old = 0.0
+        # drive time τ (the protocol's time axis, which sets the prescribed motion) and the
+        # physical time t the law sees; they part at a rate jump, after which dt = dτ / rate
+        tau, t, rate = 0.0, 0.0, 1.0
+        T = float(protocol.duration)
         grid = protocol.times
-        grid = np.linspace(0.0, T, self.steps + 1) if grid is None else np.asarray(grid, dtype=float)
+        steps = self.steps * self.refine
+        grid = np.linspace(0.0, T, steps + 1) if grid is None else np.asarray(grid, dtype=float)
         n_steps = grid.size - 1
         bar = Progress(n_steps, type(self).__name__, progress, long=20)
         k_step, j = 0, 1  # accepted steps; index of the next grid time
@@ -219,11 +331,35 @@ class LoadStepping(AbstractIntegrator):
         u, slope = 0.0, None  # load control: displacement factor of the driven DOFs and dR/du
         observe = lambda name, f, qq: _observe(protocol.observations[name], f.reshape(p, 6), qq.reshape(p, 6))
         measure = None if control is None else (lambda res: observe(control[0], res[2], res[1]))
-        if control is not None:  # the first secant slope: the elastic dR/du
-            qe = np.zeros(6 * p)
-            qe[pdof] = v_p
-            qe[free] = -solve(K[free][:, pdof] @ v_p)
-            slope = observe(control[0], K @ qe, qe)
+        # the response to a unit drive, elastic: the first secant slopes of the load control
+        # and of the step control
+        qe = np.zeros(6 * p)
+        qe[pdof] = v_p
+        qe += unknowns.expand(-solve(unknowns.reduce(K @ qe)))
+        fe = K @ qe
+        if control is not None:
+            slope = observe(control[0], fe, qe)
+        drive = (lambda s: self.displacement_factor(s, protocol.ramp)) if control is None else control[1]
+        # the step control's secant: load per unit of drive
+        load_slope = load_of(fe, pdof) / (1.0 if control is None else slope)
+        max_change = None if self.max_load_change is None else self.max_load_change / self.refine
+        try_dtau = None  # the next step's length in drive time (None: to the next grid time)
+
+        def step_energies(trial, f, stress, dt):
+            """(internal work of the step by the trapezoid of its end forces, the elastic energy
+            at its end, the trapezoid's departure from the struts' own work along the step, the
+            struts' dissipation along it; N·mm, ``_path_dissipation`` from the step's start) and
+            the struts' strains at its end."""
+            w_step = float((0.5 * (f_old + f) * (trial - q)).sum())
+            e_el = float(_stored_energy(specimen, stress, k_el))
+            strain = specimen.strain(*np.split(jnp.asarray(trial.reshape(p, 6)), 2, axis=1))
+            d_struts = float(
+                _path_dissipation(
+                    traced, specimen, state, strain_old, stress_old, strain, jnp.asarray(t), jnp.asarray(dt),
+                    k_el, PATH_SUBSTEPS,
+                )
+            )  # fmt: skip
+            return w_step, e_el, abs(w_step - (e_el - e_el_old) - d_struts), d_struts, strain
 
         def equilibrium(u1, t1, dt):
             # times as arrays: filter_jit treats Python floats as static (a recompile per step)
@@ -232,85 +368,118 @@ class LoadStepping(AbstractIntegrator):
             if control is not None and u != 0.0:
                 # under load control the free DOFs scale with the platen (exactly so in a
                 # linear viscoelastic lattice): the best first guess for creep steps
-                trial[free] *= u1 / u
-            trial[pdof] = v_p * u1
-            # start from the previous increment's shape (elastic predictor on the free DOFs)
+                trial[unknowns.free] *= u1 / u
+            trial[pdof] += v_p * (u1 - u)
+            # start from the previous increment's shape (elastic predictor on the unknowns)
             f, *_ = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
-            trial[free] -= solve(np.asarray(f).ravel()[free])
-            return self._solve(traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale)
+            trial += unknowns.expand(-solve(unknowns.reduce(np.asarray(f).ravel())))
+            return self._solve(traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale)
 
         interrupted = None
         try:
             while j <= n_steps:
-                dt = grid[j] - t
-                for _cut in range(self.max_cuts + 1):
+                remaining = grid[j] - tau
+                dtau = remaining if try_dtau is None else min(remaining, try_dtau)
+                smallest = (grid[j] - grid[j - 1]) / 2**self.max_cuts * (1 + 1e-9)
+                snap, last_miss = False, math.inf
+                while True:
+                    tau1, dt = tau + dtau, dtau / rate
                     t1 = t + dt
                     if control is None:
-                        u1 = self._displacement_factor(t1, protocol)
+                        u1 = self.displacement_factor(tau1, protocol.ramp)
                         res = equilibrium(u1, t1, dt)
                     else:
                         res, u1, slope1 = self._load_step(
-                            lambda v: equilibrium(v, t1, dt), measure, control[1](t1), u, slope
+                            lambda v: equilibrium(v, t1, dt), measure, control[1](tau1), u, slope
                         )
                     status, trial, f, committed, it, r, scale = res
-                    if status == "ok":
+                    cut = dtau > smallest
+                    if status == "ok" and max_change is not None:
+                        # how far the load departs from the last step's secant, against the peak so far
+                        load0, load1 = load_of(f_old, pdof), load_of(f, pdof)
+                        miss = abs(load1 - load0 - load_slope * (drive(tau1) - drive(tau)))
+                        limit = max_change * max(peak_scale, load1)
+                        # a jump: the load drops by as much at half the step (a corner of the
+                        # response, e.g. a strut's peak, drops by half as much)
+                        snap = miss > limit and load1 < load0 and miss > SNAP_RATIO * last_miss
+                        last_miss = miss
+                        energies = step_energies(trial, f, committed[1], dt)
+                        # the trapezoid's error on the step's work, against the step's work plus
+                        # its share of the work so far (a floor for the steps where struts chatter)
+                        budget = max_change * (abs(energies[0]) + abs(w_ext) / steps)
+                        if cut and (miss > limit or (not snap and energies[2] > budget)):
+                            status = "too large"
+                    if status == "ok" or not cut:
                         break
-                    dt *= 0.5
-                else:
+                    dtau *= 0.5
+                if status != "ok":
+                    partial = {k: np.asarray(v) for k, v in rows.items()}
                     if status == "nonfinite":
                         raise NonFiniteStateError(
-                            f"non-finite lattice state at t = {t + dt:.6g} s (step {k_step + 1}) "
+                            f"non-finite lattice state at t = {t1:.6g} s (step {k_step + 1}) "
                             f"after {self.max_cuts} cut-backs",
-                            {k: np.asarray(v) for k, v in rows.items()},
+                            partial,
                         )
                     what = (
                         ""
                         if control is None
                         else (
-                            f" (load control: {control[0]} = {control[1](t + dt):.6g} not reached; beyond the "
-                            f"specimen's strength or a creep rupture)"
+                            f" ({control[0]} = {control[1](tau1):.6g} not reached: beyond the specimen's strength "
+                            "or a creep rupture under load control)"
                         )
                     )
                     raise ConvergenceError(
-                        f"quasi-static step {k_step + 1} did not converge at t = {t + dt:.6g} s after {self.max_cuts} "
-                        f"cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}",
-                        {k: np.asarray(v) for k, v in rows.items()},
+                        f"quasi-static step {k_step + 1} did not reach equilibrium at t = {t1:.6g} s after "
+                        f"{self.max_cuts} cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}",
+                        partial,
                     )
                 work = 0.5 * (f_old + f) * (trial - q)
                 w_ext, w_int = w_ext + work[pdof].sum(), w_int + work.sum()
                 new_state, stress = committed
+                if max_change is None:  # the trapezoid of the step's work less the elastic energy's change
+                    e_el = float(_stored_energy(specimen, stress, k_el))
+                    dissipated += work.sum() - (e_el - e_el_old)
+                else:
+                    w_step, e_el, _, d_struts, strain_old = energies
+                    dissipated += d_struts
+                    if snap:  # the struts' own dissipation between the two equilibria; the rest is released
+                        released += w_step - (e_el - e_el_old) - d_struts
                 if d_material is not None:
                     dq, df, d_state = _step_sensitivity(
-                        traced,
-                        d_material,
-                        specimen,
-                        state,
-                        d_state,
-                        trial,
-                        jnp.asarray(t1),
-                        jnp.asarray(dt),
-                        K,
-                        free,
-                        p,
-                    )
+                        traced, d_material, specimen, state, d_state, trial, jnp.asarray(t1), jnp.asarray(dt),
+                        K, unknowns, p,
+                    )  # fmt: skip
                     for name in names:
                         d_rows[name].append(np.array([observe(name, df[i], dq[i]) for i in range(len(dq))]))
-                e_el = float(_stored_energy(specimen, stress, k_el))
-                q, state, t, u, f_old = trial, new_state, t1, u1, f
-                peak_scale = max(peak_scale, _load(f, pdof))
+                if max_change is not None:
+                    d_drive = drive(tau1) - drive(tau)
+                    # the secant of this step; after a snap-back no secant holds, a flat tail is guessed
+                    load_slope = 0.0 if snap or d_drive == 0 else (load_of(f, pdof) - load_of(f_old, pdof)) / d_drive
+                    try_dtau = 2.0 * dtau
+                q, state, t, tau, u, f_old = trial, new_state, t1, tau1, u1, f
+                stress_old, e_el_old = stress, e_el
+                peak_scale = max(peak_scale, load_of(f, pdof))
                 if control is not None:
                     slope = slope1
                 k_step += 1
-                if t >= grid[j] * (1 - 1e-12):
-                    t, j = grid[j], j + 1
+                if tau >= grid[j] * (1 - 1e-12):
+                    tau, j = grid[j], j + 1
                     bar.update(1)
+                net = net_free_force(f, unknowns.free)
                 rows["time_s"].append(t)
                 rows["iterations"].append(it)
-                rows["residual_ratio"].append(r / scale)
-                for name, e in zip(ENERGIES, (w_ext, e_el, 0.0, w_int - e_el, 0.0)):
+                rows["residual_ratio"].append(r / max(peak_scale, scale))
+                rows["imbalance_ratio"].append(net / max(peak_scale, 1e-300))
+                rows["snap_back"].append(float(snap))
+                rows["released_energy_Nmm"].append(released)
+                for name, e in zip(ENERGIES, (w_ext, e_el, 0.0, dissipated, 0.0)):
                     rows[name].append(e)
                 for name in names:
                     rows[name].append(observe(name, f, q))
+                if protocol.jump is not None and rate == 1.0:
+                    factor = protocol.jump(rows)
+                    if factor is not None:
+                        rate = float(factor)
                 if protocol.stop is not None and protocol.stop(rows):
                     break
         except KeyboardInterrupt as exc:  # stop here and keep every complete row
@@ -354,18 +523,20 @@ class LoadStepping(AbstractIntegrator):
         return ("stalled", *res_a[1:]), u, slope
 
     @staticmethod
-    def _displacement_factor(t, protocol):
-        """∫0^t of the prescribed velocity profile (half-cosine ramp over ``ramp``), s."""
-        tr = float(protocol.ramp)
+    def displacement_factor(t, ramp):
+        """∫0^t of the prescribed velocity profile (half-cosine ramp over ``ramp`` s), s."""
+        tr = float(ramp)
         if tr <= 0 or t >= tr:
             return t - 0.5 * tr if tr > 0 else t
         return 0.5 * (t - tr / math.pi * math.sin(math.pi * t / tr))
 
 
-def _load(f, pdof) -> float:
-    """Half the summed |reaction forces| on the prescribed translations (N, moments left
-    out): the load carried from the driven to the held end."""
-    return 0.5 * float(np.abs(f[pdof[pdof % 6 < 3]]).sum())
+SNAP_RATIO = 0.75
+"""A smallest step whose load drop misses the secant by more than ``max_load_change`` is a
+snap-back when its miss is at least this fraction of the miss at twice its length: a jump does
+not shrink with the step, a corner of the response halves."""
+PATH_SUBSTEPS = 32
+"""Substeps of the law along the straight strain path of a snap-back step (``_path_dissipation``)."""
 
 
 def _observe(obs, f, q) -> float:
@@ -374,6 +545,20 @@ def _observe(obs, f, q) -> float:
     return (
         float(np.sum(f[fi[:, 0], fi[:, 1]] * fw) + np.sum(q[qi[:, 0], qi[:, 1]] * qw)) if (len(fi) or len(qi)) else 0.0
     )
+
+
+def newton_correction(traced, specimen, state, trial, f, t1, dt, K, solve, unknowns, p, iterative=True):
+    """The Newton correction of the unknowns at ``trial`` (forces ``f``): −(Bᵀ Kt B)⁻¹ Bᵀ f with
+    Kt assembled from the law's forward-mode tangent, regularised by 1e-9 K (struts at the peak
+    of their boundary have zero tangent); the elastic (modified Newton) correction where Kt is
+    singular beyond repair.  ``iterative``: try GMRES preconditioned by the elastic ``solve``
+    first (``_tangent_solve``); else a direct sparse solve, the cheaper one where Kt is far
+    from K (many softened struts)."""
+    r_x = unknowns.reduce(f)
+    kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt))
+    Kt = unknowns.matrix(specimen.stiffness_matrix(kt) + 1e-9 * K).tocsr()
+    dx = _tangent_solve(Kt, r_x, solve) if iterative else _direct_solve(Kt, r_x)
+    return -unknowns.expand(dx if np.all(np.isfinite(dx)) else solve(r_x))
 
 
 def _tangent_solve(Kt, rhs, elastic_solve):
@@ -385,6 +570,12 @@ def _tangent_solve(Kt, rhs, elastic_solve):
     dx, info = spla.gmres(Kt, rhs, M=M, rtol=1e-10, atol=0.0, restart=40, maxiter=3)
     if info == 0 and np.all(np.isfinite(dx)):
         return dx
+    return _direct_solve(Kt, rhs)
+
+
+def _direct_solve(Kt, rhs):
+    """Kt⁻¹ rhs by a sparse LU; NaN where Kt is singular beyond repair."""
+    n = rhs.size
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", spla.MatrixRankWarning)

@@ -4,11 +4,8 @@ from __future__ import annotations
 
 import math
 
-import jax.numpy as jnp
-import numpy as np
-
 from .base import check_count
-from .load_stepping import LoadStepping, _strut_tangent, _tangent_solve
+from .load_stepping import LoadStepping, newton_correction
 
 
 class Newton(LoadStepping):
@@ -34,26 +31,20 @@ class Newton(LoadStepping):
     max_cuts: int = 6
     load_rtol: float = 1e-5
     material_tangents: object = None
+    max_load_change: float | None = None
+    refine: int = 1
 
     def __check_init__(self):
         check_count("switch_after", self.switch_after)
 
     def describe(self) -> dict:
-        return {
-            "kind": "quasi-static-newton",
-            "steps": self.steps,
-            "rtol": self.rtol,
-            "max_iter": self.max_iter,
-            "switch_after": self.switch_after,
-            "max_cuts": self.max_cuts,
-            "load_rtol": self.load_rtol,
-        }
+        return {"kind": "quasi-static-newton", **self._settings(), "switch_after": self.switch_after}
 
-    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
+    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale):
         r = scale = math.nan
         it = 0
         for it in range(1, self.max_iter + 1):
-            f, committed, r1, scale1, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
+            f, committed, r1, scale1, converged = self._evaluate(traced, specimen, state, trial, t1, dt, unknowns, p)
             if f is None:
                 # a wild iterate, not a state: cut the step (an error after max_cuts)
                 return "nonfinite", trial, None, None, it, r, scale
@@ -61,13 +52,7 @@ class Newton(LoadStepping):
             if converged:
                 return "ok", trial, f, committed, it, r, scale
             if it < self.switch_after:
-                trial[free] -= solve(f[free])
+                trial -= unknowns.expand(solve(unknowns.reduce(f)))
             else:
-                kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt))
-                # 1e-9 of the elastic K keeps struts at their peak (zero tangent) from making Kt singular
-                Kt = (specimen.stiffness_matrix(kt) + 1e-9 * K).tocsr()[free][:, free]
-                dx = _tangent_solve(Kt, f[free], solve)
-                # struts at the peak of their boundary have no tangent: a singular
-                # Kt falls back to the elastic (modified Newton) correction
-                trial[free] -= dx if np.all(np.isfinite(dx)) else solve(f[free])
+                trial += newton_correction(traced, specimen, state, trial, f, t1, dt, K, solve, unknowns, p)
         return "stalled", trial, None, None, it, r, scale

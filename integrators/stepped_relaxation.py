@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from .base import check_count
-from .load_stepping import LoadStepping, _load
+from .equilibrium import load as load_of
+from .equilibrium import net_free_force
+from .load_stepping import LoadStepping, newton_correction
 
 
 class SteppedRelaxation(LoadStepping):
@@ -56,16 +60,21 @@ class SteppedRelaxation(LoadStepping):
     where Newton stops (docs/integrators.md).
     """
 
+    kind: ClassVar[str] = "quasi-static-stepped-relaxation"
+
     steps: int = 200
     rtol: float = 1e-5
     max_iter: int = 300
     patience: int = 60
     momentum: float = 0.5
-    accept: float = 0.01
-    accept_local: float = 0.05
-    max_cuts: int = 4
+    accept: float = 1e-3
+    accept_local: float = 5e-3
+    max_cuts: int = 6
     load_rtol: float = 1e-5
     material_tangents: object = None
+    max_load_change: float | None = 0.01
+    refine: int = 1
+    newton_iter: int = 8
 
     def __check_init__(self):
         if not (0.0 <= self.momentum < 1.0):
@@ -74,49 +83,80 @@ class SteppedRelaxation(LoadStepping):
             if not (0.0 < getattr(self, name) < 1.0):
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be in (0, 1)")
         check_count("patience", self.patience)
+        check_count("newton_iter", self.newton_iter, minimum=0)
 
     def describe(self) -> dict:
         return {
-            "kind": "quasi-static-stepped-relaxation",
-            "steps": self.steps,
-            "rtol": self.rtol,
-            "max_iter": self.max_iter,
+            "kind": self.kind,
+            **self._settings(),
             "patience": self.patience,
             "momentum": self.momentum,
             "accept": self.accept,
             "accept_local": self.accept_local,
-            "max_cuts": self.max_cuts,
-            "load_rtol": self.load_rtol,
+            "newton_iter": self.newton_iter,
         }
 
-    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, free, pdof, p, peak_scale):
-        v = np.zeros(free.size)
+    def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale):
+        v = np.zeros(unknowns.n)
         best = None  # (misfit, q, f, state, iteration, r, scale)
+        polished = False  # the Newton finish tried once on a stall; once more at the end
+        it = 0
         for it in range(self.max_iter + 1):
-            f, committed, r, scale, converged = self._evaluate(traced, specimen, state, trial, t1, dt, free, pdof, p)
+            f, committed, r, scale, converged = self._evaluate(traced, specimen, state, trial, t1, dt, unknowns, p)
             if f is None:
                 return "nonfinite", trial, None, None, it, r, scale
             if converged:
                 return "ok", trial, f, committed, it, r, scale
-            m = self._misfit(f, r, free, pdof, peak_scale)
+            m = self._misfit(f, r, unknowns, peak_scale)
             if best is None or m < best[0]:
                 best = (m, trial.copy(), f, committed, it, r, scale)
-            elif it - best[4] >= self.patience and best[0] <= 1.0:
-                break  # chatter at an acceptable level; a snap-back (ends out of balance) runs on
+            elif it - best[4] >= self.patience:
+                if not polished:  # a stall: softened struts or chatter; Newton tells which
+                    polished = True
+                    done, best = self._polish(best, traced, specimen, state, t1, dt, K, solve, unknowns, p, peak_scale)
+                    if done:
+                        return "ok", *best[1:4], it + best[4], *best[5:]
+                if best[0] <= 1.0 and m <= 1.0:
+                    # chatter at an acceptable level; a snap-back in progress (its iterates
+                    # moving out of balance, m > 1) runs on
+                    break
             if it == self.max_iter:
                 break  # the next iterate would not be evaluated: no solve for it
-            v = self.momentum * v - solve(f[free])
-            trial[free] += v
-        m, q, f, committed, _, r, scale = best
-        return ("ok" if m <= 1.0 else "stalled"), q, f, committed, it, r, scale
+            v = self.momentum * v - solve(unknowns.reduce(f))
+            trial += unknowns.expand(v)
+        done, best = self._polish(best, traced, specimen, state, t1, dt, K, solve, unknowns, p, peak_scale)
+        m, q, f, committed, k, r, scale = best
+        return ("ok" if done or m <= 1.0 else "stalled"), q, f, committed, it + k, r, scale
 
-    def _misfit(self, f, r, free, pdof, peak_scale) -> float:
+    def _polish(self, best, traced, specimen, state, t1, dt, K, solve, unknowns, p, peak_scale):
+        """Newton on the consistent tangent from the best iterate, for as long as each iteration
+        halves the misfit: the relaxation converges slowly where struts have softened far (their
+        tangent ≪ the elastic K it is preconditioned with), while where struts chatter their
+        tangent is no better than K, and one iteration says so.  Returns (converged, the best
+        iterate, its iteration the Newton iterations it took)."""
+        q, f = best[1].copy(), best[2]
+        best = (*best[:4], 0, *best[5:])
+        for k in range(1, self.newton_iter + 1):
+            q += newton_correction(traced, specimen, state, q, f, t1, dt, K, solve, unknowns, p, iterative=False)
+            f, committed, r, scale, converged = self._evaluate(traced, specimen, state, q, t1, dt, unknowns, p)
+            if f is None:
+                break
+            m = self._misfit(f, r, unknowns, peak_scale)
+            if converged:
+                return True, (m, q, f, committed, k, r, scale)
+            m_best = best[0]
+            if m < m_best:
+                best = (m, q.copy(), f, committed, k, r, scale)
+            if m > 0.5 * m_best:
+                break
+        return False, best
+
+    def _misfit(self, f, r, unknowns, peak_scale) -> float:
         """max(net force on the free DOFs / (accept · load), max |free force| / (accept_local ·
         load)): <= 1 where a step that stops above ``rtol`` may be accepted.  The net force is
         the imbalance of the two ends' reactions (internal forces sum to zero), which a
         chattering strut does not change (its error acts on its two particles, equal and
         opposite) but a snap-back in progress does."""
-        load = max(_load(f, pdof), peak_scale, 1e-300)
-        t = free[free % 6 < 3]
-        net = np.linalg.norm(np.bincount(t % 6, weights=f[t], minlength=3))
+        load = max(load_of(f, unknowns.pdof), peak_scale, 1e-300)
+        net = net_free_force(f, unknowns.free)
         return max(net / (self.accept * load), r / (self.accept_local * load))

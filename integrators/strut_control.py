@@ -101,6 +101,8 @@ class StrutControl(AbstractIntegrator):
         max_iter: Newton iterations per step before ``ConvergenceError``.
         chunk: steps per compiled ``lax.scan`` chunk (between progress updates and
             non-finite checks).
+        refine: K splits every protocol step into K equal substeps (times and targets
+            interpolated linearly); the rows stay those of the protocol's times (default 1).
     """
 
     specimen_type: ClassVar[type] = AbstractSpecimen
@@ -110,8 +112,10 @@ class StrutControl(AbstractIntegrator):
     atol: float = 1e-9
     max_iter: int = 50
     chunk: int = 1024
+    refine: int = 1
 
     def __check_init__(self):
+        check_count("refine", self.refine)
         for name in ("rtol", "atol"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be >= 0")
@@ -125,6 +129,7 @@ class StrutControl(AbstractIntegrator):
             "atol_MPa": self.atol,
             "max_iter": self.max_iter,
             "chunk": self.chunk,
+            "refine": self.refine,
         }
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
@@ -137,6 +142,12 @@ class StrutControl(AbstractIntegrator):
         mask = tuple(bool(b) for b in protocol.stress_controlled)
         times = np.asarray(protocol.time, dtype=float)
         values = np.asarray(protocol.value, dtype=float)
+        K = self.refine
+        if K > 1:  # K substeps per protocol step, every K-th row kept (``partial``)
+            at = np.arange((len(times) - 1) * K + 1) / K
+            grid = np.arange(len(times))
+            values = np.stack([np.interp(at, grid, values[:, c]) for c in range(values.shape[1])], axis=1)
+            times = np.interp(at, grid, times)
         n = len(times) - 1
         n_chunks = max(1, math.ceil(n / self.chunk))
         pad = n_chunks * self.chunk - n
@@ -162,7 +173,7 @@ class StrutControl(AbstractIntegrator):
             n = min(len(v) for v in out.values())  # an interrupt may land between two appends
             out = {k: v[:n] for k, v in out.items()}
             out["time_s"] = times[:n]
-            return out
+            return {k: v[::K] for k, v in out.items()}
 
         try:
             for c in range(n_chunks):

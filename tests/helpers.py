@@ -56,3 +56,70 @@ def assert_clapeyron(out, area):
     np.testing.assert_allclose(out["elastic_energy_Nmm"], clapeyron, rtol=1e-6, atol=1e-12)
     assert np.max(np.abs(out["dissipated_energy_Nmm"])) < 1e-6 * clapeyron.max()
     assert not np.any(out["kinetic_energy_Nmm"]) and not np.any(out["damping_energy_Nmm"])
+
+
+def strut_chain(areas, length=10.0, diameter=6.0, rate=1e-3, max_strain=1e-2):
+    """A chain of struts in series along z (particle 0 held, the last one pulled at ``rate`` ×
+    the chain's length, mm/s, to ``max_strain`` × that length), one strut per entry of
+    ``areas`` (mm²), each ``length`` mm between particles of ``diameter`` mm.  Only the
+    interior particles' z translations are free: each strut is in pure tension, and the
+    chain's equilibrium is one force through every strut.  Returns (LatticeSpecimen,
+    LatticeProtocol) observing ``load_N`` (the driven end's force) and ``strain_1`` (the
+    first strut's strain)."""
+    from types import SimpleNamespace
+
+    from cslbench.lattice.build import LatticeData
+    from cslbench.protocols.lattice import LatticeProtocol
+    from cslbench.specimens import LatticeSpecimen
+
+    n = len(areas)
+    p = n + 1
+    z = length * np.arange(p)
+    positions = np.stack([np.zeros(p), np.zeros(p), z], axis=1)
+    ends = np.stack([np.arange(n), np.arange(1, p)], axis=1)
+    frames = np.repeat(np.array([[[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]), n, axis=0)
+    data = LatticeData(
+        shape=SimpleNamespace(size=(length, length, length * n)),
+        positions=positions,
+        diameters=np.full(p, diameter),
+        n_aggregate=p,
+        ends=ends,
+        length=np.full(n, length),
+        area=np.asarray(areas, dtype=float),
+        l1=np.full(n, 0.5 * length),
+        frames=frames,
+        centres=0.5 * (positions[:-1] + positions[1:]),
+        mass=np.full(p, 1e-6),
+        inertia=np.repeat(1e-6 * np.eye(3)[None], p, axis=0),
+        tet_volume=0.0,
+        surface_diameter=diameter,
+        surface_spacing=length,
+        seed=0,
+        mix=None,
+    )
+    held = [(k, d) for k in range(p) for d in range(6) if k in (0, n) or d != 2]
+    prescribed = np.array(held)
+    velocity = np.where((prescribed[:, 0] == n) & (prescribed[:, 1] == 2), rate * length * n, 0.0)
+    none = (np.zeros((0, 2), int), np.zeros(0))
+    observations = {
+        "load_N": (np.array([[n, 2]]), np.ones(1), *none),
+        "strain_1": (*none, np.array([[1, 2]]), np.array([1.0 / length])),
+        "end_displacement_mm": (*none, np.array([[n, 2]]), np.ones(1)),
+    }
+    protocol = LatticeProtocol(prescribed, velocity, max_strain / rate, 0.0, observations, {"kind": "chain"})
+    return LatticeSpecimen.from_data(data), protocol
+
+
+def exponential_softening(p, E0, length, strain):
+    """The CSL tensile boundary of Eq 4 in plain NumPy, with its dissipation: (σ (MPa), energy
+    dissipated per unit volume by monotonic straining to ``strain`` and elastic unloading,
+    MPa).  σ = E0 ε up to ε0 = σ_t/E0, then σ_t exp(−k (ε − ε0)), k = 2E0/(l_t/l − 1)/σ_t,
+    l_t = 2 E0 G_t/σ_t²; the dissipation tends to G_t / l at complete separation."""
+    l_t = 2 * E0 * p.G_t / p.sigma_t**2
+    k = 2 * E0 / (l_t / length - 1) / p.sigma_t
+    e0 = p.sigma_t / E0
+    strain = np.asarray(strain, dtype=float)
+    past = np.maximum(strain - e0, 0.0)
+    sigma = np.where(strain <= e0, E0 * strain, p.sigma_t * np.exp(-k * past))
+    work = np.where(strain <= e0, 0.5 * E0 * strain**2, 0.5 * p.sigma_t * e0 + p.sigma_t * (1 - np.exp(-k * past)) / k)
+    return sigma, work - sigma**2 / (2 * E0)

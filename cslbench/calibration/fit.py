@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from integrators.base import check_count
 from integrators.errors import ConvergenceError, IntegrationError
 from integrators.progress import status
 
@@ -25,7 +26,7 @@ from .quantities import ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
-LOAD_STEPPED = ("stepped-relaxation", "newton")
+LOAD_STEPPED = ("quasistatic", "stepped-relaxation", "newton")
 """Integrators whose peak derivatives can hold (direct differentiation of converged steps);
 a peak target run by one of them gets forward-mode JAX where ``derivative_caveat`` finds every
 step to the peak converged."""
@@ -90,14 +91,16 @@ class _Budget(Exception):
 
 class Problem:
     """The targets, the free parameters and their bounds, the start set and the lattice
-    (``particles_scale``, ``seed``); evaluations are cached under ``cache``."""
+    (``particles_scale``, ``seed``) and the runs' ``refine``; evaluations are cached under ``cache``."""
 
-    def __init__(self, targets, free, start, *, particles_scale, seed, bounds=None, cache=None):
+    def __init__(self, targets, free, start, *, particles_scale, seed, bounds=None, cache=None, refine=1):
         self.targets: tuple[Target, ...] = tuple(targets)
         self.free = check_free(free)
         self.start = start
         self.particles_scale = float(particles_scale)
         self.seed = int(seed)
+        check_count("refine", refine)
+        self.refine = refine
         p0 = [float(v) for v in values(start, self.free)]
         bad = [(n, v) for n, v in zip(self.free, p0) if not v > 0]
         if bad:
@@ -157,6 +160,8 @@ class Problem:
             "start": {k: v for k, v in self.start.to_dict().items() if k != "source"},
             "particles_scale": self.particles_scale,
             "seed": self.seed,
+            # only when refined, so that the caches of earlier fits stay valid
+            **({"refine": self.refine} if self.refine != 1 else {}),
         }
         if kind == "jacobian":  # where each row comes from (derivative_caveat) is part of the result
             d["derivatives"] = "jax where the steps converged, else secants"
@@ -191,7 +196,7 @@ class Problem:
         self.lattice_runs += 1
         inputs = dict(inputs)
         scale = inputs.pop("particles_scale", None) or self.particles_scale
-        kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0)
+        kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0, refine=self.refine)
         try:
             res = lattice_run(differentiate=differentiate, **kw)
         except ConvergenceError as err:  # Newton's snap-back: the rows to there hold the peak

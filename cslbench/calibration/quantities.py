@@ -39,9 +39,9 @@ class RunRows:
     @classmethod
     def from_result(cls, res, area: float = 1.0, gauge: float = 1.0, ligament: float = float("nan")) -> RunRows:
         """The rows of a ``lattice_run`` result: its ``COLUMNS``, their tangents, and for a
-        load-stepped run (the only kind that records ``residual_ratio``) the residual ratios
-        and the ``rtol`` its integrator solved to."""
-        stepped = "residual_ratio" in res.data
+        load-stepped run (the kind whose integrator has an ``rtol``) the residual ratios and
+        the ``rtol`` its integrator solved to."""
+        stepped = "rtol" in res.meta["integrator"]
         return cls(
             {k: res.data[k].to_numpy() for k in COLUMNS},
             res.tangents,

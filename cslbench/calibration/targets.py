@@ -22,7 +22,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..constants import MAX_RATE_PER_S
+from ..constants import MAX_RATE_PER_S, NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
 from ..lattice.shapes import NOTCHED_SIZE_MM
 
 QUANTITIES = {
@@ -108,8 +108,9 @@ class Target:
         notched = self.specimen == "notched"
         stop = self.stop_fraction
         if stop is None:
-            # past the peak far enough to see it; the notched work of fracture to 20 % of it
-            stop = 0.2 if self.quantity == "work_of_fracture_N_per_m" else 0.8
+            # past the peak far enough to see it; the notched work of fracture complete, to
+            # the notched study's end fraction of it
+            stop = WORK_OF_FRACTURE_END if self.quantity == "work_of_fracture_N_per_m" else 0.8
         return {
             **({"platen": self.platen} if notched else {}),
             "specimen": self.specimen,
@@ -117,7 +118,7 @@ class Target:
             "rate": float(rate),
             "integrator": self.integrator,
             "law": self.law,
-            "max_strain": self.max_strain if self.max_strain is not None else (3e-3 if notched else None),
+            "max_strain": self.max_strain if self.max_strain is not None else (NOTCHED_MAX_STRAIN if notched else None),
             "stop_fraction": stop,
             "particles_scale": self.particles_scale,
         }

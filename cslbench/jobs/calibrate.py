@@ -24,6 +24,7 @@ def calibrate(
     params=None,
     method: str = "gradient",
     max_iter: int = 20,
+    refine: int = 1,
     out,
 ) -> dict:
     """Fit the parameters ``free`` (``"csl.G_s,csl.c0"`` or a sequence; see
@@ -34,7 +35,8 @@ def calibrate(
     trust-region reflective, on the targets' derivatives: forward-mode JAX for the elastic-branch
     targets and for peak targets of load-stepped runs whose every step to the peak converged,
     5 % secants elsewhere, ``calibration.fit``) or ``"nelder-mead"``;
-    ``max_iter``: at most this many evaluations of the targets.
+    ``max_iter``: at most this many evaluations of the targets; ``refine``: the runs'
+    ``lattice_run(refine=...)``.
 
     Writes into ``out``: ``params.toml`` (the complete fitted set), ``report.md``,
     ``history.csv``, ``convergence.png``, ``curves.png``, and ``cache/`` (every evaluation:
@@ -48,7 +50,14 @@ def calibrate(
     ps = materials.parameter_set(params, sections=registry.law_sections())
     out = Path(out)
     problem = Problem(
-        target_list, free, ps, particles_scale=particles_scale, seed=seed, bounds=bounds, cache=out / "cache"
+        target_list,
+        free,
+        ps,
+        particles_scale=particles_scale,
+        seed=seed,
+        bounds=bounds,
+        cache=out / "cache",
+        refine=refine,
     )
     out.mkdir(parents=True, exist_ok=True)
     best, evals, reason = fit(

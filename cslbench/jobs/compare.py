@@ -200,8 +200,8 @@ def write_comparison(out, curves: pd.DataFrame, summary: pd.DataFrame, meta: dic
     return paths
 
 
-def demo(out="demo_out", *, parameter_set=None, figure=True, progress=None, **case_options) -> dict:
-    """The main job: run ``demo_cases``, write ``results.csv`` (every curve, tidy),
+def demo(out="demo_out", *, parameter_set=None, figure=True, progress=None, refine=1, **case_options) -> dict:
+    """The main job: run ``demo_cases`` (``StrutControl(refine=refine)``), write ``results.csv`` (every curve, tidy),
     ``summary.csv`` (one row per case), ``meta.json`` and ``comparison.png`` into ``out``.
 
     Returns the paths written and the summary DataFrame.
@@ -210,7 +210,7 @@ def demo(out="demo_out", *, parameter_set=None, figure=True, progress=None, **ca
     ps = parameter_set or materials.load_parameters()
     cases = demo_cases(ps, **case_options)
     specimen = SingleStrut()
-    curves, summary, metas = run_cases(cases, specimen, progress=progress)
+    curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=refine), progress=progress)
     meta = {
         "job": "single-strut law comparison",
         "parameters": ps.to_dict(),

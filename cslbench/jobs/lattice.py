@@ -10,7 +10,8 @@ import equinox as eqx
 import numpy as np
 
 import materials
-from integrators import ConvergenceError, Newton
+from integrators import ConvergenceError, LoadStepping, Newton
+from integrators.base import check_count
 from integrators.interfaces import AbstractLatticeSpecimen
 from integrators.progress import status
 
@@ -47,6 +48,8 @@ def lattice_run(
     snapshots=10,
     jump=None,
     differentiate=(),
+    control="platen",
+    refine=1,
     out=None,
 ) -> Result:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
@@ -57,16 +60,19 @@ def lattice_run(
 
     ``specimen``, ``law`` and ``integrator`` are registered names (``cslbench.registry``):
     specimens ``prism``, ``notched``; integrators ``explicit`` (inertia), ``quasistatic`` (the
-    recommended inertia-free one: ``dynamic-relaxation`` over ``periods`` loading-mode periods,
-    the law at the physical rate), ``stepped-relaxation`` (``steps`` load steps, relaxation per
-    step to ``rtol``) and ``newton`` (``steps`` load steps, equilibrium to ``rtol``); ``rtol``
-    None: the integrator's default.  ``particles_scale`` X scales every specimen dimension (and
+    recommended inertia-free one: ``steps`` load steps, each relaxed to equilibrium, the steps
+    cut where the load bends, snap-backs crossed and recorded; the same class as
+    ``stepped-relaxation``), ``dynamic-relaxation`` (damped pseudo-dynamics over ``periods``
+    loading-mode periods) and ``newton`` (``steps`` load steps, equilibrium to ``rtol``);
+    ``rtol`` None: the integrator's default.  ``refine`` K divides the integrator's numerical
+    resolution by K (``AbstractIntegrator.refine``).  ``control`` "opening" (notched, load-stepping
+    integrators): the opening across the notches grows at the rate instead of the platen.  ``particles_scale`` X scales every specimen dimension (and
     the gauge) by X^(1/3): about X times the particles of the same mix.  ``stop_fraction`` F
     ends the run at F × peak on the descending branch; ``jump = (fraction, factor)`` multiplies
     the loading rate by factor once σ_A has fallen to fraction × peak (dynamic relaxation only:
     the paper's rate-jump tests).  ``platen`` "hinged" lets the rigid driven platen rotate
-    about the specimen's thickness axis (the notched test as the paper loads it, §7; explicit
-    and quasistatic integrators), "fixed" (default) holds it parallel.  ``record_every`` steps per recorded row; None (default):
+    about the specimen's thickness axis (the notched test as the paper loads it, §7), "fixed"
+    (default) holds it parallel.  ``record_every`` steps per recorded row; None (default):
     about 400 rows over the run.  ``differentiate`` names parameters (``cslbench.calibration.FREEABLE``,
     e.g. ``("csl.G_s",)``) to differentiate with respect to: the run then also propagates the
     forward-mode derivatives of every observation with respect to their logarithms (explicit
@@ -101,6 +107,15 @@ def lattice_run(
         raise ValueError(f"snapshots = {snapshots!r} must be an integer >= 0")
     if stop_fraction is not None and not 0 < stop_fraction < 1:
         raise ValueError(f"stop_fraction = {stop_fraction!r} must lie in (0, 1)")
+    check_count("refine", refine)
+    if control == "opening":
+        if specimen != "notched":
+            raise ValueError(f"control = 'opening' needs the notched specimen, not {specimen!r}")
+        if not issubclass(integrator_cls, LoadStepping):
+            raise ValueError(
+                f"control = 'opening' needs a load-stepping integrator (quasistatic, stepped-relaxation, newton), "
+                f"not {integrator!r}: a dynamic run drives its platen at a set velocity"
+            )
     if not issubclass(integrator_cls.specimen_type, AbstractLatticeSpecimen):
         raise ValueError(
             f"integrator = {integrator!r} steps a single strut, not a lattice; "
@@ -122,6 +137,7 @@ def lattice_run(
         stop_fraction=stop_fraction,
         jump=None if jump is None else tuple(jump),
         platen=platen,
+        control=control,
     )
     # the loading duration sets the Maxwell parameters and the MS chain range
     material = registry.build_law(law, ps, loading)
@@ -147,6 +163,7 @@ def lattice_run(
         periods=periods,
         failure_dir=None if out is None else str(Path(out) / "failure"),
         snapshot_times=times,
+        refine=refine,
         **derivatives,
         **({} if rtol is None else {"rtol": rtol}),
     )
@@ -173,6 +190,8 @@ def lattice_run(
             "seed": seed,
             "particles_scale": particles_scale,
             "gauge_mm": gauge,
+            "control": control,
+            "refine": refine,
             "parameters": ps.to_dict(),
             "differentiated": list(differentiate),
             "stopped": None if stopped is None else str(stopped),

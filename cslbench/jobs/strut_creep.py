@@ -37,12 +37,14 @@ def creep_test(
     solver="exponential",
     per_decade=20,
     params=None,
+    refine=1,
 ) -> Result:
     """Hold ``stress_MPa`` (normal) on a strut with aggregate length ``l_a`` and mortar
     length ``l_c`` (mm; l = l_a + l_c, equal particles d = l_a) from age ``age_days``
     for ``duration_days``.  The result's table adds ``time_after_loading_d``,
     ``compliance_per_MPa`` = strain_N/stress and the strut-level B3 curve
-    ``b3_compliance_per_MPa`` (EQUATIONS.md §5)."""
+    ``b3_compliance_per_MPa`` (docs/equations.md §5); ``refine`` K: K substeps per time step
+    (``StrutControl.refine``)."""
     for name, v in (("age_days", age_days), ("duration_days", duration_days), ("l_a", l_a), ("l_c", l_c)):
         if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} must be a finite number > 0")
@@ -56,7 +58,7 @@ def creep_test(
         )
     pr = protocols.creep(stress_MPa, duration_days * DAY, per_decade=per_decade)
     material = registry.build_law(law, ps, pr, solver=solver)
-    res = run(SingleStrut(l_a + l_c, l_a, l_a), material, StrutControl(), pr, law_name=law)
+    res = run(SingleStrut(l_a + l_c, l_a, l_a), material, StrutControl(refine=refine), pr, law_name=law)
     d = res.data.iloc[2:].reset_index(drop=True)  # drop the virgin row and the loading ramp
     t = d["time_s"].to_numpy() / DAY
     d.insert(0, "time_after_loading_d", d["time_s"] / DAY)

@@ -89,6 +89,9 @@ def rate_jump(fraction: float, factor: float, key: str = "sigma_A_MPa"):
 
 
 END_CONDITIONS = ("free", "bonded")
+CONTROLS = ("platen", "opening")
+"""What grows at the loading rate in a uniaxial test: the platen's displacement, or the
+opening over the gauge (indirect displacement control)."""
 PLATENS = ("fixed", "hinged")
 """How the driven platen moves: translation only, or translation and a free rotation."""
 
@@ -134,6 +137,7 @@ def uniaxial(
     stop_fraction: float | None = None,
     jump: tuple | None = None,
     platen: str = "fixed",
+    control: str = "platen",
 ) -> LatticeProtocol:
     """Face axis = 0 held, the opposite face moved at ``strain_rate``·L (1/s; negative =
     compression), observing σ_A, σ_R (MPa, tension positive) and the gauge strain; with
@@ -146,10 +150,17 @@ def uniaxial(
     hinge axis, and ``platen_rotation_rad``, the platen's rotation.  ``platen``: ``"fixed"``
     (default), the driven face's nodes all move with the platen along the axis; ``"hinged"``, the rigid platen is also free to rotate about the axis through its
     centre along the specimen's thickness (the second axis, y: the notched test's out-of-plane
-    axis), the paper's "hinge-like boundary condition at the top side" (§7); explicit and
-    quasistatic integrators only."""
+    axis), the paper's "hinge-like boundary condition at the top side" (§7).
+
+    ``control``: ``"platen"`` (default), the driven platen moves at ``strain_rate`` × L;
+    ``"opening"``, the gauge opening (``gauge_strain`` × ``gauge``) grows at ``strain_rate`` × L
+    mm/s (the same ramp), the platen's displacement found at every load step (load-stepping
+    integrators: ``protocol.control``), as a laboratory keeps a notched test stable past its
+    peak."""
     if platen not in PLATENS:
         raise ValueError(f"platen = {platen!r} must be one of {PLATENS}")
+    if control not in CONTROLS:
+        raise ValueError(f"control = {control!r} must be one of {CONTROLS}")
     if not np.isfinite(strain_rate) or strain_rate == 0:
         raise ValueError(f"strain_rate = {strain_rate!r} 1/s must be finite and non-zero")
     if not duration > 0:
@@ -164,6 +175,14 @@ def uniaxial(
     x = data.positions[prescribed[:, 0], lateral]
     lever = np.where(driven, x - x[driven].mean(), 0.0)
     hinge = lever if platen == "hinged" else None
+    opening = None
+    if control == "opening":
+        from integrators.load_stepping import LoadStepping
+
+        speed, ramp_s = strain_rate * data.shape.size[axis] / gauge, float(ramp)
+        # the gauge strain to reach at drive time t: the opening's displacement over the gauge,
+        # with the platen control's half-cosine start
+        opening = ("gauge_strain", lambda t: speed * LoadStepping.displacement_factor(t, ramp_s))
     top = prescribed[driven]
     arm = lever[driven]
     none = (np.zeros((0, 2), int), np.zeros(0))
@@ -189,9 +208,11 @@ def uniaxial(
             "stop_fraction": stop_fraction,
             "jump": None if jump is None else {"fraction": jump[0], "factor": jump[1]},
             "platen": platen,
+            "control": control,
         },
         None if stop_fraction is None else post_peak_stop(stop_fraction),
         None if jump is None else rate_jump(*jump),
+        control=opening,
         time_resolution=_strain_step_time(abs(strain_rate), float(duration)),
         hinge=hinge,
     )

@@ -24,7 +24,7 @@ import pandas as pd
 from ..driver import versions
 from ..jobs.lattice import FIRST_HELD_S, RAMP_S
 from ..jobs.strut_creep import DAY
-from .sweep import cache_size, run_sweep
+from .sweep import cache_size, refined, run_sweep
 
 SIZES = {"small": 0.15, "paper": 1.0}
 """particles_scale per size: small ≈ 900 particles; paper = the 60 x 60 x 240 mm prism (≈ 3 900)."""
@@ -46,6 +46,7 @@ def creep_study(
     per_decade=5,
     seed=0,
     law="ms",
+    refine=1,
     scheduler=None,
     workers=1,
     processes=True,
@@ -55,7 +56,8 @@ def creep_study(
     (time_after_loading_d, compliance and creep coefficient of the lattice, of the
     uniform-ratio lattice and of the strut-level B3 curve), ``creep.png`` and ``report.md``.
     ``stress_fraction`` (0, 1): the held stress as a fraction of the strength measured
-    with the same law at age ``age_days``."""
+    with the same law at age ``age_days``; ``refine``: the strength run's
+    ``lattice_run(refine=...)``."""
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
@@ -77,6 +79,7 @@ def creep_study(
         "snapshots": 0,
         "params": params,
     }
+    strength_run = refined(strength_run, refine)
     (rec,) = run_sweep(
         "cslbench.jobs.lattice.lattice_run",
         [strength_run],

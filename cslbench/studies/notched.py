@@ -3,7 +3,9 @@ and the two rate jumps (1000× up, 1000× down) on the descending branch.
 
 Built from ``lattice_run`` (notched specimen, quasistatic integrator, rate-dependent law)
 and ``cslbench.sweep``.  Work of fracture = ∫ P dδ / ligament area, δ the opening over the
-50 mm gauge across the notches, integrated to the end of each run (20 % of the peak).
+50 mm gauge across the notches, integrated over the complete separation: each run goes on to
+1 % of its peak (``fracture_energy``), and the report breaks the work down into the struts'
+dissipation, the energy released at snap-backs and the elastic energy left.
 """
 
 from __future__ import annotations
@@ -15,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..constants import NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
 from ..driver import versions
 from ..lattice.shapes import NOTCH_DEPTH_MM, NOTCHED_SIZE_MM
-from .sweep import cache_size, run_sweep
+from .sweep import cache_size, refined, run_sweep
 
 SIZES = {"small": 0.3, "paper": 1.0}
 """particles_scale per size: small ≈ 800 particles; paper = 100 x 40 x 100 mm (≈ 2 000)."""
@@ -25,13 +28,13 @@ RATES_MM_PER_S = (1e-4, 1e-1)
 """The paper's slow and fast displacement rates, mm/s (over the specimen height)."""
 JUMP_AT = 0.9
 """The jumps happen once the load has fallen to this fraction of its peak."""
-END_FRACTION = 0.2
-MAX_STRAIN = 3e-3
+END_FRACTION = WORK_OF_FRACTURE_END
+MAX_STRAIN = NOTCHED_MAX_STRAIN
 PAPER = {"peak_load_N": (5088.0, 5728.0), "fracture_energy_N_per_m": (47.46, 52.05)}
 """Slow and fast values the paper reports (EQUATIONS.md §8)."""
 
 
-def _cases(scale, law, params=None, platen="fixed"):
+def _cases(scale, law, params=None, platen="fixed", refine=1):
     h = NOTCHED_SIZE_MM[2] * scale ** (1 / 3)
     slow, fast = (v / h for v in RATES_MM_PER_S)
     base = {
@@ -49,6 +52,7 @@ def _cases(scale, law, params=None, platen="fixed"):
         base["params"] = params
     if platen != "fixed":
         base["platen"] = platen
+    base = refined(base, refine)
     return {
         "slow": {**base, "rate": slow},
         "fast": {**base, "rate": fast},
@@ -64,19 +68,29 @@ def ligament_area_mm2(scale: float) -> float:
 
 
 def notched_study(
-    *, size="small", law="csl-rate", params=None, platen="fixed", scheduler=None, workers=1, processes=True, out
+    *,
+    size="small",
+    law="csl-rate",
+    params=None,
+    platen="fixed",
+    refine=1,
+    scheduler=None,
+    workers=1,
+    processes=True,
+    out,
 ) -> dict:
     """Run the four cases into ``out``: ``notched.csv`` (case, peak_load_N,
     fracture_energy_N_per_m, ...), ``notched.png`` and ``report.md``; runs cached under
     ``out/cache``.  ``params``: a set's name or file (default the paper's); ``platen``:
-    ``"fixed"`` (default) or ``"hinged"``, the paper's top boundary (``lattice_run``)."""
+    ``"fixed"`` (default) or ``"hinged"``, the paper's top boundary (``lattice_run``); ``refine``:
+    the runs' ``lattice_run(refine=...)``."""
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {sorted(SIZES)}")
     scale = SIZES[size]
     if platen not in ("fixed", "hinged"):
         raise ValueError(f"platen = {platen!r} must be 'fixed' or 'hinged'")
-    cases = _cases(scale, law, params, platen)
+    cases = _cases(scale, law, params, platen, refine)
     out = Path(out)
     records = run_sweep(
         "cslbench.jobs.lattice.lattice_run",
@@ -101,10 +115,9 @@ def notched_study(
             "case": name,
             "peak_load_N": P[k],
             "displacement_at_peak_mm": u[k],
-            "fracture_energy_N_per_m": 1e3 * float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(u))) / area,
+            **fracture_energy(d, area),
             "ligament_mm2": area,
             "rate_mm_per_s": inputs["rate"] * NOTCHED_SIZE_MM[2] * scale ** (1 / 3),
-            "end_fraction_of_peak": P[-1] / P[k],
             "failed": "",
         }
         if "jump" in inputs:
@@ -139,6 +152,47 @@ def notched_study(
     }
     _report(result, size, law, out)
     return result
+
+
+def fracture_energy(d: pd.DataFrame, ligament_mm2: float) -> dict:
+    """The work of fracture of a notched run's rows ``d`` (``load_N``, ``displacement_mm`` the
+    gauge opening, the energies in N·mm) over the ligament, N/m, with its breakdown:
+
+    - ``fracture_energy_N_per_m``: ∫ P dδ over the rows, plus the tail beyond the last row
+      where the run ended above ``END_FRACTION`` of its peak (then ``tail_extrapolated``):
+      the load decaying exponentially, P = P_end exp(−(δ − δ_end)/δ_c), δ_c fitted to the rows
+      since the load last was twice P_end (the tail then adds P_end δ_c);
+    - ``strut_dissipation_N_per_m``, ``released_N_per_m`` (at snap-backs), ``elastic_left_N_per_m``
+      and ``drag_N_per_m`` (damping work, dynamic relaxation only), each at the last row: the
+      external work of the platen split as the integrator recorded it;
+    - ``end_fraction_of_peak``; ``worst_imbalance_after_peak``, the largest net force out of
+      balance over the peak load on the rows after the peak (``imbalance_ratio``)."""
+    P, u = d["load_N"].to_numpy(), d["displacement_mm"].to_numpy()
+    k = int(np.argmax(P))
+    work = float(np.sum(0.5 * (P[1:] + P[:-1]) * np.diff(u)))
+    end = P[-1] / P[k]
+    tail = 0.0
+    if end > END_FRACTION and P[-1] > 0:
+        since = np.flatnonzero(P[k:] > 2.0 * P[-1])
+        first = k + (int(since[-1]) + 1 if since.size else 0)
+        x, y = u[first:], np.log(np.maximum(P[first:], 1e-300))
+        slope = np.polyfit(x, y, 1)[0] if x.size >= 3 and np.ptp(x) > 0 else 0.0
+        tail = P[-1] / -slope if slope < 0 else np.nan  # a load that does not fall has no finite tail
+    last = d.iloc[-1]
+    per_m = lambda nmm: 1e3 * float(nmm) / ligament_mm2
+    column = lambda name: per_m(last[name]) if name in d else 0.0
+    imb = d["imbalance_ratio"].to_numpy()[k:] if "imbalance_ratio" in d else np.full(1, np.nan)
+    return {
+        "fracture_energy_N_per_m": per_m(work + tail),
+        "tail_extrapolated": bool(tail > 0 or not np.isfinite(tail)),
+        "tail_N_per_m": per_m(tail),
+        "strut_dissipation_N_per_m": column("dissipated_energy_Nmm"),
+        "released_N_per_m": column("released_energy_Nmm"),
+        "elastic_left_N_per_m": column("elastic_energy_Nmm"),
+        "drag_N_per_m": column("damping_energy_Nmm"),
+        "end_fraction_of_peak": end,
+        "worst_imbalance_after_peak": float(np.max(imb)),
+    }
 
 
 def _jump_time(d):
@@ -182,11 +236,24 @@ def _report(result, size, law, out):
         f"*Load vs opening across the notches of the notched tension specimen (size `{size}`, law `{law}`, "
         f"quasistatic), slow {RATES_MM_PER_S[0]:g} mm/s and fast {RATES_MM_PER_S[1]:g} mm/s; dashed: the "
         f"rate multiplied by 1000 (jump up, from slow) or divided by 1000 (jump down, from fast) once the "
-        f"load fell to {JUMP_AT:g} of its peak.  Work of fracture to {END_FRACTION:g} of the peak.*",
+        f"load fell to {JUMP_AT:g} of its peak.  Work of fracture to {END_FRACTION:g} of the peak (complete "
+        "separation).*",
         "",
-        "| case | peak load (N) | work of fracture (N/m) |",
-        "|---|---:|---:|",
-        *[f"| {c} | {r.peak_load_N:.1f} | {r.fracture_energy_N_per_m:.2f} |" for c, r in t.iterrows()],
+        "| case | peak load (N) | work of fracture (N/m) | struts' dissipation | released at snap-backs | "
+        "elastic left | drag | end / peak | worst imbalance after the peak |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        *[
+            f"| {c} | {r.peak_load_N:.1f} | {r.fracture_energy_N_per_m:.2f}"
+            f"{' (tail extrapolated)' if r.get('tail_extrapolated', False) else ''} | "
+            f"{r.get('strut_dissipation_N_per_m', np.nan):.2f} | {r.get('released_N_per_m', np.nan):.2f} | "
+            f"{r.get('elastic_left_N_per_m', np.nan):.2f} | {r.get('drag_N_per_m', np.nan):.2f} | "
+            f"{r.get('end_fraction_of_peak', np.nan):.3f} | {r.get('worst_imbalance_after_peak', np.nan):.1e} |"
+            for c, r in t.iterrows()
+        ],
+        "",
+        "Energies per ligament area, N/m, at each run's last row: the work of fracture is ∫ P dδ over the "
+        "gauge opening; the breakdown splits the platen's work as the integrator recorded it (its difference "
+        "from the work of fracture is the work outside the gauge and the residual forces' work).",
         "",
         f"**Paper (EQUATIONS.md §8):** peak {P_lo:g} → {P_hi:g} N ({P_hi / P_lo - 1:+.1%}), work of fracture "
         f"{G_lo:g} → {G_hi:g} N/m ({G_hi / G_lo - 1:+.1%}); "

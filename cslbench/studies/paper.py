@@ -29,11 +29,14 @@ SIZES = ("small", "paper")
 PRINTED = "cusatis2011"
 
 
-def paper_study(*, params="dilger-calibrated", size="small", law="csl-rate", scheduler=None, workers=1, out) -> dict:
+def paper_study(
+    *, params="dilger-calibrated", size="small", law="csl-rate", refine=1, scheduler=None, workers=1, out
+) -> dict:
     """Run the paper's studies for the printed set and ``params`` into ``out``/printed and
     ``out``/<name>; write ``out``/report.md (one table: paper | printed | ``params``),
     ``out``/paper.csv and the figures ``fig2a_stress_strain.png``, ``fig2c_dif_compression.png``,
-    ``fig2f_dif_tension.png``, ``fig3b_notched.png``.  Cached: the same call resumes."""
+    ``fig2f_dif_tension.png``, ``fig3b_notched.png``; ``refine``: every run's
+    ``lattice_run(refine=...)``.  Cached: the same call resumes."""
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {list(SIZES)}")
@@ -42,7 +45,7 @@ def paper_study(*, params="dilger-calibrated", size="small", law="csl-rate", sch
     results = {}
     for label, name in sets.items():
         sub = out / label
-        kw = {"size": size, "law": law, "params": name, "scheduler": scheduler, "workers": workers}
+        kw = {"size": size, "law": law, "params": name, "refine": refine, "scheduler": scheduler, "workers": workers}
         results[label] = {
             mode: dif_study(mode=mode, rate_list=RATES, static="quasistatic", out=sub / f"dif-{mode}", **kw)
             for mode in ("compression", "tension")

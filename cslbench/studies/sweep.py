@@ -162,3 +162,12 @@ def run_sweep(
 def cache_size(cache: str | Path) -> int:
     """Bytes under the cache directory."""
     return sum(f.stat().st_size for f in Path(cache).rglob("*") if f.is_file())
+
+
+def refined(inputs: dict, refine: int) -> dict:
+    """A run's inputs with ``refine`` (``lattice_run(refine=...)``) where it is not 1: an
+    unrefined run keeps the inputs, and so the cache key, it had before refine existed."""
+    from integrators.base import check_count
+
+    check_count("refine", refine)
+    return inputs if refine == 1 else {**inputs, "refine": refine}

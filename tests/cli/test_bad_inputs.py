@@ -51,7 +51,11 @@ CASES = [
     ([*S, "--set", "csl.sigma_t=abc"], 2, "--set"),
     ([*S, "--solver", "euler"], 2, "--solver"),
     (["strut", "--direction", "tension", "--rate", "1e-3"], 2, "--law"),
+    ([*S, "--refine", "0"], 2, "--refine"),
+    ([*S, "--refine", "-2"], 2, "--refine"),
+    ([*S, "--refine", "1.5"], 2, "--refine"),
     # compare
+    ([*C, "--refine", "0"], 2, "--refine"),
     ([*C, "--laws", ""], 2, "--laws"),
     (["compare", "--laws", "csl,bogus"], 2, "--laws"),
     ([*C, "--rate", "0"], 2, "--rate"),
@@ -97,6 +101,7 @@ CASES = [
     ([*R, "--end", "glued"], 2, "--end"),
     # studies
     ([*D, "--rates", "1"], 2, "--rates"),
+    ([*D, "--refine", "0"], 2, "--refine"),
     ([*D, "--seeds", "0"], 2, "--seeds"),
     ([*D, "--workers", "0"], 2, "--workers"),
     ([*D, "--static", "newton"], 2, "--static"),
@@ -107,7 +112,11 @@ CASES = [
     (["study", "paper", "--size", "huge"], 2, "--size"),
     ([*D, "--params", "cusatis2011-si", "--set", "csl.c1=0"], 2, "--params and --set"),
     (["study", "notched", "--params", "nope"], 2, "--params"),
-    ([*R, "--platen", "hinged"], 2, "--platen"),
+    ([*R, "--control", "opening"], 2, "--control"),  # a prism has no notches
+    (["lattice", "run", "--specimen", "notched", "--integrator", "explicit", "--control", "opening"], 2, "--control"),
+    ([*R, "--control", "crack"], 2, "--control"),
+    ([*R, "--refine", "0"], 2, "--refine"),
+    ([*R, "--refine", "two"], 2, "--refine"),
     ([*R, "--platen", "tilted"], 2, "--platen"),
     # calibrate
     (["calibrate", "--targets", "nope.toml", "--free", "csl.G_s"], 2, "--targets"),

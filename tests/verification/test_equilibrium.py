@@ -1,0 +1,170 @@
+"""The recommended inertia-free integrator (``quasistatic``, ``SteppedRelaxation``) answers with
+equilibria: on a chain of struts in series its softening curve is the law's own, its
+dissipation the law's fracture energy, and a snap-back is one recorded event whose released
+energy is the area the equilibrium path curls back over."""
+
+import numpy as np
+import pytest
+from helpers import exponential_softening, strut_chain
+
+import materials
+from integrators import ConvergenceError, Newton, SteppedRelaxation
+
+PARAMS = materials.load_parameters().csl
+LAW = materials.CSL(PARAMS)
+LENGTH = 10.0  # mm, every strut of the chains: far below l_t (no long-strut reduction)
+STABLE = [1.0, 50.0]
+"""A weak strut (1 mm²) beside a stiff one: its softening is slower than the other's elastic
+unloading, so the chain's descending branch is stable under displacement control."""
+SNAPPING = [1.0] + [2.0] * 45
+"""A weak strut and 45 in series at twice its area: their elastic energy at the peak exceeds
+what the weak strut can give back on its way down, and the chain snaps back."""
+
+
+def _chain_run(areas, max_strain, refine=1):
+    spec, protocol = strut_chain(areas, length=LENGTH, max_strain=max_strain)
+    out = SteppedRelaxation(steps=50, refine=refine).integrate(spec, LAW, protocol, progress=False)
+    E0 = float(np.asarray(LAW.elastic_stiffness(spec.struts))[0, 0])
+    return out, E0
+
+
+@pytest.fixture(scope="module")
+def stable():
+    return _chain_run(STABLE, 3e-3)
+
+
+@pytest.fixture(scope="module")
+def snapping():
+    return _chain_run(SNAPPING, 1.5e-4)
+
+
+def test_chain_softening_is_the_laws_own(stable):
+    """At every row the weak strut's stress (load / area) is Eq 4's boundary at its strain, to
+    1e-4 of σ_t; nothing snaps; every row is an equilibrium (residual and imbalance ≤ 1e-4 of
+    the peak); the chain ends at 1e-4 of its peak, having dissipated the law's energy to its
+    strain (to 1e-4) and G_t × area to 0.1 %."""
+    out, E0 = stable
+    sigma, strain = out["load_N"] / STABLE[0], out["strain_1"]
+    expected, dissipated = exponential_softening(PARAMS, E0, LENGTH, strain)
+    assert np.max(np.abs(sigma - expected)) < 1e-4 * PARAMS.sigma_t
+    assert sigma.max() > 0.99 * PARAMS.sigma_t and sigma[-1] < 1e-4 * sigma.max()
+    assert not out["snap_back"].any() and not out["released_energy_Nmm"].any()
+    assert out["residual_ratio"].max() < 1e-4 and out["imbalance_ratio"].max() < 1e-4
+    D = out["dissipated_energy_Nmm"][-1]
+    assert D == pytest.approx(dissipated[-1] * LENGTH * STABLE[0], rel=1e-4)
+    assert D == pytest.approx(PARAMS.G_t * STABLE[0], rel=1e-3)
+
+
+def _released_by_the_snap(E0):
+    """The energy the snapping chain releases, from Eq 4 alone: along its equilibrium path,
+    parametrised by the weak strut's strain e, the end moves u(e) = e l + (n − 1) l σ(e) a₁ /
+    (a₂ E0); past the peak u first falls, and the control holds u: the chain drops from the peak
+    to the point e* > ε0 of the same u.  Released = −∫ F du along the path from ε0 to e*
+    (F = σ a₁), the area the path curls back over."""
+    n, a1, a2 = len(SNAPPING), SNAPPING[0], SNAPPING[1]
+    e0 = PARAMS.sigma_t / E0
+    e = np.linspace(e0, 40 * e0, 400_001)
+    sigma, _ = exponential_softening(PARAMS, E0, LENGTH, e)
+    u = e * LENGTH + (n - 1) * LENGTH * sigma * a1 / (a2 * E0)
+    back = np.flatnonzero(u[1:] >= u[0])[0] + 1  # e*: the path is back at the peak's u
+    F = sigma[: back + 1] * a1
+    return -float(np.sum(0.5 * (F[1:] + F[:-1]) * np.diff(u[: back + 1])))
+
+
+def test_snap_back_is_one_recorded_event(snapping):
+    """The snapping chain crosses its snap-back in one row marked ``snap_back``: there the load
+    falls from the peak to below a fifth of it.  The struts dissipate G_t × area (0.1 %); the
+    energy released at the snap is −∫F du over the curled-back path of Eq 4 (2 %), and the
+    external work is the sum of the two (0.2 %).  Before and after, every row is an
+    equilibrium (1e-4 of the peak)."""
+    out, E0 = snapping
+    (k,) = np.flatnonzero(out["snap_back"])
+    load = out["load_N"]
+    assert load[k - 1] > 0.99 * PARAMS.sigma_t * SNAPPING[0] and load[k] < 0.2 * load[k - 1]
+    D, R = out["dissipated_energy_Nmm"][-1], out["released_energy_Nmm"][-1]
+    assert D == pytest.approx(PARAMS.G_t * SNAPPING[0], rel=1e-3)
+    assert R == pytest.approx(_released_by_the_snap(E0), rel=2e-2)
+    assert out["external_work_Nmm"][-1] == pytest.approx(D + R + out["elastic_energy_Nmm"][-1], rel=2e-3)
+    assert out["released_energy_Nmm"][k - 1] == 0.0  # nothing released before the event
+    assert out["residual_ratio"].max() < 1e-3 and out["imbalance_ratio"].max() < 1e-3
+
+
+def test_newton_finds_no_neighbouring_equilibrium_at_the_snap():
+    """Newton on the same chain stops at the snap-back (ConvergenceError): there is no
+    equilibrium near the peak under the control, which is what the event marks."""
+    spec, protocol = strut_chain(SNAPPING, length=LENGTH, max_strain=1.5e-4)
+    with pytest.raises(ConvergenceError):
+        Newton(steps=50).integrate(spec, LAW, protocol, progress=False)
+
+
+def test_refined_chain_moves_less_than_its_tolerances(snapping):
+    """``refine=2`` (twice the steps, half the load-change and equilibrium tolerances) moves
+    the peak by < 0.2 %, the dissipated energy by < 0.05 % and the released energy by < 1 %."""
+    out, _ = snapping
+    fine, _ = _chain_run(SNAPPING, 1.5e-4, refine=2)
+    assert fine["load_N"].max() == pytest.approx(out["load_N"].max(), rel=2e-3)
+    for k, tol in (("dissipated_energy_Nmm", 5e-4), ("released_energy_Nmm", 1e-2)):
+        assert fine[k][-1] == pytest.approx(out[k][-1], rel=tol)
+
+
+RATE = 1e-3  # 1/s: the bar's loading rate in the lattice tests below
+
+
+def _bar_run(bar, refine=1, steps=6, max_strain=1.2e-4, **protocol):
+    from cslbench.protocols.lattice import uniaxial
+
+    data, spec = bar
+    law = materials.RateCSL(PARAMS)
+    load = uniaxial(data, RATE, max_strain / RATE, gauge=60.0, **protocol)
+    return SteppedRelaxation(steps=steps, refine=refine).integrate(spec, law, load, progress=False)
+
+
+def test_hinged_platen_carries_no_moment_in_equilibrium(bar):
+    """A hinged platen in the load steps (its rotation one more unknown): at every row the
+    moment about the hinge is below 1e-4 × load × half-width (it is a residual, solved to
+    rtol), the platen tilts, and the fixed platen of the same run carries a moment 100× larger."""
+    half_width = 15.0
+    hinged, fixed = _bar_run(bar, platen="hinged"), _bar_run(bar)
+    load = np.abs(hinged["sigma_A_MPa"][1:]) * 900.0
+    assert np.max(np.abs(hinged["platen_moment_Nmm"][1:]) / (load * half_width)) < 1e-4
+    assert np.max(np.abs(hinged["platen_rotation_rad"])) > 1e-7
+    assert np.max(np.abs(fixed["platen_moment_Nmm"])) > 100 * np.max(np.abs(hinged["platen_moment_Nmm"]))
+    assert hinged["imbalance_ratio"].max() < 1e-4
+
+
+def test_rate_jump_runs_the_drive_faster(bar):
+    """A 1000× rate jump once the load fell below 0.97 of its peak: the driven end's speed
+    (displacement step over time step) is 1000× what it was, and the law, which sees the step's
+    rate, lifts the load above where it was when the jump fired (the paper's hardening after a
+    jump up)."""
+    out = _bar_run(bar, steps=20, max_strain=2.4e-4, jump=(0.97, 1000.0))
+    t, s, u = out["time_s"], out["sigma_A_MPa"], out["end_displacement_mm"]
+    speed = np.diff(u) / np.diff(t)
+    (after,) = np.flatnonzero(speed > 10.0 * speed[0])[:1]  # the first step run at the new rate
+    assert speed[after:] == pytest.approx(1000.0 * speed[0], rel=1e-6)
+    assert s[after] < 0.97 * s[:after].max()  # it fired on the descending branch
+    assert s[after + 1 :].max() > s[after]
+
+
+def test_opening_control_follows_its_target(bar):
+    """``uniaxial(control="opening")``: the gauge strain grows at the rate × L / gauge (its
+    target from the drive time, to load_rtol at every row) while the platen's displacement is
+    solved for, up to 1.2e-4 gauge strain (cracking, before the bar's peak: past it a crack
+    outside the gauge would close the gauge instead)."""
+    out = _bar_run(bar, control="opening", max_strain=6e-5)
+    from integrators import LoadStepping
+
+    target = [RATE * 120.0 / 60.0 * LoadStepping.displacement_factor(t, 0.0) for t in out["time_s"]]
+    np.testing.assert_allclose(out["gauge_strain"], target, rtol=1e-5, atol=1e-12)
+    assert out["end_displacement_mm"][-1] > out["gauge_strain"][-1] * 120.0  # the ends strain more
+
+
+@pytest.mark.slow
+def test_refine_converges_the_bars_peak(bar):
+    """The rate-dependent bar pulled past its peak: its peak σ_A moves by < 0.5 % from
+    ``refine=1`` to ``refine=2``, and every row of both is an equilibrium to 1e-3 of the peak."""
+    runs = [_bar_run(bar, refine=k, steps=16, max_strain=1.8e-4, stop_fraction=0.95) for k in (1, 2)]
+    peaks = [r["sigma_A_MPa"].max() for r in runs]
+    assert peaks[1] == pytest.approx(peaks[0], rel=5e-3)
+    assert all(r["imbalance_ratio"].max() < 1e-3 for r in runs)
+    assert runs[0]["sigma_A_MPa"][-1] < 0.96 * peaks[0]  # past the peak
