@@ -379,11 +379,12 @@ def _parser() -> argparse.ArgumentParser:
         "--integrator",
         default="explicit",
         choices=lattice_integrators,
-        help="explicit (inertia) | quasistatic (the recommended inertia-free integrator: load steps "
-        "relaxed to equilibrium, the law at each step's rate, steps cut where the load bends, snap-backs "
-        "crossed and recorded) | stepped-relaxation (the same) | dynamic-relaxation (damped pseudo-dynamics "
-        "through the whole run; its damping carries part of the load) | newton (no inertia, Newton per load "
-        "step; fails where the descending branch snaps back) (default: explicit)",
+        help="explicit (inertia) | equilibrium (no inertia, every row an equilibrium: load steps relaxed "
+        "to equilibrium, the law at each step's rate, steps cut where the load bends, snap-backs crossed and "
+        "recorded) | quasistatic (dynamic relaxation, the law at the physical rate; its damping carries part "
+        "of the post-peak load) | dynamic-relaxation (the same) | stepped-relaxation (load-stepped relaxation "
+        "with a fixed grid and a looser acceptance) | newton (no inertia, Newton per load step; fails where "
+        "the descending branch snaps back) (default: explicit)",
     )
     rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
     rn.add_argument(
@@ -420,17 +421,17 @@ def _parser() -> argparse.ArgumentParser:
         "--periods",
         type=float,
         default=50.0,
-        help="dynamic-relaxation: drive time in loading-mode periods (default: 50)",
+        help="quasistatic, dynamic-relaxation: drive time in loading-mode periods (default: 50)",
     )
     rn.add_argument(
-        "--steps", type=int, default=200, help="quasistatic, stepped-relaxation, newton: load steps (default: 200)"
+        "--steps", type=int, default=200, help="equilibrium, stepped-relaxation, newton: load steps (default: 200)"
     )
     rn.add_argument(
         "--rtol",
         type=float,
         default=None,
-        help="quasistatic, stepped-relaxation, newton: equilibrium when max |residual| <= RTOL x max |reaction| "
-        "(default: quasistatic 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
+        help="equilibrium, stepped-relaxation, newton: equilibrium when max |residual| <= RTOL x max |reaction| "
+        "(default: equilibrium, stepped-relaxation 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
         "near 1.3e-6 once struts soften)",
     )
     rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
@@ -440,7 +441,7 @@ def _parser() -> argparse.ArgumentParser:
         choices=["platen", "opening"],
         help="what grows at the rate: platen (the driven platen's displacement) | opening (notched only: the "
         "opening across the notches over the gauge grows at rate x height, as a laboratory test keeps the "
-        "post-peak stable; load-stepping integrators) (default: platen)",
+        "post-peak stable; equilibrium, stepped-relaxation, newton) (default: platen)",
     )
     _refine_option(rn)
     _params_options(rn)
@@ -499,11 +500,11 @@ def _parser() -> argparse.ArgumentParser:
     df.add_argument("--seeds", type=int, default=1, metavar="K", help="placement seeds per rate (default: 1)")
     df.add_argument(
         "--static",
-        default="quasistatic",
-        choices=["quasistatic", "dynamic-relaxation"],
-        help="inertia-free integrator: quasistatic (load steps relaxed to equilibrium, the law at each "
-        "step's rate) | dynamic-relaxation (damped pseudo-dynamics; its rate-law peaks move with its drive) "
-        "(default: quasistatic)",
+        default="stepped-relaxation",
+        choices=["stepped-relaxation", "quasistatic"],
+        help="inertia-free integrator: stepped-relaxation (load-stepped relaxation, the law at each "
+        "step's rate) | quasistatic (dynamic relaxation; its rate-law peaks are a few %% low in tension) "
+        "(default: stepped-relaxation)",
     )
     _size_option(df, "~900 particles", "the 60 x 60 x 240 mm prism, ~3 900")
     df.add_argument(

@@ -424,13 +424,13 @@ class LoadStepping(AbstractIntegrator):
                         ""
                         if control is None
                         else (
-                            f" ({control[0]} = {control[1](tau1):.6g} not reached: beyond the specimen's strength "
-                            "or a creep rupture under load control)"
+                            f" (load control: {control[0]} = {control[1](tau1):.6g} not reached; beyond the "
+                            "specimen's strength or a creep rupture)"
                         )
                     )
                     raise ConvergenceError(
-                        f"quasi-static step {k_step + 1} did not reach equilibrium at t = {t1:.6g} s after "
-                        f"{self.max_cuts} cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}",
+                        f"quasi-static step {k_step + 1} did not converge at t = {t1:.6g} s after {self.max_cuts} "
+                        f"cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}",
                         partial,
                     )
                 work = 0.5 * (f_old + f) * (trial - q)

@@ -67,14 +67,14 @@ class SteppedRelaxation(LoadStepping):
     max_iter: int = 300
     patience: int = 60
     momentum: float = 0.5
-    accept: float = 1e-3
-    accept_local: float = 5e-3
-    max_cuts: int = 6
+    accept: float = 0.01
+    accept_local: float = 0.05
+    max_cuts: int = 4
     load_rtol: float = 1e-5
     material_tangents: object = None
-    max_load_change: float | None = 0.01
+    max_load_change: float | None = None
     refine: int = 1
-    newton_iter: int = 8
+    newton_iter: int = 0
 
     def __check_init__(self):
         if not (0.0 <= self.momentum < 1.0):
@@ -160,3 +160,20 @@ class SteppedRelaxation(LoadStepping):
         load = max(load_of(f, unknowns.pdof), peak_scale, 1e-300)
         net = net_free_force(f, unknowns.free)
         return max(net / (self.accept * load), r / (self.accept_local * load))
+
+
+class Equilibrium(SteppedRelaxation):
+    """``SteppedRelaxation`` with the settings under which every row is an equilibrium
+    (``equilibrium`` on the command line): the step control on (``max_load_change`` 1 %, up to
+    6 halvings, snap-backs recorded as events), acceptance of a chattering step at a net
+    imbalance of 0.1 % and a largest residual of 0.5 % of the largest load, and the Newton
+    finish of a stalled step (8 iterations at most).  Its settings are fields as
+    ``SteppedRelaxation``'s; only their defaults differ (docs/integrators.md)."""
+
+    kind: ClassVar[str] = "quasi-static-equilibrium"
+
+    accept: float = 1e-3
+    accept_local: float = 5e-3
+    max_cuts: int = 6
+    max_load_change: float | None = 0.01
+    newton_iter: int = 8

@@ -26,7 +26,7 @@ from .quantities import ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
-LOAD_STEPPED = ("quasistatic", "stepped-relaxation", "newton")
+LOAD_STEPPED = ("equilibrium", "stepped-relaxation", "newton")
 """Integrators whose peak derivatives can hold (direct differentiation of converged steps);
 a peak target run by one of them gets forward-mode JAX where ``derivative_caveat`` finds every
 step to the peak converged."""

@@ -59,11 +59,12 @@ def lattice_run(
     ρcv that can break the ends at high rates).
 
     ``specimen``, ``law`` and ``integrator`` are registered names (``cslbench.registry``):
-    specimens ``prism``, ``notched``; integrators ``explicit`` (inertia), ``quasistatic`` (the
-    recommended inertia-free one: ``steps`` load steps, each relaxed to equilibrium, the steps
-    cut where the load bends, snap-backs crossed and recorded; the same class as
-    ``stepped-relaxation``), ``dynamic-relaxation`` (damped pseudo-dynamics over ``periods``
-    loading-mode periods) and ``newton`` (``steps`` load steps, equilibrium to ``rtol``);
+    specimens ``prism``, ``notched``; integrators ``explicit`` (inertia), ``equilibrium``
+    (``steps`` load steps, each relaxed to equilibrium, the steps cut where the load bends,
+    snap-backs crossed and recorded), ``quasistatic`` = ``dynamic-relaxation`` (damped
+    pseudo-dynamics over ``periods`` loading-mode periods, the studies' default),
+    ``stepped-relaxation`` (load steps on a fixed grid, a looser acceptance) and ``newton``
+    (``steps`` load steps, equilibrium to ``rtol``);
     ``rtol`` None: the integrator's default.  ``refine`` K divides the integrator's numerical
     resolution by K (``AbstractIntegrator.refine``).  ``control`` "opening" (notched, load-stepping
     integrators): the opening across the notches grows at the rate instead of the platen.  ``particles_scale`` X scales every specimen dimension (and
@@ -113,7 +114,7 @@ def lattice_run(
             raise ValueError(f"control = 'opening' needs the notched specimen, not {specimen!r}")
         if not issubclass(integrator_cls, LoadStepping):
             raise ValueError(
-                f"control = 'opening' needs a load-stepping integrator (quasistatic, stepped-relaxation, newton), "
+                f"control = 'opening' needs a load-stepping integrator (equilibrium, stepped-relaxation, newton), "
                 f"not {integrator!r}: a dynamic run drives its platen at a set velocity"
             )
     if not issubclass(integrator_cls.specimen_type, AbstractLatticeSpecimen):

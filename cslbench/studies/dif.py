@@ -32,14 +32,15 @@ with-inertia value is the inertia-free run's: inertia does not raise the peak th
 (at 0.2/s on the paper's prism the explicit peaks are 4.5 % / 3.0 % below the
 inertia-free ones in compression / tension, docs/integrators.md).  The CSV says which ran."""
 STATIC = {
-    "quasistatic": {"steps": {"compression": 1200, "tension": 200}, "stop_fraction": 0.8},
-    "dynamic-relaxation": {"stop_fraction": 0.5},
+    "stepped-relaxation": {"steps": {"compression": 1200, "tension": 200}, "stop_fraction": 0.8},
+    "quasistatic": {"stop_fraction": 0.5},
 }
-"""The inertia-free integrators the study can use and their settings.  ``quasistatic`` (the
-default, ``SteppedRelaxation``): strain steps of at most 5e-6 (compression) and 2.5e-6
-(tension), cut where the load bends; it ends at 0.8 × the peak: the DIF needs only the peak.
-``dynamic-relaxation`` (``DynamicRelaxation``): the earlier choice, whose rate-law peaks move
-with its drive (docs/integrators.md)."""
+"""The inertia-free integrators the study can use and their settings.  ``stepped-relaxation``
+(``SteppedRelaxation``, the default): strain steps of 5e-6 (compression) and 2.5e-6
+(tension); it ends at 0.8 × the peak: the DIF needs only the peak, and further down the
+descending branch a step may fail the acceptance after its cut-backs.  ``quasistatic``
+(``DynamicRelaxation``): the earlier choice, whose rate-law peaks are off by a few per cent
+(docs/integrators.md)."""
 PAPER = {
     "compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s; quasi-static design strength ≈ 22 MPa",
     "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)",
@@ -74,7 +75,7 @@ def dif_study(
     workers=1,
     processes=True,
     rate_list=None,
-    static="quasistatic",
+    static="stepped-relaxation",
     refine=1,
     out,
 ) -> dict:
@@ -245,8 +246,8 @@ def _params_words(params) -> str:
 
 
 STATIC_WORDS = {
-    "quasistatic": "load steps relaxed to equilibrium, the law at each step's physical rate",
-    "dynamic-relaxation": "dynamic relaxation with the law at the physical rate",
+    "stepped-relaxation": "load-stepped relaxation, the law at each step's physical rate",
+    "quasistatic": "dynamic relaxation with the law at the physical rate",
 }
 
 

@@ -1,4 +1,4 @@
-"""The recommended inertia-free integrator (``quasistatic``, ``SteppedRelaxation``) answers with
+"""The inertia-free integrator ``equilibrium`` (``integrators.Equilibrium``) answers with
 equilibria: on a chain of struts in series its softening curve is the law's own, its
 dissipation the law's fracture energy, and a snap-back is one recorded event whose released
 energy is the area the equilibrium path curls back over."""
@@ -8,7 +8,7 @@ import pytest
 from helpers import exponential_softening, strut_chain
 
 import materials
-from integrators import ConvergenceError, Newton, SteppedRelaxation
+from integrators import ConvergenceError, Equilibrium, Newton
 
 PARAMS = materials.load_parameters().csl
 LAW = materials.CSL(PARAMS)
@@ -23,7 +23,7 @@ what the weak strut can give back on its way down, and the chain snaps back."""
 
 def _chain_run(areas, max_strain, refine=1):
     spec, protocol = strut_chain(areas, length=LENGTH, max_strain=max_strain)
-    out = SteppedRelaxation(steps=50, refine=refine).integrate(spec, LAW, protocol, progress=False)
+    out = Equilibrium(steps=50, refine=refine).integrate(spec, LAW, protocol, progress=False)
     E0 = float(np.asarray(LAW.elastic_stiffness(spec.struts))[0, 0])
     return out, E0
 
@@ -116,7 +116,7 @@ def _bar_run(bar, refine=1, steps=6, max_strain=1.2e-4, **protocol):
     data, spec = bar
     law = materials.RateCSL(PARAMS)
     load = uniaxial(data, RATE, max_strain / RATE, gauge=60.0, **protocol)
-    return SteppedRelaxation(steps=steps, refine=refine).integrate(spec, law, load, progress=False)
+    return Equilibrium(steps=steps, refine=refine).integrate(spec, law, load, progress=False)
 
 
 def test_hinged_platen_carries_no_moment_in_equilibrium(bar):
@@ -132,6 +132,7 @@ def test_hinged_platen_carries_no_moment_in_equilibrium(bar):
     assert hinged["imbalance_ratio"].max() < 1e-4
 
 
+@pytest.mark.slow
 def test_rate_jump_runs_the_drive_faster(bar):
     """A 1000× rate jump once the load fell below 0.97 of its peak: the driven end's speed
     (displacement step over time step) is 1000× what it was, and the law, which sees the step's

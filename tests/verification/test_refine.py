@@ -18,19 +18,17 @@ def _strut(law, refine, strain_step):
     return cslbench.run(cslbench.SingleStrut(), law, StrutControl(refine=refine), pr).data
 
 
-def test_strut_refine_keeps_the_protocol_rows_and_converges_the_peak():
+def test_strut_refine_keeps_the_protocol_rows():
     """K substeps per protocol step, the rows those of the protocol's times: for the elastic law
-    the rows are identical (a linear law has no step error); for the rate-dependent law on a
-    coarse step the peak moves towards the fine-step peak, each halving of the step at least
-    halving the gap."""
-    elastic = materials.Elastic(PARAMS.csl)
-    a, b = _strut(elastic, 1, 2e-5), _strut(elastic, 4, 2e-5)
-    np.testing.assert_array_equal(a["time_s"], b["time_s"])
-    np.testing.assert_allclose(a["effective_stress_MPa"], b["effective_stress_MPa"], rtol=1e-12, atol=1e-12)
-    law = materials.RateCSL(PARAMS.csl)
-    ref = _strut(law, 1, 2.5e-7)["effective_stress_MPa"].max()
-    gaps = [abs(_strut(law, k, 2e-5)["effective_stress_MPa"].max() - ref) for k in (1, 2, 4)]
-    assert gaps[0] > 0 and gaps[1] <= 0.5 * gaps[0] + 1e-9 and gaps[2] <= 0.5 * gaps[1] + 1e-9
+    the rows are identical (a linear law has no step error), and so they are to 1e-9 for the
+    rate-dependent law under monotonic strain control (its boundary is a function of the strain,
+    its rate the step's Δε/Δt, which the substeps share): that answer is converged at K = 1."""
+    for law in (materials.Elastic(PARAMS.csl), materials.RateCSL(PARAMS.csl)):
+        a, b = _strut(law, 1, 2e-5), _strut(law, 4, 2e-5)
+        np.testing.assert_array_equal(a["time_s"], b["time_s"])
+        top = a["effective_stress_MPa"].abs().max()
+        np.testing.assert_allclose(a["effective_stress_MPa"], b["effective_stress_MPa"], rtol=0, atol=1e-9 * top)
+        assert top > 0
 
 
 @pytest.fixture(scope="module")

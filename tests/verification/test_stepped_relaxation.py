@@ -84,15 +84,10 @@ def test_stepped_integrator_passes_the_snap_back(bar):
     assert np.max(np.abs(newton["sigma_A_MPa"][i] - s_a[j])) < 1e-4 * s_a[k]
 
 
-def test_stepped_integrator_settings_are_validated(bar):
-    from integrators import Newton, SteppedRelaxation
+def test_stepped_integrator_settings_are_validated():
+    from integrators import SteppedRelaxation
 
-    data, spec = bar
-    law = materials.CSL(materials.load_parameters().csl)
-    for integ in (SteppedRelaxation(), Newton()):  # a rate jump is refused, not ignored
-        with pytest.raises(ValueError, match="rate jump"):
-            integ.integrate(spec, law, uniaxial(data, 0.2, 1e-3, gauge=60.0, jump=(0.9, 10.0)), progress=False)
-
+    # a rate jump and a hinged platen are run, not refused (tests/verification/test_equilibrium.py)
     for kw, name in [
         ({"momentum": 1.0}, "momentum"),
         ({"momentum": -0.1}, "momentum"),
@@ -101,6 +96,9 @@ def test_stepped_integrator_settings_are_validated(bar):
         ({"accept_local": 0.0}, "accept_local"),
         ({"patience": 0}, "patience"),
         ({"steps": 0}, "steps"),
+        ({"refine": 0}, "refine"),
+        ({"max_load_change": 1.0}, "max_load_change"),
+        ({"newton_iter": -1}, "newton_iter"),
     ]:
         with pytest.raises(ValueError, match=f"{name} = "):
             SteppedRelaxation(**kw)
@@ -115,14 +113,16 @@ def test_stepped_acceptance_tells_chatter_from_a_snap():
 
     integ = SteppedRelaxation()
     pdof = np.array([2, 3 * 6 + 2])
-    free = np.setdiff1d(np.arange(24), pdof)
+    from integrators import Unknowns
+
+    unknowns = Unknowns(24, pdof)
     f = np.zeros(24)
     f[pdof] = [-100.0, 100.0]
     chatter = f.copy()
     chatter[[6 + 2, 12 + 2]] = [4.0, -4.0]
-    assert integ._misfit(chatter, 4.0, free, pdof, 0.0) == pytest.approx(4.0 / (0.05 * 100.0))
+    assert integ._misfit(chatter, 4.0, unknowns, 0.0) == pytest.approx(4.0 / (0.05 * 100.0))
     snap = f.copy()
     snap[6 + 2] = 2.0
-    assert integ._misfit(snap, 2.0, free, pdof, 0.0) == pytest.approx(2.0 / (0.01 * 100.0))
+    assert integ._misfit(snap, 2.0, unknowns, 0.0) == pytest.approx(2.0 / (0.01 * 100.0))
     # after the peak the load of the run so far sets the scale
-    assert integ._misfit(snap, 2.0, free, pdof, 400.0) == pytest.approx(2.0 / (0.01 * 400.0))
+    assert integ._misfit(snap, 2.0, unknowns, 400.0) == pytest.approx(2.0 / (0.01 * 400.0))
