@@ -133,7 +133,7 @@ TABLES = [
     ),
     (
         "quasistatic",
-        "Inertia-free runs: the converged quasistatic default against dynamic relaxation, same cases",
+        "Inertia-free runs: the converged equilibrium integrator against dynamic relaxation, same cases",
         "python benchmarks/quasistatic.py --json benchmarks/results/quasistatic.json",
         [
             ("case", "case", "{}"),
