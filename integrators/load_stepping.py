@@ -245,15 +245,7 @@ class LoadStepping(AbstractIntegrator):
         presc = np.asarray(protocol.prescribed)
         pdof = 6 * presc[:, 0] + presc[:, 1]
         unknowns = Unknowns(6 * p, pdof, protocol.hinge)
-        # K is symmetric positive definite: a symmetric fill-reducing ordering without pivoting
-        # leaves 30 % fewer nonzeros in L + U than the default COLAMD, and stepped's iterations
-        # are mostly this solve (docs/notes/performance-decisions.md)
-        solve = spla.splu(
-            unknowns.matrix(K).tocsc(),
-            permc_spec="MMD_AT_PLUS_A",
-            diag_pivot_thresh=0.0,
-            options={"SymmetricMode": True},
-        ).solve
+        solve = factorised(unknowns.matrix(K))
         v_p = np.asarray(protocol.prescribed_velocity, dtype=float)
         names = list(protocol.observations)
         control = protocol.control
@@ -547,6 +539,16 @@ def _observe(obs, f, q) -> float:
     return (
         float(np.sum(f[fi[:, 0], fi[:, 1]] * fw) + np.sum(q[qi[:, 0], qi[:, 1]] * qw)) if (len(fi) or len(qi)) else 0.0
     )
+
+
+def factorised(A):
+    """The solve of a sparse symmetric positive-definite ``A`` (a stiffness of the unknowns) by
+    its LU factors.  A symmetric fill-reducing ordering without pivoting leaves 30 % fewer
+    nonzeros in L + U than the default COLAMD, and stepped relaxation's iterations are mostly
+    this solve (docs/notes/performance-decisions.md)."""
+    return spla.splu(
+        A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+    ).solve
 
 
 def newton_correction(traced, specimen, state, trial, f, t1, dt, K, solve, unknowns, p, iterative=True, opening=None):

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 from typing import ClassVar
 
+import jax.numpy as jnp
 import numpy as np
 
 from .base import check_count
 from .equilibrium import load as load_of
 from .equilibrium import net_free_force
-from .load_stepping import LoadStepping, newton_correction
+from .load_stepping import LoadStepping, _strut_tangent, factorised, newton_correction
 
 
 class SteppedRelaxation(LoadStepping):
@@ -45,6 +46,15 @@ class SteppedRelaxation(LoadStepping):
     ``residual_ratio`` (against the largest reaction, as ``rtol``) says how far an accepted
     step is from convergence.
 
+    With ``stiffen``, a step that stalls so (or whose iterates run wild) is relaxed once more
+    from its best iterate (from its start) with
+    the preconditioner stiffened where the law's tangent exceeds the elastic one: each strut's
+    stiffness max(k_el, |dσ/dε|) (the diagonal of its consistent tangent there), factorised
+    afresh.  The rate-dependent law needs it at high rates: a strut on its boundary with a
+    small Δε has the tangent c1 σ_b l / (c0 Δt) from F (Eq 10), which exceeds E0 once Δt is
+    short (20 E0 in the notched specimen at 0.1 mm/s), and the iteration preconditioned with
+    E0 overshoots there without end; a cut-back, shortening Δt, only stiffens it further.
+
     Arguments:
         steps: load steps over the protocol's duration (before any cut-back).
         rtol: convergence as above (default 1e-5).
@@ -55,6 +65,7 @@ class SteppedRelaxation(LoadStepping):
             stops above ``rtol``, as a fraction of the load (default 0.01).
         accept_local: largest single free-DOF force accepted then, same fraction (0.05).
         max_cuts: halvings allowed per step; load_rtol: as for ``Newton``.
+        stiffen: relax a stalled step again with the stiffened preconditioner (default False).
     The defaults were chosen on the tests' bar with the rate-dependent law: momentum 0 … 0.9
     and patience 30 … 300 all peak within 0.3 %, and the defaults match Newton to 1e-4
     where Newton stops (docs/integrators.md).
@@ -76,6 +87,7 @@ class SteppedRelaxation(LoadStepping):
     refine: int = 1
     snapshot_times: tuple = ()
     newton_iter: int = 0
+    stiffen: bool = False
 
     def __check_init__(self):
         if not (0.0 <= self.momentum < 1.0):
@@ -95,9 +107,41 @@ class SteppedRelaxation(LoadStepping):
             "accept": self.accept,
             "accept_local": self.accept_local,
             "newton_iter": self.newton_iter,
+            "stiffen": self.stiffen,
         }
 
     def _solve(self, traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale, opening=None):
+        start = trial.copy()
+        res = self._relax(traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale, opening)
+        if res[0] == "ok" or not self.stiffen:
+            return res
+        # from the best iterate of a stall, then from the step's start (where the iterates ran
+        # wild, or the best of them was: its reaction as far out of scale as its residual)
+        its = res[4]
+        for q in ([res[1]] if res[0] == "stalled" else []) + [start]:
+            stiff = self._stiffened(traced, specimen, state, q, t1, dt, unknowns, p)
+            if stiff is None:  # no strut stiffer than elastic there
+                continue
+            again = self._relax(traced, specimen, state, q.copy(), t1, dt, K, stiff, unknowns, p, peak_scale, opening)
+            its += again[4]
+            if again[0] == "ok":
+                return (*again[:4], its, *again[5:])
+        return (*res[:4], its, *res[5:])
+
+    @staticmethod
+    def _stiffened(traced, specimen, state, q, t1, dt, unknowns, p):
+        """The solve of the unknowns' stiffness with each strut's max(k_el, |diagonal of its
+        consistent tangent at ``q``|), or None where no strut is stiffer than elastic."""
+        kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(q.reshape(p, 6)), t1, dt))
+        k_el = np.asarray(traced.elastic_stiffness(specimen.struts))
+        k = np.maximum(k_el, np.abs(np.diagonal(kt, axis1=1, axis2=2)))
+        if not np.any(k > k_el):
+            return None
+        return factorised(unknowns.matrix(specimen.stiffness_matrix(k)))
+
+    def _relax(self, traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale, opening=None):
+        """The heavy-ball relaxation of one step with the preconditioner ``solve`` (results as
+        ``_solve``)."""
         v = np.zeros(unknowns.n)
         best = None  # (misfit, q, f, state, iteration, r, scale)
         polished = False  # the Newton finish tried once on a stall; once more at the end
@@ -174,7 +218,8 @@ class Equilibrium(SteppedRelaxation):
     (``equilibrium`` on the command line): the step control on (``max_load_change`` 1 %, up to
     6 halvings, snap-backs recorded as events), acceptance of a chattering step at a net
     imbalance of 0.1 % and a largest residual of 0.5 % of the largest load, and the Newton
-    finish of a stalled step (8 iterations at most).  Its settings are fields as
+    finish of a stalled step (8 iterations at most), relaxed again with a stiffened preconditioner
+    if it still stalls (``stiffen``).  Its settings are fields as
     ``SteppedRelaxation``'s; only their defaults differ (docs/integrators.md)."""
 
     kind: ClassVar[str] = "quasi-static-equilibrium"
@@ -184,3 +229,4 @@ class Equilibrium(SteppedRelaxation):
     max_cuts: int = 6
     max_load_change: float | None = 0.01
     newton_iter: int = 8
+    stiffen: bool = True

@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 import cslbench
+import materials
 from integrators import StrutControl
 
 
@@ -123,3 +124,23 @@ def exponential_softening(p, E0, length, strain):
     sigma = np.where(strain <= e0, E0 * strain, p.sigma_t * np.exp(-k * past))
     work = np.where(strain <= e0, 0.5 * E0 * strain**2, 0.5 * p.sigma_t * e0 + p.sigma_t * (1 - np.exp(-k * past)) / k)
     return sigma, work - sigma**2 / (2 * E0)
+
+
+class WrappedLaw(materials.AbstractMaterial):
+    """A law that delegates to ``inner`` all but what a subclass changes in ``update``: the
+    tests' stand-ins for laws that fail, or are stiffer than they report."""
+
+    inner: materials.AbstractMaterial
+
+    @property
+    def alpha(self):
+        return self.inner.alpha
+
+    def init_state(self, struts):
+        return self.inner.init_state(struts)
+
+    def elastic_stiffness(self, struts):
+        return self.inner.elastic_stiffness(struts)
+
+    def update(self, state, strain, t, dt, struts):
+        return self.inner.update(state, strain, t, dt, struts)

@@ -129,6 +129,30 @@ def lattice_run(
             f"choose one of {registry.lattice_integrator_names()}"
         )
     ps = materials.parameter_set(params, sections=registry.law_sections())
+    duration = max_strain / abs(rate)
+    times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
+    # rtol None: the integrator's own default; record_every None: about 400 rows (explicit).
+    # Built before the lattice, so that its settings are refused before any work
+    options = dict(
+        record_every=record_every,
+        steps=steps,
+        periods=periods,
+        failure_dir=None if out is None else str(Path(out) / "failure"),
+        snapshot_times=times,
+        refine=refine,
+        min_rows=MIN_ROWS,
+        **({} if rtol is None else {"rtol": rtol}),
+    )
+    integ = integrator_cls.from_options(**options)
+    if differentiate:
+        from ..calibration.names import check_free
+
+        if "material_tangents" not in {f.name for f in dataclasses.fields(integrator_cls)}:
+            raise ValueError(
+                f"integrator = {integrator!r} cannot propagate derivatives; differentiate needs "
+                "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
+            )
+        differentiate = check_free(differentiate)
     size, gauge = shape.scaled(particles_scale)
     status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
     try:
@@ -143,7 +167,6 @@ def lattice_run(
             f"the {specimen} needs a scale above {smallest:.3g}"
         ) from None
     spec = LatticeSpecimen.from_data(data)
-    duration = max_strain / abs(rate)
     loading = uniaxial(
         data,
         rate,
@@ -158,33 +181,11 @@ def lattice_run(
     )
     # the loading duration sets the Maxwell parameters and the MS chain range
     material = registry.build_law(law, ps, loading)
-    derivatives = {}
     if differentiate:
         from ..calibration.free import law_tangents
-        from ..calibration.names import check_free
 
-        differentiate = check_free(differentiate)
-        if "material_tangents" not in {f.name for f in dataclasses.fields(integrator_cls)}:
-            raise ValueError(
-                f"integrator = {integrator!r} cannot propagate derivatives; differentiate needs "
-                "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
-            )
-        derivatives["material_tangents"] = law_tangents(
-            lambda p: registry.build_law(law, p, loading), ps, differentiate
-        )
-    times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
-    # rtol None: the integrator's own default; record_every None: about 400 rows (explicit)
-    integ = integrator_cls.from_options(
-        record_every=record_every,
-        steps=steps,
-        periods=periods,
-        failure_dir=None if out is None else str(Path(out) / "failure"),
-        snapshot_times=times,
-        refine=refine,
-        min_rows=MIN_ROWS,
-        **derivatives,
-        **({} if rtol is None else {"rtol": rtol}),
-    )
+        tangents = law_tangents(lambda p: registry.build_law(law, p, loading), ps, differentiate)
+        integ = integrator_cls.from_options(**options, material_tangents=tangents)
     stopped = None
     status(
         f"{data.n_particles} particles, {spec.struts.n} struts; running {integrator} with {law} "

@@ -196,6 +196,23 @@ def test_bad_input(tmp_path, capsys, monkeypatch, argv, code, option):
     assert not out.exists(), sorted(p.name for p in out.rglob("*"))
 
 
+@pytest.mark.parametrize(
+    "argv, option",
+    [
+        ([*R, "--integrator", "quasistatic", "--steps", "100000000"], "--steps"),
+        ([*R, "--integrator", "quasistatic", "--steps", "5000", "--refine", "1000"], "--steps"),
+        ([*R, "--integrator", "newton", "--rtol", "0"], "rtol"),
+    ],
+)
+def test_integrator_settings_are_refused_before_the_lattice_is_built(tmp_path, capsys, argv, option):
+    """An integrator's own bounds are checked before the lattice is built (seconds to minutes):
+    no status line of a build precedes the one error line."""
+    rc = main([*argv, "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2 and option in err, err
+    assert "building" not in err, err
+
+
 def _is_status(line: str) -> bool:
     return line.startswith("cslbench: ") and not line.startswith("cslbench: error")
 

@@ -2,6 +2,7 @@
 
 import math
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -12,6 +13,7 @@ from strategies import csl_parameters
 
 import materials
 from cslbench import protocols
+from integrators.strut_control import as_traced
 
 GEOM = dict(length=10.0, d1=6.0, d2=6.0)
 
@@ -29,13 +31,20 @@ def strain_paths(draw, steps=40):
     return np.cumsum(np.array(inc) * scale, axis=0), np.array(dts)
 
 
+@eqx.filter_jit
+def _update(law, state, eps, t, dt, struts):
+    return law.update(state, eps, t, dt, struts)
+
+
 def _replay(law, path, dts, struts):
+    """The law stepped along ``path`` (compiled once: its parameters traced, not static)."""
+    law = as_traced(law)
     state = law.init_state(struts)
     out, t = [], 0.0
     for eps, dt in zip(path, dts):
         t += dt
         old = state
-        stress, state = law.update(state, jnp.asarray(eps)[None, :], t, dt, struts)
+        stress, state = _update(law, state, jnp.asarray(eps)[None, :], jnp.asarray(t), jnp.asarray(dt), struts)
         out.append((old, stress, state, dt))
     return out
 
@@ -50,7 +59,8 @@ def test_effective_stress_stays_in_bounds(p, path_dt):
     for (old, stress, state, dt), strain in zip(_replay(law, path, dts, struts), path):
         strain = jnp.asarray(strain)[None, :]
         eps, s, c, omega = materials.effective.effective_strain(strain, p.alpha)
-        assert float(state.eps[0]) == float(eps[0])  # the state keeps the step's effective strain
+        # the state keeps the step's effective strain (compiled there, eager here: the last bit may differ)
+        assert float(state.eps[0]) == pytest.approx(float(eps[0]), rel=4e-16, abs=1e-300)
         F = 1.0 + p.c1 * np.arcsinh(10.0 * abs(float(eps[0] - old.eps[0])) / dt / p.c0)
         K_t, K_s = materials.softening_moduli(E0, 10.0, p)
         K = materials.strength_slope(omega, K_t, K_s, p.K_c, p.alpha)

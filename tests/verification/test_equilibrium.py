@@ -5,10 +5,10 @@ energy is the area the equilibrium path curls back over."""
 
 import numpy as np
 import pytest
-from helpers import exponential_softening, strut_chain
+from helpers import WrappedLaw, exponential_softening, strut_chain
 
 import materials
-from integrators import ConvergenceError, Equilibrium, Newton
+from integrators import ConvergenceError, Equilibrium, IntegrationError, Newton
 
 PARAMS = materials.load_parameters().csl
 LAW = materials.CSL(PARAMS)
@@ -201,3 +201,54 @@ def test_refine_converges_the_bars_peak(bar):
     assert peaks[1] == pytest.approx(peaks[0], rel=5e-3)
     assert all(r["imbalance_ratio"].max() < 1e-3 for r in runs)
     assert runs[0]["sigma_A_MPa"][-1] < 0.96 * peaks[0]  # past the peak
+
+
+class _Stiffer(WrappedLaw):
+    """A law ``factor`` times stiffer than the elastic stiffness it reports (the relaxation's
+    preconditioner), as a strut of the rate-dependent law is on its boundary at a small Δε."""
+
+    factor: float
+
+    def update(self, state, strain, t, dt, struts):
+        stress, new = self.inner.update(state, strain, t, dt, struts)
+        return self.factor * stress, new
+
+
+def test_stiffened_preconditioner_relaxes_a_law_stiffer_than_elastic():
+    """The relaxation preconditioned with the elastic K overshoots where the law is 20× stiffer
+    (its iterates run wild; without the Newton finish the run stops); ``stiffen`` relaxes the stalled step
+    again with each strut's max(k_el, |tangent|), and every row is then the series springs'
+    load 20 E0 u / (l (1/a1 + 1/a2)) to the convergence test's 1e-5."""
+    areas, factor, max_strain = [1.0, 50.0], 20.0, 2e-5
+    spec, protocol = strut_chain(areas, length=LENGTH, max_strain=max_strain)
+    law = _Stiffer(LAW, factor)
+    with pytest.raises(IntegrationError):  # the iterates run wild, or stall
+        Equilibrium(steps=4, newton_iter=0, stiffen=False).integrate(spec, law, protocol, progress=False)
+    out = Equilibrium(steps=4, newton_iter=0).integrate(spec, law, protocol, progress=False)
+    E0 = float(np.asarray(LAW.elastic_stiffness(spec.struts))[0, 0])
+    u = out["time_s"] / out["time_s"][-1] * max_strain * LENGTH * len(areas)
+    expected = factor * E0 * u / (LENGTH * sum(1.0 / a for a in areas))
+    np.testing.assert_allclose(out["load_N"], expected, rtol=1e-5, atol=1e-9)
+    assert out["residual_ratio"].max() < 1e-5
+
+
+@pytest.mark.slow
+def test_notched_fast_rate_softens_to_one_percent_in_equilibrium():
+    """The 0.3 notched specimen at the study's fast rate (0.1 mm/s over its height, opening
+    control, hinged, ``dilger-calibrated``), where struts on their boundary at a small Δε are
+    up to 20× stiffer than elastic: the run goes to ≤ 1 % of its peak (it stopped at 41 %
+    before ``stiffen``), every row within the acceptance (largest residual ≤ 0.5 % of the
+    largest load), and ∫ P dδ over the gauge is the struts' dissipation plus the energy
+    released at snap-backs plus the elastic energy left, to 2 % (the energy identity)."""
+    from cslbench.jobs.lattice import lattice_run
+    from cslbench.studies.notched import fracture_energy, ligament_area_mm2
+
+    run = lattice_run(specimen="notched", mode="tension", rate=1.494e-3, params="dilger-calibrated",
+                      platen="hinged", control="opening", integrator="quasistatic", particles_scale=0.3,
+                      max_strain=1e-2, stop_fraction=0.01, snapshots=0)  # fmt: skip
+    d = run.data
+    wof = fracture_energy(d, ligament_area_mm2(0.3))
+    assert wof["end_fraction_of_peak"] <= 0.01 and not wof["tail_extrapolated"]
+    assert d["residual_ratio"].max() <= 5e-3
+    parts = wof["strut_dissipation_N_per_m"] + wof["released_N_per_m"] + wof["elastic_left_N_per_m"]
+    assert wof["fracture_energy_N_per_m"] == pytest.approx(parts, rel=2e-2)

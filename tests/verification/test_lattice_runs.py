@@ -5,6 +5,7 @@ import json
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import WrappedLaw
 
 import materials
 from cslbench.analysis import uniaxial_elastic
@@ -70,22 +71,11 @@ def test_relaxation_follows_the_descending_branch_in_balance(rate_runs):
     assert dr["dissipated_energy_Nmm"][-1] > 10 * dr["damping_energy_Nmm"][-1]  # fracture, not the drag
 
 
-class Breaks(materials.AbstractMaterial):
+class Breaks(WrappedLaw):
     """Rate-dependent CSL whose stress and state turn NaN once ε_N exceeds ``threshold``:
     a stand-in for a law that fails at some strain."""
 
-    inner: materials.RateCSL
     threshold: float
-
-    @property
-    def alpha(self):
-        return self.inner.alpha
-
-    def init_state(self, struts):
-        return self.inner.init_state(struts)
-
-    def elastic_stiffness(self, struts):
-        return self.inner.elastic_stiffness(struts)
 
     def update(self, state, strain, t, dt, struts):
         stress, new = self.inner.update(state, strain, t, dt, struts)
