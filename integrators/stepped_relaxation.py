@@ -52,7 +52,7 @@ class SteppedRelaxation(LoadStepping):
     stiffness max(k_el, |dσ/dε|) (the diagonal of its consistent tangent there), factorised
     afresh.  The rate-dependent law needs it at high rates: a strut on its boundary with a
     small Δε has the tangent c1 σ_b l / (c0 Δt) from F (Eq 10), which exceeds E0 once Δt is
-    short (20 E0 in the notched specimen at 0.1 mm/s), and the iteration preconditioned with
+    short (a notched specimen at 0.1 mm/s, docs/integrators.md), and the iteration preconditioned with
     E0 overshoots there without end; a cut-back, shortening Δt, only stiffens it further.
 
     Arguments:
