@@ -427,11 +427,11 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument(
         "--periods",
         type=float,
-        default=50.0,
+        default=None,
         help="dynamic-relaxation: drive time in loading-mode periods (default: 50)",
     )
     rn.add_argument(
-        "--steps", type=int, default=200, help="quasistatic, stepped-relaxation, newton: load steps (default: 200)"
+        "--steps", type=int, default=None, help="quasistatic, stepped-relaxation, newton: load steps (default: 200)"
     )
     rn.add_argument(
         "--rtol",
@@ -1144,12 +1144,16 @@ def _one_line(err) -> str:
 
 
 def _as_option(message: str, args) -> str:
-    """A message of the Python API that opens with its argument (``particles_scale = 0.02 ...``)
-    opens with the option that set it on the command line (``--particles-scale 0.02 ...``)."""
-    name, sep, rest = message.partition(" = ")
-    if sep and name.isidentifier() and name != "command" and hasattr(args, name):
-        return f"--{name.replace('_', '-')} {rest}"
-    return message
+    """A message of the Python API names its arguments (``particles_scale = 0.02 ...``); on the
+    command line it names the options that set them (``--particles-scale 0.02 ...``)."""
+
+    def option(match):
+        name = match.group(1)
+        if name != "command" and hasattr(args, name):
+            return f"--{name.replace('_', '-')} "
+        return match.group(0)
+
+    return re.sub(r"(?<![-\w.])([a-z][a-z0-9_]*) = ", option, message)
 
 
 if __name__ == "__main__":

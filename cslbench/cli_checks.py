@@ -210,8 +210,10 @@ def check(args) -> None:
                 number("--stop-post-peak", args.stop_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
             if args.record_every is not None:
                 count("--record-every", args.record_every)
-            number("--periods", args.periods, 0.0, lo_open=True)
-            count("--steps", args.steps, maximum=MAX_LOAD_STEPS // max(getattr(args, "refine", 1), 1))
+            if args.periods is not None:
+                number("--periods", args.periods, 0.0, lo_open=True)
+            if args.steps is not None:
+                count("--steps", args.steps, maximum=MAX_LOAD_STEPS // max(getattr(args, "refine", 1), 1))
             if args.rtol is not None:
                 number("--rtol", args.rtol, 0.0, 1.0, lo_open=True, hi_open=True)
             count("--snapshots", args.snapshots, 0, maximum=MAX_SNAPSHOTS)

@@ -20,6 +20,7 @@ from .dynamic_relaxation import loading_frequency as loading_frequency
 from .errors import ConvergenceError as ConvergenceError
 from .errors import IntegrationError as IntegrationError
 from .errors import NonFiniteStateError as NonFiniteStateError
+from .errors import RunTooLong as RunTooLong
 from .explicit import ExplicitDynamics as ExplicitDynamics
 from .explicit import stable_time_step as stable_time_step
 from .load_stepping import LoadStepping as LoadStepping

@@ -10,6 +10,7 @@ import numpy as np
 import scipy.sparse.linalg as spla
 
 from .base import AbstractIntegrator, check_count
+from .errors import RunTooLong
 from .explicit import ExplicitDynamics
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
 
@@ -113,7 +114,16 @@ class DynamicRelaxation(AbstractIntegrator):
 
     def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
         explicit = self.settings(specimen, material, protocol)
-        out = explicit.integrate(specimen, material, protocol, progress=progress)
+        try:
+            out = explicit.integrate(specimen, material, protocol, progress=progress)
+        except RunTooLong as err:  # its length is set by periods and refine, not by a time scale
+            raise RunTooLong(
+                f"periods = {self.periods:g} (with refine = {self.refine}) would take {err.steps:.3g} relaxation "
+                f"steps of dt = {err.dt:.3g} s, more than {err.bound:.3g}: lower periods or refine",
+                steps=err.steps,
+                bound=err.bound,
+                dt=err.dt,
+            ) from None
         out["time_scale"] = explicit.time_scale
         out["damping_per_s"] = explicit.damping
         return out

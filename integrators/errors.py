@@ -18,3 +18,15 @@ class ConvergenceError(IntegrationError):
 
 class NonFiniteStateError(IntegrationError, FloatingPointError):
     """A stress or state entry became NaN or infinite."""
+
+
+class RunTooLong(ValueError):
+    """A run would take more steps than its integrator's bound (``max_steps``), refused before
+    it starts. ``steps`` the steps it would take, ``bound`` the bound, ``dt`` (s) the step; a
+    caller that knows which of its own settings set the length re-raises it naming them."""
+
+    def __init__(self, message: str, *, steps: int, bound: int, dt: float):
+        super().__init__(message)
+        self.steps = steps
+        self.bound = bound
+        self.dt = dt

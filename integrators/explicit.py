@@ -23,6 +23,7 @@ from .base import (
 from .blocks import block_bounds, block_count, merge_struts, split_struts
 from .equilibrium import load as load_of
 from .equilibrium import ratios
+from .errors import RunTooLong
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
 from .progress import Progress
 from .strut_control import _all_finite, as_traced
@@ -350,10 +351,13 @@ class ExplicitDynamics(AbstractIntegrator):
         """Refuse a run longer than ``max_steps`` or recording more than ``max_rows`` or fewer
         than ``min_rows`` rows, naming what sets its length."""
         if n_total > self.max_steps:
-            raise ValueError(
+            shorten = "raise the rate or shorten the protocol" if self.time_scale == 1.0 else "raise time_scale"
+            raise RunTooLong(
                 f"the run would take {n_total:.3g} steps of dt = {dt:.3g} s (integration time), more than "
-                f"max_steps = {self.max_steps:.3g}: raise the rate, lower the end strain, or (quasi-static) "
-                f"raise time_scale / lower periods"
+                f"max_steps = {self.max_steps:.3g}: {shorten}",
+                steps=n_total,
+                bound=self.max_steps,
+                dt=dt,
             )
         n_rows = math.ceil(n_total / record_steps)
         if n_rows > self.max_rows:

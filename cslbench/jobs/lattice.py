@@ -10,7 +10,7 @@ import equinox as eqx
 import numpy as np
 
 import materials
-from integrators import ConvergenceError, LoadStepping, Newton
+from integrators import ConvergenceError, ExplicitDynamics, LoadStepping, Newton, RunTooLong
 from integrators.base import check_count
 from integrators.interfaces import AbstractLatticeSpecimen
 from integrators.progress import status
@@ -41,9 +41,9 @@ def lattice_run(
     end="free",
     platen="fixed",
     record_every=None,
-    steps=200,
+    steps=None,
     rtol=None,
-    periods=50.0,
+    periods=None,
     ramp_fraction=0.1,
     stop_fraction=None,
     particles_scale=1.0,
@@ -67,8 +67,9 @@ def lattice_run(
     load bends, snap-backs crossed and recorded; the recommended inertia-free one and the
     studies' default), ``dynamic-relaxation`` (damped pseudo-dynamics over ``periods``
     loading-mode periods), ``stepped-relaxation`` (load steps on a fixed grid, a looser
-    acceptance) and ``newton`` (``steps`` load steps, equilibrium to ``rtol``);
-    ``rtol`` None: the integrator's default.  ``refine`` K divides the integrator's numerical
+    acceptance) and ``newton`` (``steps`` load steps, equilibrium to ``rtol``).  ``steps``,
+    ``rtol``, ``periods`` None: the integrator's default (200 load steps, its own tolerance, 50
+    periods); one given to an integrator that has no such setting is refused, not ignored.  ``refine`` K divides the integrator's numerical
     resolution by K (``AbstractIntegrator.refine``).  ``control`` "opening" (notched, load-stepping
     integrators): the opening across the notches grows at the rate instead of the platen.  ``particles_scale`` X scales every specimen dimension (and
     the gauge) by X^(1/3): about X times the particles of the same mix.  ``stop_fraction`` F
@@ -131,18 +132,29 @@ def lattice_run(
     ps = materials.parameter_set(params, sections=registry.law_sections())
     duration = max_strain / abs(rate)
     times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
-    # rtol None: the integrator's own default; record_every None: about 400 rows (explicit).
-    # Built before the lattice, so that its settings are refused before any work
+    # None: the integrator's own default. A setting the integrator does not have is refused (a
+    # user who gave it expects it to act). Built before the lattice, so that its settings are
+    # refused before any work
+    given = {
+        k: v
+        for k, v in dict(steps=steps, rtol=rtol, periods=periods, record_every=record_every).items()
+        if v is not None
+    }
+    own = {f.name for f in dataclasses.fields(integrator_cls)}
+    for name, value in given.items():
+        if name not in own:
+            raise ValueError(
+                f"{name} = {value} is not a setting of integrator = {integrator!r}, whose settings "
+                f"of these are {', '.join(sorted(own & {'steps', 'rtol', 'periods', 'record_every'}))}"
+            )
     options = dict(
-        record_every=record_every,
-        steps=steps,
-        periods=periods,
         failure_dir=None if out is None else str(Path(out) / "failure"),
         snapshot_times=times,
         refine=refine,
         min_rows=MIN_ROWS,
-        **({} if rtol is None else {"rtol": rtol}),
+        **given,
     )
+    options["record_every"] = record_every  # None, too, is a setting: about 400 rows (explicit)
     integ = integrator_cls.from_options(**options)
     if differentiate:
         from ..calibration.names import check_free
@@ -193,6 +205,16 @@ def lattice_run(
     )
     try:
         result = run(spec, material, integ, loading, law_name=law)
+    except RunTooLong as err:
+        if not isinstance(integ, ExplicitDynamics):  # a relaxation names its own settings
+            raise
+        raise RunTooLong(
+            f"rate = {rate:g} 1/s up to max_strain = {max_strain:g} would take {err.steps:.3g} explicit steps "
+            f"of dt = {err.dt:.3g} s, more than {err.bound:.3g}: raise the rate or lower the end strain",
+            steps=err.steps,
+            bound=err.bound,
+            dt=err.dt,
+        ) from None
     except ConvergenceError as err:
         # Newton stops where the descending branch snaps back: the curve up to there is the
         # result a user asked for (its peak the inertia-free strength), so it is written
