@@ -30,6 +30,7 @@ def pytest_unconfigure(config):
     if _OWN_CACHE and not hasattr(config, "workerinput"):
         shutil.rmtree(os.environ["CSLBENCH_TEST_JAX_CACHE"], ignore_errors=True)
 
+
 # CI profile: derandomised, bounded, no deadline (the machine is shared and jit
 # compiles on first use).  Select another with HYPOTHESIS_PROFILE=dev.
 settings.register_profile(

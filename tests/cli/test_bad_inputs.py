@@ -143,14 +143,22 @@ CASES = [
     ([*S, "--strain-step", "1e-9", "--refine", "3"], 2, "--strain-step"),
     ([*C, "--strain-step", "1e-12"], 2, "--strain-step"),
     ([*R, "--integrator", "explicit", "--particles-scale", "0.1", "--record-every", "1000000000"], 2, "--record-every"),
-    ([*R, "--integrator", "explicit", "--particles-scale", "0.1", "--rate", "1e-9"], 2, "--rate 1e-09 1/s up to --max-strain"),
-    ([*R, "--integrator", "dynamic-relaxation", "--particles-scale", "0.1", "--periods", "1e9"], 2, "--periods 1e+09 (with --refine 1)"),
-        # an option of another integrator is refused, not ignored
+    (
+        [*R, "--integrator", "explicit", "--particles-scale", "0.1", "--rate", "1e-9"],
+        2,
+        "--rate 1e-09 1/s up to --max-strain",
+    ),
+    (
+        [*R, "--integrator", "dynamic-relaxation", "--particles-scale", "0.1", "--periods", "1e9"],
+        2,
+        "--periods 1e+09 (with --refine 1)",
+    ),
+    # an option of another integrator is refused, not ignored
     ([*R, "--integrator", "quasistatic", "--periods", "5"], 2, "--periods 5.0 is not a setting of --integrator"),
     ([*R, "--integrator", "explicit", "--steps", "10"], 2, "--steps 10 is not a setting of --integrator 'explicit'"),
     ([*R, "--integrator", "explicit", "--rtol", "1e-4"], 2, "--rtol 0.0001 is not a setting"),
     ([*R, "--integrator", "newton", "--record-every", "3"], 2, "--record-every 3 is not a setting"),
-([*R, "--integrator", "quasistatic", "--steps", "100000000"], 2, "--steps"),
+    ([*R, "--integrator", "quasistatic", "--steps", "100000000"], 2, "--steps"),
     ([*R, "--snapshots", "100000000"], 2, "--snapshots"),
     ([*K, "--per-decade", "100000000"], 2, "--per-decade"),
     # unknown keys, wrong types
