@@ -1129,7 +1129,7 @@ def main(argv=None) -> int:
         if not isinstance(err, (IntegrationError, PhysicsRefused)):
             raise
         # the physics refused, or the run started but could not go on: say where (step, time, strut)
-        print(f"{name}: run stopped: {_one_line(err)}", file=sys.stderr)
+        print(f"{name}: run stopped: {_as_option(_one_line(err), args)}", file=sys.stderr)
         if isinstance(err, IntegrationError) and err.result is not None and getattr(args, "out", None):
             if not (Path(args.out) / "results.csv").exists():  # the job did not write them itself
                 err.result.save(args.out)
@@ -1143,17 +1143,26 @@ def _one_line(err) -> str:
     return " ".join(str(err).split())
 
 
+# the arguments whose option is not named after them (argparse ``dest``)
+OPTION_OF = {"overrides": "--set", "stop_fraction": "--stop-post-peak"}
+
+
 def _as_option(message: str, args) -> str:
-    """A message of the Python API names its arguments (``particles_scale = 0.02 ...``); on the
-    command line it names the options that set them (``--particles-scale 0.02 ...``)."""
+    """A message of the Python API names its arguments in its first clause (``particles_scale =
+    0.02 ...``); on the command line it names the options that set them (``--particles-scale 0.02 ...``)."""
 
     def option(match):
         name = match.group(1)
-        if name != "command" and hasattr(args, name):
+        if name in OPTION_OF:
+            return f"{OPTION_OF[name]} "
+        if not name.endswith("command") and hasattr(args, name):
             return f"--{name.replace('_', '-')} "
         return match.group(0)
 
-    return re.sub(r"(?<![-\w.])([a-z][a-z0-9_]*) = ", option, message)
+    # only the first clause names the call's arguments; after a colon come a file's own fields
+    # (``targets.toml: target 1: particles_scale = -1``), which keep their names
+    head, sep, tail = message.partition(": ")
+    return re.sub(r"(?<![-\w.])([a-z][A-Za-z0-9_]*) = ", option, head) + sep + tail
 
 
 if __name__ == "__main__":

@@ -13,14 +13,43 @@ import math
 from pathlib import Path
 
 from .constants import (
+    CREEP_FIRST_HELD_DAYS,
     DIRECTIONS,
+    MAX_FIT_ITERATIONS,
     MAX_LOAD_STEPS,
     MAX_PER_DECADE,
     MAX_RATE_PER_S,
     MAX_SNAPSHOTS,
     MAX_STRAIN,
     MAX_STRUT_STEPS,
+    MAX_STUDY_RUNS,
 )
+
+LOAD_STEPPERS = ("quasistatic", "equilibrium", "stepped-relaxation", "newton")
+INTEGRATOR_OPTIONS = {
+    "--steps": ("steps", LOAD_STEPPERS),
+    "--rtol": ("rtol", LOAD_STEPPERS),
+    "--periods": ("periods", ("dynamic-relaxation",)),
+    "--record-every": ("record_every", ("explicit", "dynamic-relaxation")),
+}
+"""The ``lattice run`` options that set some built-in integrators only: option -> (the
+integrators' field, the integrators that have it). Given to another built-in integrator, one is
+refused here, before JAX loads; a plugin integrator's are checked by ``lattice_run`` against its
+fields (a test checks this table against the built-ins' fields)."""
+
+
+def integrator_options(args) -> None:
+    """Refuse a ``lattice run`` option that the chosen built-in integrator has no setting for."""
+    known = {name for _, owners in INTEGRATOR_OPTIONS.values() for name in owners} | {"explicit"}
+    if args.integrator not in known:
+        return
+    for option, (dest, owners) in INTEGRATOR_OPTIONS.items():
+        if getattr(args, dest) is not None and args.integrator not in owners:
+            takes = [o for o, (_, own) in INTEGRATOR_OPTIONS.items() if args.integrator in own]
+            raise ValueError(
+                f"{option} is not a setting of --integrator {args.integrator!r} (it sets {', '.join(owners)}); "
+                f"{args.integrator!r} takes {', '.join(takes)}"
+            )
 
 
 def shipped_sets() -> tuple[str, ...]:
@@ -177,8 +206,12 @@ def check(args) -> None:
             strut_path(args)
             control(args.control)
     elif cmd == "compare":
-        if not [n for n in args.laws.split(",") if n.strip()]:
+        names = [n.strip() for n in args.laws.split(",") if n.strip()]
+        if not names:
             raise ValueError(f"--laws = {args.laws!r} names no law; give comma-separated names, e.g. csl-rate,maxwell")
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:  # two identical curves and summary rows that no reader can tell apart
+            raise ValueError(f"--laws = {args.laws!r} names {', '.join(twice)} more than once; name each law once")
         strut_geometry(args)
         direction(args.direction)
         rate("--rate", args.rate, signed=False)
@@ -189,7 +222,8 @@ def check(args) -> None:
                 f"--stress-MPa = {_fmt(args.stress_MPa)} must be finite and non-zero (negative = compression)"
             )
         number("--age-days", args.age_days, 0.0, lo_open=True, unit="days")
-        number("--duration-days", args.duration_days, 0.0, 1e6, lo_open=True, unit="days")
+        # held beyond its first recorded time
+        number("--duration-days", args.duration_days, CREEP_FIRST_HELD_DAYS, 1e6, lo_open=True, unit="days")
         count("--per-decade", args.per_decade, maximum=MAX_PER_DECADE)
         number("--l-a", args.l_a, 0.0, lo_open=True, unit="mm")
         number("--l-c", args.l_c, 0.0, lo_open=True, unit="mm")
@@ -210,12 +244,15 @@ def check(args) -> None:
                 number("--stop-post-peak", args.stop_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
             if args.record_every is not None:
                 count("--record-every", args.record_every)
+            integrator_options(args)
             if args.periods is not None:
                 number("--periods", args.periods, 0.0, lo_open=True)
             if args.steps is not None:
                 count("--steps", args.steps, maximum=MAX_LOAD_STEPS // max(getattr(args, "refine", 1), 1))
             if args.rtol is not None:
-                number("--rtol", args.rtol, 0.0, 1.0, lo_open=True, hi_open=True)
+                # below 1e-12 the residual's own round-off (float64 sums over thousands of struts)
+                # is of its order: such a tolerance is never met, the run only iterates
+                number("--rtol", args.rtol, 1e-12, 1.0, hi_open=True)
             count("--snapshots", args.snapshots, 0, maximum=MAX_SNAPSHOTS)
             if args.control == "opening":
                 if args.specimen != "notched":
@@ -232,13 +269,14 @@ def check(args) -> None:
         existing_file("--targets", args.targets)
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)
         count("--seed", args.seed, 0)
-        count("--max-iter", args.max_iter)
+        count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
         from .calibration.names import check_free
 
         try:
             check_free(args.free)
         except ValueError as err:
-            raise ValueError(f"--free: {err}") from None
+            text = str(err)
+            raise ValueError(f"--free {text[7:]}" if text.startswith("free = ") else f"--free: {text}") from None
     elif cmd == "study":
         count("--workers", args.workers)
         from .studies.sweep import check_scheduler
@@ -247,8 +285,8 @@ def check(args) -> None:
         if args.study_command == "dif":
             if args.params is not None and args.overrides:
                 raise ValueError("--params and --set: give one (a study's cache key is the set or the overrides)")
-            count("--rates", args.rates, 2)
-            count("--seeds", args.seeds)
+            count("--rates", args.rates, 2, maximum=MAX_STUDY_RUNS)
+            count("--seeds", args.seeds, maximum=MAX_STUDY_RUNS // args.rates)
         elif args.study_command == "creep":
             number("--stress-fraction", args.stress_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
             number("--duration-days", args.duration_days, 0.0, 1e6, lo_open=True, unit="days")

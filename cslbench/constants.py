@@ -48,6 +48,15 @@ MAX_SNAPSHOTS = 1000
 """Most VTK snapshots a lattice run may write (a file each)."""
 MAX_PER_DECADE = 10**4
 """Most time steps per decade of a creep run (one row each)."""
+CREEP_FIRST_HELD_DAYS = 1e-6
+"""First recorded time after loading of a strut's creep and relaxation runs, days: a run must
+hold its load longer (``--duration-days``)."""
+MAX_STUDY_RUNS = 1000
+"""Most lattice runs a study may ask for (``--rates`` × ``--seeds``): each is seconds to hours, so
+more is a typo, not a study; a cluster's user splits a larger sweep into studies."""
+MAX_FIT_ITERATIONS = 1000
+"""Most evaluations of the targets a calibration may ask for (``--max-iter``): each is one or more
+lattice runs, and a fit that has not met its targets in 1000 will not."""
 EXIT_BAD_INPUT = 2
 EXIT_PHYSICS = 3
 EXIT_INTERRUPTED = 130

@@ -29,7 +29,7 @@ from .equilibrium import net_free_force
 from .errors import ConvergenceError, IntegrationError, NonFiniteStateError
 from .explicit import ENERGIES, MAX_ROWS, elastic_energy, internal_forces
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
-from .progress import Progress
+from .progress import Progress, beat
 from .strut_control import _all_finite, as_traced
 from .unknowns import Opening, Unknowns
 
@@ -228,6 +228,7 @@ class LoadStepping(AbstractIntegrator):
         non-finite, (new state, strut stresses), max |residual|, max |reaction|, converged
         to ``tolerance``).  The stresses stay on the device until an iterate is accepted (its
         elastic energy)."""
+        beat()  # every iteration of every solver passes here: a long step still shows progress
         f, new_state, stress, finite = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
         if not bool(finite):
             return None, None, math.nan, math.nan, False

@@ -8,6 +8,7 @@ Off a terminal (a job in the background, a CI log) a user still sees that a long
 from __future__ import annotations
 
 import sys
+import threading
 import time
 
 from tqdm.auto import tqdm
@@ -34,6 +35,7 @@ class Progress:
         self.log = wanted and not self.tty
         self.start = self.last = time.monotonic()
         self.next_fraction = 0.1
+        _running().append(self)
 
     def update(self, steps: int) -> None:
         self.bar.update(steps)
@@ -53,8 +55,41 @@ class Progress:
             while self.next_fraction <= fraction:
                 self.next_fraction += 0.1
 
+    def beat(self) -> None:
+        """Inside a step that takes long (its iterations, its cut-backs): a line off a terminal
+        at least every ``LOG_EVERY_S``, so that a run stuck in one step still says it moves."""
+        now = time.monotonic()
+        if self.log and now - self.last >= LOG_EVERY_S:
+            print(
+                f"cslbench: {self.label}: {self.done}/{self.total} steps ({100 * self.done / self.total:.0f} %), "
+                f"{now - self.start:.0f} s (step {self.done + 1} still iterating)",
+                file=sys.stderr,
+                flush=True,
+            )
+            self.last = now
+
     def close(self) -> None:
         self.bar.close()
+        if self in _running():
+            _running().remove(self)
+
+
+_LOCAL = threading.local()
+
+
+def _running() -> list:
+    """This thread's running ``Progress`` objects, innermost last (a study's threads each
+    run their own)."""
+    if not hasattr(_LOCAL, "running"):
+        _LOCAL.running = []
+    return _LOCAL.running
+
+
+def beat() -> None:
+    """The innermost running ``Progress``'s ``beat``; nothing when no run shows progress.
+    Called by a solver's iterations, which do not hold the run's progress bar."""
+    if _running():
+        _running()[-1].beat()
 
 
 def status(message: str) -> None:

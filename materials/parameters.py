@@ -296,7 +296,7 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
     valid = ["csl", "ms", *extra_names]
     unknown = sorted(set(doc) - set(valid))
     if unknown:
-        raise ValueError(f"parameter file has unknown table(s) {unknown}; valid tables: {valid}")
+        raise ValueError(f"params = {source!r} has unknown table(s) {unknown}; valid tables: {valid}")
     csl_table = dict(doc.get("csl", {}))
     ms_table = dict(doc.get("ms", {}))
     extra = {name: dict(doc[name]) for name in extra_names if name in doc}
@@ -305,13 +305,13 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
         section, _, name = key.rpartition(".")
         if not section:
             if name not in fields["csl"] | fields["ms"]:
-                raise ValueError(f"override {key!r}: no field {name!r} in [csl] or [ms]")
+                raise ValueError(f"overrides = {key!r}: no field {name!r} in [csl] or [ms]")
             section = "csl" if name in fields["csl"] else "ms"
         if section not in valid:
-            raise ValueError(f"override {key!r}: no table [{section}]; valid tables: {valid}")
+            raise ValueError(f"overrides = {key!r}: no table [{section}]; valid tables: {valid}")
         if section in fields and name not in fields[section]:  # the override's, not the file's
             raise ValueError(
-                f"override {key!r}: [{section}] has no field {name!r}; its fields: {sorted(fields[section])}"
+                f"overrides = {key!r}: [{section}] has no field {name!r}; its fields: {sorted(fields[section])}"
             )
         if section in extra_names:
             extra.setdefault(section, {})[name] = value

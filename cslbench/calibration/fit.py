@@ -333,7 +333,8 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
         ev = problem.evaluate(x, jacobian=True)
         record("jacobian", ev)
         if ev.jacobian is None:
-            raise ValueError(f"the derivative runs failed at {np.exp(x)}: {ev.error}")
+            at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, np.exp(x)))
+            raise ValueError(f"the derivative runs failed at {at}: {ev.error}")
         return (problem.sqrt_weights / problem.goals)[:, None] * ev.jacobian
 
     reason = None

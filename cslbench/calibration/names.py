@@ -17,11 +17,12 @@ checks this list against ``materials.CSLParameters``)."""
 def check_free(names) -> tuple[str, ...]:
     """``names`` (a sequence or a comma-separated string) as a tuple, each checked against
     ``FREEABLE``; ``ValueError`` names the offending entry and the valid ones."""
+    given = names
     if isinstance(names, str):
         names = [n.strip() for n in names.split(",") if n.strip()]
     names = tuple(names)
     if not names:
-        raise ValueError(f"free = () names no parameter; choose from {list(FREEABLE)}")
+        raise ValueError(f"free = {given!r} names no parameter; choose from {list(FREEABLE)}")
     for n in names:
         if n not in FREEABLE:
             hint = f" (did you mean 'csl.{n}'?)" if f"csl.{n}" in FREEABLE else ""

@@ -40,6 +40,8 @@ MIN_FREE_BYTES = 50 * 2**20
 def check_output(path, *, overwrite: bool = False, option: str = "--out", job: dict | None = None) -> Path:
     """Raise ``ValueError`` naming ``option`` unless ``path`` can take a job's results: ``job``
     (a resumable job's identity, JSON-ready) accepts the folder that job wrote."""
+    if not str(path).strip():  # Path("") is the working folder: never a folder a user meant
+        raise ValueError(f"{option} = {str(path)!r} is empty; give a folder")
     p = Path(path)
     if p.is_symlink() and not p.exists():
         raise ValueError(
@@ -114,6 +116,18 @@ def write_manifest(folder: Path, files, job=None) -> None:
     old = read_manifest(folder)
     doc = {"job": old["job"] if job is None else job, "files": sorted(set(old["files"]) | set(files))}
     (folder / MANIFEST).write_text(json.dumps(doc, indent=1) + "\n")
+
+
+def claim(folder, *, overwrite: bool = False, option: str = "directory") -> Path:
+    """Check ``folder`` before a Python job's work, as ``--out`` is checked (``check_output``),
+    and with ``overwrite`` clear what earlier jobs wrote there; inside a command's own checked
+    folder (``OutputFolder``) nothing is asked."""
+    target = Path(folder)
+    if not held_by_this_process(target):
+        check_output(target, overwrite=overwrite, option=option)
+        if overwrite and target.is_dir():
+            clear_previous(target)
+    return target
 
 
 def held_by_this_process(folder: Path) -> bool:
@@ -198,12 +212,18 @@ def _reproducers(folder: Path) -> list[str]:
 
 
 def clear_previous(folder: Path) -> list[Path]:
-    """Remove the files earlier jobs listed in the folder's manifest, their failure reproducers
-    and the manifest; any other file stays, and so do the folders that still hold one."""
+    """Remove the files earlier jobs listed in the folder's manifest, their failure reproducers,
+    the cache of the job the manifest names (a study's, a fit's: ``cache/``) and the manifest;
+    any other file stays, and so do the folders that still hold one."""
     manifest = folder / MANIFEST
     removed = []
     if manifest.is_file():
-        for name in read_manifest(folder)["files"] + _reproducers(folder):
+        previous = read_manifest(folder)
+        cache = folder / "cache"
+        if previous["job"] is not None and cache.is_dir() and not cache.is_symlink():
+            removed += [p.resolve() for p in cache.rglob("*") if p.is_file()]
+            shutil.rmtree(cache)
+        for name in previous["files"] + _reproducers(folder):
             target = (folder / name).resolve()
             if folder.resolve() in target.parents and target.is_file():
                 target.unlink()

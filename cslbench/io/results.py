@@ -50,13 +50,9 @@ class Result:
         (``ValueError``) unless ``overwrite``, which replaces the files earlier cslbench jobs
         wrote there and keeps the others, as ``--overwrite`` does; inside a command's own
         checked folder nothing is asked."""
-        from .output import check_output, clear_previous, held_by_this_process, staged
+        from .output import claim, staged
 
-        target = Path(directory)
-        if not held_by_this_process(target):
-            check_output(target, overwrite=overwrite, option="directory")
-            if overwrite and target.is_dir():
-                clear_previous(target)
+        target = claim(directory, overwrite=overwrite)
         with staged(target) as d:
             names = self._write(d, figure)
         self.written = [target / n for n in names]

@@ -52,16 +52,27 @@ def calibrate(
     target_list, bounds = load_targets(targets)
     ps = materials.parameter_set(params, sections=registry.law_sections())
     out = Path(out)
-    problem = Problem(
-        target_list,
-        free,
-        ps,
-        particles_scale=particles_scale,
-        seed=seed,
-        bounds=bounds,
-        cache=out / "cache",
-        refine=refine,
-    )
+    try:
+        problem = Problem(
+            target_list,
+            free,
+            ps,
+            particles_scale=particles_scale,
+            seed=seed,
+            bounds=bounds,
+            cache=out / "cache",
+            refine=refine,
+        )
+    except ValueError as err:
+        if "[bounds]" not in str(err):
+            raise
+        raise ValueError(f"targets = {str(Path(targets))!r}: {err}") from None  # the file that gave the bounds
+    # each target's lattice placed once before any evaluation: a scale too small for the mix
+    # is refused here, naming particles_scale, not scored as failed evaluations
+    from .lattice import placed_geometry
+
+    for specimen, scale in sorted({(t.specimen, t.particles_scale or particles_scale) for t in target_list}):
+        placed_geometry(specimen, seed, scale)
     out.mkdir(parents=True, exist_ok=True)
     best, evals, reason = fit(
         problem, method=method, max_iter=max_iter, history=lambda e: write_history(problem, e, out)

@@ -211,30 +211,40 @@ def write_comparison(out, curves: pd.DataFrame, summary: pd.DataFrame, meta: dic
     return paths
 
 
-def demo(out="demo_out", *, parameter_set=None, figure=True, progress=None, refine=1, **case_options) -> dict:
+def demo(
+    out="demo_out", *, parameter_set=None, figure=True, progress=None, refine=1, overwrite=False, **case_options
+) -> dict:
     """The main job: run ``demo_cases`` (``StrutControl(refine=refine)``), write ``results.csv`` (every curve, tidy),
     ``summary.csv`` (one row per case), ``meta.json`` and ``comparison.png`` into ``out``.
 
-    Returns the paths written and the summary DataFrame.
+    ``out`` is checked before the runs as ``Result.save`` checks its folder: one that holds
+    anything is refused (``ValueError``) unless ``overwrite``.  Returns the paths written and
+    the summary DataFrame.
     """
+    from ..io.output import claim, staged
+
     start = time.perf_counter()
+    out = claim(out, overwrite=overwrite, option="out")
     ps = parameter_set or materials.load_parameters()
     cases = demo_cases(ps, **case_options)
     specimen = SingleStrut()
     curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=refine), progress=progress)
+    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
     meta = {
         "job": "single-strut law comparison",
         "parameters": ps.to_dict(),
         "specimen": specimen.describe(),
         "versions": versions(),
         "runs": metas,
+        "interrupted": bool(interrupted),
+        "interrupted_reason": interrupted,
     }
-    paths = write_comparison(out, curves, summary, meta)
-    if figure:
-        paths["figure"] = Path(out) / "comparison.png"
-        comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), paths["figure"])
-    meta["wall_time_s"] = time.perf_counter() - start
-    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
-    meta.update({"interrupted": bool(interrupted), "interrupted_reason": interrupted})
-    write_json(paths["meta"], meta)
+    with staged(out) as d:
+        names = {k: p.name for k, p in write_comparison(d, curves, summary, meta).items()}
+        if figure:
+            names["figure"] = "comparison.png"
+            comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), d / names["figure"])
+        meta["wall_time_s"] = time.perf_counter() - start
+        write_json(d / names["meta"], meta)
+    paths = {k: out / n for k, n in names.items()}
     return {"paths": paths, "summary": summary, "interrupted": interrupted}

@@ -28,6 +28,29 @@ MODES = {"compression": -1.0, "tension": 1.0}
 """Loading modes and the sign they give the strain rate."""
 
 
+def placed_geometry(specimen: str, seed: int, particles_scale: float):
+    """(``LatticeData``, size mm, gauge length mm) of the registered ``specimen`` scaled by
+    ``particles_scale``; a mix whose particles cannot be placed in it is a ``ValueError`` that
+    names ``particles_scale`` (and, where one particle is wider than the specimen, the smallest
+    scale that takes it)."""
+    shape = registry.specimens.get(specimen, "specimen")
+    size, gauge = shape.scaled(particles_scale)
+    status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
+    try:
+        return shape.geometry(seed, size=size), size, gauge
+    except PlacementError as err:
+        if err.needed_mm is None:  # they fit one by one, not all together: a denser packing than the mix allows
+            raise ValueError(
+                f"particles_scale = {particles_scale:g} is too small for the mix: {err}; give a larger scale"
+            ) from None
+        # the sides scale as particles_scale^(1/3): the scale at which the narrowest fits
+        smallest = particles_scale * (err.needed_mm / min(size)) ** 3
+        raise ValueError(
+            f"particles_scale = {particles_scale:g} is too small for the mix: {err}; "
+            f"the {specimen} needs a scale above {smallest:.3g}"
+        ) from None
+
+
 def lattice_run(
     *,
     specimen="prism",
@@ -165,19 +188,7 @@ def lattice_run(
                 "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
             )
         differentiate = check_free(differentiate)
-    size, gauge = shape.scaled(particles_scale)
-    status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
-    try:
-        data = shape.geometry(seed, size=size)
-    except PlacementError as err:
-        if err.needed_mm is None:
-            raise
-        # the sides scale as particles_scale^(1/3): the scale at which the narrowest fits
-        smallest = particles_scale * (err.needed_mm / min(size)) ** 3
-        raise ValueError(
-            f"particles_scale = {particles_scale:g} is too small for the mix: {err}; "
-            f"the {specimen} needs a scale above {smallest:.3g}"
-        ) from None
+    data, size, gauge = placed_geometry(specimen, seed, particles_scale)
     spec = LatticeSpecimen.from_data(data)
     loading = uniaxial(
         data,

@@ -6,8 +6,10 @@ import numpy as np
 
 import materials
 from integrators import StrutControl
+from integrators.base import check_count
 
 from .. import protocols, registry
+from ..constants import CREEP_FIRST_HELD_DAYS, MAX_PER_DECADE
 from ..driver import run
 from ..errors import PhysicsRefused
 from ..io.results import Result
@@ -45,15 +47,25 @@ def creep_test(
     ``compliance_per_MPa`` = strain_N/stress and the strut-level B3 curve
     ``b3_compliance_per_MPa`` (docs/equations.md §5); ``refine`` K: K substeps per time step
     (``StrutControl.refine``)."""
-    for name, v in (("age_days", age_days), ("duration_days", duration_days), ("l_a", l_a), ("l_c", l_c)):
-        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+    for name, v in (("stress_MPa", stress_MPa), ("age_days", age_days), ("duration_days", duration_days)):
+        if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v) and v != 0):
+            raise ValueError(f"{name} = {v!r} must be a finite non-zero number")
+    for name, v in (("age_days", age_days), ("l_a", l_a), ("l_c", l_c)):
+        if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} must be a finite number > 0")
+    if not duration_days > CREEP_FIRST_HELD_DAYS:
+        raise ValueError(
+            f"duration_days = {duration_days:g} must be > {CREEP_FIRST_HELD_DAYS:g} days, the run's first held time"
+        )
+    check_count("per_decade", per_decade)
+    if per_decade > MAX_PER_DECADE:
+        raise ValueError(f"per_decade = {per_decade} must be at most {MAX_PER_DECADE:,} (a bound on the run's size)")
     ps = creep_parameters(params, age_days)
     if stress_MPa < 0 and -stress_MPa >= ps.csl.sigma_c:
         # under compression the boundary hardens (K_c > 0), so the run would go on, to tens of per cent
         # of strain, instead of failing as a tensile over-strength load does
         raise PhysicsRefused(
-            f"stress_MPa (--stress-MPa) = {stress_MPa:g} MPa is beyond the strut's compressive "
+            f"stress_MPa = {stress_MPa:g} MPa is beyond the strut's compressive "
             f"strength sigma_c = {ps.csl.sigma_c:g} MPa: a creep test holds a stress below it"
         )
     pr = protocols.creep(stress_MPa, duration_days * DAY, per_decade=per_decade)
@@ -67,7 +79,7 @@ def creep_test(
         ceiling = ps.csl.sigma_t * float(materials.strength.rate_factor(ramp_rate, l_a + l_c, ps.csl.c0, ps.csl.c1))
         if stress_MPa >= ceiling:
             raise PhysicsRefused(
-                f"stress_MPa (--stress-MPa) = {stress_MPa:g} MPa is beyond the strut's tensile strength "
+                f"stress_MPa = {stress_MPa:g} MPa is beyond the strut's tensile strength "
                 f"sigma_t = {ps.csl.sigma_t:g} MPa, {ceiling:.3g} MPa even at the loading ramp's rate "
                 f"({ramp_rate:.3g} 1/s): a creep test holds a stress below it"
             )

@@ -124,10 +124,11 @@ class MixDesign:
             text = resources.files("cslbench").joinpath("data", "dilger_mix.toml").read_text()
         else:
             text = read_text(path, "mix", "mix file")
+        where = "mix file" if path is None else f"mix = {str(Path(path))!r}"
         try:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
-            raise ValueError(f"mix file is not valid TOML: {err}") from None
+            raise ValueError(f"{where} is not valid TOML: {err}") from None
         valid = {
             "name",
             "aggregate_cement_ratio",
@@ -138,19 +139,18 @@ class MixDesign:
         }
         unknown = sorted(set(doc) - valid)
         if unknown:
-            raise ValueError(f"mix file has unknown field(s) {unknown}; valid: {sorted(valid)}")
+            raise ValueError(f"{where} has unknown field(s) {unknown}; valid: {sorted(valid)}")
         sieve = doc.pop("sieve", None)
         if not sieve or "size_mm" not in sieve or "mass_fraction" not in sieve:
-            raise ValueError("mix file needs a [sieve] table with size_mm and mass_fraction lists")
+            raise ValueError(f"{where} needs a [sieve] table with size_mm and mass_fraction lists")
         if set(sieve) - {"size_mm", "mass_fraction"}:
             raise ValueError(
-                f"mix file: [sieve] has unknown field(s) {sorted(set(sieve) - {'size_mm', 'mass_fraction'})}; "
+                f"{where}: [sieve] has unknown field(s) {sorted(set(sieve) - {'size_mm', 'mass_fraction'})}; "
                 "valid: ['mass_fraction', 'size_mm']"
             )
         try:
             return cls(sieve_mm=tuple(sieve["size_mm"]), mass_fraction=tuple(sieve["mass_fraction"]), **doc)
         except (TypeError, ValueError) as err:
             # the file's names: [sieve] size_mm is the class's sieve_mm
-            where = "mix file" if path is None else f"mix = {str(Path(path))!r}"
             text = str(err).replace("sieve_mm", "[sieve] size_mm").replace("mass_fraction", "[sieve] mass_fraction")
             raise ValueError(f"{where}: {text}") from None

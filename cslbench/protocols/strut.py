@@ -26,6 +26,7 @@ from materials.files import read_text
 
 # the names and defaults the command line reads before anything heavy is imported
 from ..constants import (
+    CREEP_FIRST_HELD_DAYS,
     DEFAULT_ALPHA,
     DEFAULT_MAX_STRAIN,
     DEFAULT_STRAIN_STEP,
@@ -283,6 +284,10 @@ def from_csv(path, *, steps_per_segment=100) -> StrutProtocol:
         raise ValueError(
             f"history file {str(path)!r}: {str(err).removeprefix('Error tokenizing data. C error: ')}"
         ) from None
+    header = [c.strip() for c in text.splitlines()[0].split(",")] if text.strip() else []
+    twice = sorted({c for c in header if header.count(c) > 1})
+    if twice:  # pandas would rename the second one (time_s.1)
+        raise ValueError(f"history file {str(path)!r} has the column(s) {twice} more than once")
     if "time_s" not in df:
         raise ValueError(f"history file {str(path)!r} has no time_s column (columns: {list(df.columns)})")
     known = {"time_s"} | {f"{k}_{c}" for c in COMPONENTS for k in ("strain",)} | {f"stress_{c}_MPa" for c in COMPONENTS}
@@ -350,7 +355,7 @@ def hold_stress(protocol: StrutProtocol, control, value=0.0) -> StrutProtocol:
     return StrutProtocol(protocol.time, values, new_control, desc)
 
 
-DEFAULT_CREEP_START_S = 1e-6 * SECONDS_PER_DAY
+DEFAULT_CREEP_START_S = CREEP_FIRST_HELD_DAYS * SECONDS_PER_DAY
 """First recorded time after loading for creep and relaxation, s (10⁻⁶ day)."""
 
 
@@ -376,7 +381,9 @@ def creep(stress_MPa, duration_s, *, component="N", start_s=DEFAULT_CREEP_START_
     components held at zero. Output times log-spaced from ``start_s``, ``per_decade`` a decade."""
     if component not in COMPONENTS:
         raise ValueError(f"component = {component!r} must be one of {COMPONENTS}")
-    if not (isinstance(stress_MPa, (int, float)) and math.isfinite(stress_MPa) and stress_MPa != 0):
+    if isinstance(stress_MPa, bool) or not (
+        isinstance(stress_MPa, (int, float)) and math.isfinite(stress_MPa) and stress_MPa != 0
+    ):
         raise ValueError(f"stress_MPa = {stress_MPa!r} must be a finite non-zero number, MPa")
     times = _held(duration_s, start_s, start_s * 1e-3 if ramp_s is None else ramp_s, per_decade)
     k = COMPONENTS.index(component)

@@ -18,7 +18,7 @@ import pandas as pd
 
 from ..driver import versions
 from . import references
-from .sweep import cache_size, refined, run_sweep
+from .sweep import cache_size, check_params, refined, run_sweep
 
 RANGES = {"compression": (1e-6, 10.0), "tension": (1e-9, 10.0)}
 """The paper's rate ranges, 1/s."""
@@ -99,6 +99,7 @@ def dif_study(
     rs = rates(mode, n_rates) if rate_list is None else np.asarray(rate_list, dtype=float)
     if params is not None and not isinstance(params, (dict, str)):
         raise ValueError(f"params = {params!r} must be None, a set's name or file, or a dict of parameter overrides")
+    check_params(params)
     if static not in STATIC:
         raise ValueError(f"static = {static!r} must be one of {sorted(STATIC)}")
     scale = SIZES[size]

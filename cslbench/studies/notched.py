@@ -20,7 +20,7 @@ import pandas as pd
 from ..constants import NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
 from ..driver import versions
 from ..lattice.shapes import NOTCH_DEPTH_MM, NOTCHED_SIZE_MM
-from .sweep import cache_size, refined, run_sweep
+from .sweep import cache_size, check_params, refined, run_sweep
 
 SIZES = {"small": 0.3, "paper": 1.0}
 """particles_scale per size: small ≈ 800 particles; paper = 100 x 40 x 100 mm (≈ 2 000)."""
@@ -98,6 +98,7 @@ def notched_study(
     scale = SIZES[size]
     if platen not in ("fixed", "hinged"):
         raise ValueError(f"platen = {platen!r} must be 'fixed' or 'hinged'")
+    check_params(params)
     cases = _cases(scale, law, params, platen, refine)
     out = Path(out)
     records = run_sweep(

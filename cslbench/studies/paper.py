@@ -21,6 +21,7 @@ from ..driver import versions
 from .dif import dif_study
 from .notched import PAPER as NOTCHED_PAPER
 from .notched import notched_study
+from .sweep import check_params
 
 RATES = (3.3e-5, 3.3e-3, 0.2, 1.0, 10.0)
 """Nominal strain rates (1/s): Dilger's three (3.3e-5 the quasi-static reference), then 1 and
@@ -40,6 +41,7 @@ def paper_study(
     start = time.perf_counter()
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {list(SIZES)}")
+    check_params(params)  # both sets, before the printed set's runs
     out = Path(out)
     sets = {"printed": PRINTED, "calibrated": params}
     results = {}

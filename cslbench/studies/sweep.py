@@ -100,6 +100,25 @@ def check_scheduler(address: str | None) -> None:
         raise ValueError(
             f"--scheduler = {address!r}: no Dask scheduler answers there ({err.strerror or err})"
         ) from None
+    # something answers: a Dask scheduler only if it speaks Dask's protocol
+    from dask.distributed import Client
+
+    try:
+        Client(address, timeout=SCHEDULER_TIMEOUT_S).close()
+    except Exception as err:  # not Dask: its replies read as garbage (a timeout, a huge frame)
+        raise ValueError(
+            f"--scheduler = {address!r}: what answers there is not a Dask scheduler ({type(err).__name__})"
+        ) from None
+
+
+def check_params(params) -> None:
+    """Build the runs' parameter set once, before any run: a bad file, an unknown field or a
+    value out of range is the caller's ``ValueError`` at once, not a failure of every run."""
+    import materials
+
+    from .. import registry
+
+    materials.parameter_set(params, sections=registry.law_sections())
 
 
 def run_sweep(

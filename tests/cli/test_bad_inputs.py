@@ -96,6 +96,7 @@ CASES = [
     ([*R, "--periods", "0"], 2, "--periods"),
     ([*R, "--steps", "0"], 2, "--steps"),
     ([*R, "--rtol", "0"], 2, "--rtol"),
+    ([*R, "--rtol", "1e-20"], 2, "--rtol = 1e-20 must lie in [1e-12, 1)"),
     ([*R, "--snapshots", "-1"], 2, "--snapshots"),
     ([*R, "--seed", "-1"], 2, "--seed"),
     ([*R, "--integrator", "strut-control"], 2, "--integrator"),
@@ -154,18 +155,22 @@ CASES = [
         "--periods 1e+09 (with --refine 1)",
     ),
     # an option of another integrator is refused, not ignored
-    ([*R, "--integrator", "quasistatic", "--periods", "5"], 2, "--periods 5.0 is not a setting of --integrator"),
-    ([*R, "--integrator", "explicit", "--steps", "10"], 2, "--steps 10 is not a setting of --integrator 'explicit'"),
-    ([*R, "--integrator", "explicit", "--rtol", "1e-4"], 2, "--rtol 0.0001 is not a setting"),
-    ([*R, "--integrator", "newton", "--record-every", "3"], 2, "--record-every 3 is not a setting"),
+    (
+        [*R, "--integrator", "quasistatic", "--periods", "5"],
+        2,
+        "--periods is not a setting of --integrator 'quasistatic'",
+    ),
+    ([*R, "--integrator", "explicit", "--steps", "10"], 2, "'explicit' takes --record-every"),
+    ([*R, "--integrator", "explicit", "--rtol", "1e-4"], 2, "--rtol is not a setting"),
+    ([*R, "--integrator", "newton", "--record-every", "3"], 2, "'newton' takes --steps, --rtol"),
     ([*R, "--integrator", "quasistatic", "--steps", "100000000"], 2, "--steps"),
     ([*R, "--snapshots", "100000000"], 2, "--snapshots"),
     ([*K, "--per-decade", "100000000"], 2, "--per-decade"),
     # unknown keys, wrong types
     (["lattice", "build", "--mix", "bool_mix.toml"], 2, "--mix 'bool_mix.toml': cement_content_kg_m3 = True"),
     (["lattice", "build", "--mix", "sieve_key.toml"], 2, "[sieve] has unknown field(s) ['colour']"),
-    ([*S, "--set", "csl.sigmaT=4"], 2, "override 'csl.sigmaT': [csl] has no field 'sigmaT'"),
-    ([*S, "--set", "ms.alpha=0.3"], 2, "override 'ms.alpha': [ms] has no field 'alpha'"),
+    ([*S, "--set", "csl.sigmaT=4"], 2, "--set 'csl.sigmaT': [csl] has no field 'sigmaT'"),
+    ([*S, "--set", "ms.alpha=0.3"], 2, "--set 'ms.alpha': [ms] has no field 'alpha'"),
     ([*S, "--set", "sigmaT=4"], 2, "no field 'sigmaT' in [csl] or [ms]"),
     (["strut", "--law", "csl", "--history", "extra_column.csv"], 2, "unknown column(s) ['foo']"),
     (["strut", "--law", "csl", "--history", "one_row.csv"], 2, "one_row.csv' has 1 row(s)"),
@@ -174,9 +179,29 @@ CASES = [
     ([*S, "--strut-length", "1e6"], 2, "l = 1e+06 mm must be < l_t"),
     ([*K, "--l-a", "1e9"], 2, "mm must be < l_t"),
     ([*R, "--particles-scale", "0.02"], 2, "--particles-scale 0.02 is too small"),
+    # a mix that cannot be packed at the scale: refused before the first evaluation
+    ([*CAL, "--free", "csl.sigma_t", "--particles-scale", "0.05"], 2, "--particles-scale 0.05 is too small"),
+    # studies: the parameter set built before any run; their sizes bounded
+    (["study", "notched", "--params", "bool_params.toml"], 2, "--params 'bool_params.toml': [csl] mu = True"),
+    (["study", "paper", "--params", "bool_params.toml"], 2, "--params 'bool_params.toml'"),
+    (["study", "dif", "--mode", "tension", "--set", "csl.zzz=1"], 2, "--set 'csl.zzz': [csl] has no field"),
+    (["study", "dif", "--mode", "tension", "--rates", "100000"], 2, "--rates"),
+    (["study", "dif", "--mode", "tension", "--rates", "10", "--seeds", "1000"], 2, "--seeds"),
+    ([*CAL, "--free", "csl.G_s", "--max-iter", "100000000"], 2, "--max-iter"),
+    # files named by their option, a file's own fields by theirs
+    ([*S, "--params", "extra_table.toml"], 2, "--params 'extra_table.toml' has unknown table(s) ['extra']"),
+    (["lattice", "build", "--mix", "unknown_mix.toml"], 2, "--mix 'unknown_mix.toml' has unknown field(s) ['bogus']"),
+    (["strut", "--law", "csl", "--history", "twice.csv"], 2, "has the column(s) ['time_s'] more than once"),
+    ([*CAL, "--free", ","], 2, "--free ',' names no parameter"),
+    (["calibrate", "--targets", "bounds_not_free.toml", "--free", "csl.G_s"], 2, "--targets 'bounds_not_free.toml'"),
+    # repeated, contradictory or too short
+    ([*C, "--laws", "csl,csl"], 2, "--laws = 'csl,csl' names csl more than once"),
+    ([*K, "--duration-days", "1e-7"], 2, "--duration-days = 1e-07 must lie in (1e-06"),
+    ([*K, "--stress-MPa", "1000"], 3, "run stopped: --stress-MPa 1000 MPa is beyond"),
 ]
 
 MIX = (Path(__file__).resolve().parents[2] / "cslbench" / "data" / "dilger_mix.toml").read_text()
+PAPER = (Path(__file__).resolve().parents[2] / "materials" / "data" / "cusatis2011.toml").read_text()
 BAD_FILES = {
     "latin1.toml": "[csl]\nname = 'b\xe9ton'\n".encode("latin-1"),  # not UTF-8
     "ragged.csv": b"time_s,strain_N\n0,0\n1,2,3\n",  # a row with a field too many
@@ -185,6 +210,11 @@ BAD_FILES = {
     "huge_strain.csv": b"time_s,strain_N,strain_M,strain_L\n0,0,0,0\n1,1e300,0,0\n",
     "bool_mix.toml": re.sub(r"cement_content_kg_m3 = [0-9.]+", "cement_content_kg_m3 = true", MIX).encode(),
     "sieve_key.toml": MIX.replace("[sieve]", "[sieve]\ncolour = 1").encode(),
+    "unknown_mix.toml": (MIX.replace("[sieve]", "bogus = 1\n[sieve]")).encode(),
+    "bool_params.toml": PAPER.replace("mu = ", "mu = true # ", 1).encode(),
+    "extra_table.toml": (PAPER + "\n[extra]\nx = 1\n").encode(),
+    "twice.csv": b"time_s,strain_N,time_s\n0,0,0\n1,1e-4,1\n",
+    "bounds_not_free.toml": (Path(CAL[2]).read_text() + '\n[bounds]\n"csl.sigma_t" = [1.0, 10.0]\n').encode(),
 }
 
 
@@ -352,9 +382,79 @@ def test_unreachable_scheduler_is_a_clear_error_at_once(tmp_path, capsys, monkey
     assert not (tmp_path / "o").exists()
 
 
+def test_a_scheduler_address_where_something_else_answers_is_refused(tmp_path, capsys):
+    """A server that is not Dask (here one that answers every connection with HTTP) is
+    refused at once, before any folder is made; Dask's client reads its reply as a frame
+    exabytes long, which ended in a MemoryError traceback."""
+    import socket
+    import threading
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen()
+
+    def answer():
+        while True:
+            conn, _ = server.accept()
+            conn.sendall(b"HTTP/1.1 200 OK\r\n\r\nnot dask" * 100)
+
+    threading.Thread(target=answer, daemon=True).start()
+    address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    rc = main(["study", "dif", "--mode", "tension", "--scheduler", address, "--out", str(tmp_path / "o")])
+    line = capsys.readouterr().err.strip()
+    assert rc == 2 and "--scheduler" in line and "not a Dask scheduler" in line and "\n" not in line
+    assert not (tmp_path / "o").exists()
+
+
 def test_history_file_errors_name_the_file_and_line(tmp_path, capsys):
     f = tmp_path / "h.csv"
     f.write_text("time_s,strain_N,strain_M,strain_L\n0,0,0,0\n1,1e-4,0,0\n0.5,2e-4,0,0\n")
     assert main(["strut", "--law", "csl", "--history", str(f), "--out", str(tmp_path / "o")]) == 2
     line = capsys.readouterr().err.strip()
     assert "h.csv" in line and "line 4" in line and "\n" not in line
+
+
+def test_the_integrator_options_table_is_the_integrators_own_fields():
+    """``cli_checks.INTEGRATOR_OPTIONS`` (checked before JAX loads) names, for each built-in
+    integrator, exactly the settings its class has; and ``lattice_run`` refuses the same
+    option in Python, naming the argument."""
+    import dataclasses
+
+    from cslbench import registry
+    from cslbench.cli_checks import INTEGRATOR_OPTIONS
+    from cslbench.jobs import lattice_run
+
+    for name in registry.lattice_integrator_names():
+        fields = {f.name for f in dataclasses.fields(registry.integrators.get(name))}
+        for option, (dest, owners) in INTEGRATOR_OPTIONS.items():
+            assert (dest in fields) == (name in owners), (option, name)
+    with pytest.raises(ValueError, match="periods = 5 is not a setting of integrator = 'newton'"):
+        lattice_run(mode="tension", integrator="newton", periods=5, particles_scale=0.1)
+
+
+def test_an_empty_out_is_refused(tmp_path, capsys, monkeypatch):
+    """``--out ""`` is the working folder to pathlib; with --overwrite it would be written into."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3", "--out", "", "--overwrite"]) == 2
+    line = capsys.readouterr().err.strip()
+    assert "--out = '' is empty" in line and "\n" not in line
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_python_jobs_refuse_what_the_command_line_refuses(tmp_path):
+    """``jobs.demo`` checks its folder before the runs as ``Result.save`` does (a user's own
+    results.csv is kept); ``jobs.creep_test`` takes no boolean for a number, and bounds its steps."""
+    from cslbench import jobs
+
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "results.csv").write_text("precious\n")
+    with pytest.raises(ValueError, match="files cslbench did not write"):
+        jobs.demo(out=mine, figure=False)
+    assert (mine / "results.csv").read_text() == "precious\n" and sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
+    with pytest.raises(ValueError, match="stress_MPa = True"):
+        jobs.creep_test(stress_MPa=True, duration_days=1e-3)
+    with pytest.raises(ValueError, match="per_decade = 10000000 must be at most"):
+        jobs.creep_test(per_decade=10**7)
+    with pytest.raises(ValueError, match="duration_days = 1e-07 must be > 1e-06 days"):
+        jobs.creep_test(duration_days=1e-7)

@@ -136,6 +136,23 @@ def test_a_study_folder_is_not_a_strut_folder(tmp_path, capsys):
     assert (out / "report.md").read_text() == "the study's report\n"
 
 
+def test_overwrite_of_another_jobs_folder_removes_its_cache(tmp_path):
+    """``--overwrite`` into a study's folder removes that job's files and its ``cache/`` (a
+    fit's or a study's own), and keeps a file the bench did not write."""
+    from cslbench.io.output import read_manifest, write_manifest
+
+    out = tmp_path / "study"
+    (out / "cache" / "abc").mkdir(parents=True)
+    (out / "cache" / "abc" / "results.csv").write_text("another study's run\n")
+    write_manifest(out, ["report.md"], job={"command": "study dif"})
+    (out / "report.md").write_text("the study's report\n")
+    (out / "notes.txt").write_text("mine\n")
+    assert main([*S, "--max-strain", "1e-4", "--no-figure", "--overwrite", "--out", str(out)]) == 0
+    assert not (out / "cache").exists() and not (out / "report.md").exists()
+    assert (out / "notes.txt").read_text() == "mine\n"
+    assert read_manifest(out)["job"] is None and "results.csv" in read_manifest(out)["files"]
+
+
 def test_a_fit_folder_takes_only_the_same_fit(tmp_path, capsys):
     """calibrate into the folder of a fit of other free parameters is refused before any run
     (it would replace that fit's params.toml and report.md)."""
