@@ -14,6 +14,7 @@ import argparse
 import math
 import re
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -805,7 +806,7 @@ def _creep(args) -> int:
             from .jobs.strut_creep import compliance_figure
 
             compliance_figure([res], out / "compliance.png")
-        written = sorted(p.name for p in out.iterdir())
+        written = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     d = res.data
     print(
         f"compliance at {d['time_after_loading_d'].iloc[-1]:.4g} days: {d['compliance_per_MPa'].iloc[-1]:.5g} /MPa "
@@ -958,6 +959,9 @@ def _laws(args) -> int:
 
 
 def _study(args) -> int:
+    from .io.output import write_manifest
+
+    start = time.time()
     try:
         return _run_study(args)
     except KeyboardInterrupt as err:
@@ -967,6 +971,11 @@ def _study(args) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
+    finally:  # the files the study wrote are its own: an --overwrite by another job removes them
+        out = Path(args.out)
+        if out.is_dir():
+            ours = [p.name for p in out.iterdir() if p.is_file() and not p.name.startswith(".")]
+            write_manifest(out, [n for n in ours if (out / n).stat().st_mtime >= start - 1.0])
 
 
 def _print_study_files(out) -> None:
@@ -1042,7 +1051,12 @@ def _resumable_job(args) -> dict | None:
     budget may change on a resume); None for the other commands, whose folder must be new or
     empty."""
     if args.command == "study":
-        return {"command": f"study {args.study_command}"}
+        # every option that changes what the study computes or writes (not where, nor on what)
+        where = {"command", "study_command", "scheduler", "workers", "out", "overwrite"}
+        return {
+            "command": f"study {args.study_command}",
+            **{k: v for k, v in sorted(vars(args).items()) if k not in where},
+        }
     if args.command == "calibrate":
         import hashlib
 

@@ -10,6 +10,7 @@ before the run starts.
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 from .constants import (
@@ -107,6 +108,8 @@ def overrides(items) -> dict:
             number = None
         if not sep or not key or number is None:
             raise ValueError(f"--set {item!r} must be KEY=NUMBER, e.g. csl.long_strut_margin=0.99")
+        if key.strip() in out:  # which one was meant: the command line cannot say
+            raise ValueError(f"--set {item!r}: {key.strip()} is set twice; give each parameter once")
         out[key.strip()] = number
     return out
 
@@ -121,6 +124,8 @@ def existing_file(option: str, value):
     ``materials.files.read_text``)."""
     if value is not None and not Path(value).is_file():
         raise ValueError(f"{option} = {str(value)!r}: {_not_a_file(value)}")
+    if value is not None and str(value).endswith(("/", os.sep)):  # pathlib drops the slash
+        raise ValueError(f"{option} = {str(value)!r} ends with '/', but it is a file, not a folder")
 
 
 def direction(value: str):
@@ -248,7 +253,13 @@ def check(args) -> None:
             if args.periods is not None:
                 number("--periods", args.periods, 0.0, lo_open=True)
             if args.steps is not None:
-                count("--steps", args.steps, maximum=MAX_LOAD_STEPS // max(getattr(args, "refine", 1), 1))
+                refine = max(getattr(args, "refine", 1), 1) if isinstance(getattr(args, "refine", 1), int) else 1
+                if isinstance(args.steps, int) and args.steps * refine > MAX_LOAD_STEPS:
+                    raise ValueError(
+                        f"--steps = {args.steps} with --refine {refine} is {args.steps * refine:,} load steps, more "
+                        f"than {MAX_LOAD_STEPS:,} (a bound on the run's size)"
+                    )
+                count("--steps", args.steps)
             if args.rtol is not None:
                 # below 1e-12 the residual's own round-off (float64 sums over thousands of struts)
                 # is of its order: such a tolerance is never met, the run only iterates

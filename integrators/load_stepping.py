@@ -283,7 +283,8 @@ class LoadStepping(AbstractIntegrator):
         steps = self.steps * self.refine
         grid = np.linspace(0.0, T, steps + 1) if grid is None else np.asarray(grid, dtype=float)
         n_steps = grid.size - 1
-        bar = Progress(n_steps, type(self).__name__, progress, long=20)
+        # long=0: a few load steps can each take minutes; off a terminal they say they move
+        bar = Progress(n_steps, type(self).__name__, progress, long=0)
         k_step, j = 0, 1  # accepted steps; index of the next grid time
         peak_scale = 0.0  # the largest load of the accepted steps, N
         u, slope = 0.0, None  # load control: displacement factor of the driven DOFs and dR/du

@@ -231,33 +231,34 @@ def load_targets(path) -> tuple[tuple[Target, ...], dict]:
     """The targets of the TOML file ``path`` and its ``[bounds]`` ({name: (lower, upper)}),
     every field checked (``ValueError`` naming the file, the target and the field)."""
     p = Path(path)
+    src = f"targets = {str(p)!r}"  # the command line names it --targets
     try:
         doc = tomllib.loads(read_text(path, "targets", "targets file"))
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"targets = {str(p)!r} is not valid TOML: {err}") from None
     unknown = sorted(set(doc) - {"target", "bounds"})
     if unknown:
-        raise ValueError(f"{p}: unknown table(s) {unknown}; a targets file has [[target]] tables and [bounds]")
+        raise ValueError(f"{src}: unknown table(s) {unknown}; a targets file has [[target]] tables and [bounds]")
     tables = doc.get("target")
     if not isinstance(tables, list) or not tables:
-        raise ValueError(f"{p}: no [[target]] table")
-    targets = tuple(_target(i, t, str(p)) for i, t in enumerate(tables))
+        raise ValueError(f"{src}: no [[target]] table")
+    targets = tuple(_target(i, t, src) for i, t in enumerate(tables))
     seen = {}
     for i, t in enumerate(targets):  # a report, a weight, a fit could not tell the two apart
         key = json.dumps([t.quantity, t.runs()], sort_keys=True, default=str)
         if key in seen:
             raise ValueError(
-                f"{p}: targets {seen[key] + 1} and {i + 1} measure the same {t.quantity} on the same runs; "
+                f"{src}: targets {seen[key] + 1} and {i + 1} measure the same {t.quantity} on the same runs; "
                 "give one (with the weight it should have)"
             )
         seen[key] = i
         if t.label in {u.label for u in targets[:i]}:
-            raise ValueError(f"{p}: two targets are named {t.label!r}; give each its own name")
+            raise ValueError(f"{src}: two targets are named {t.label!r}; give each its own name")
     bounds = {}
     for name, pair in doc.get("bounds", {}).items():
         ok = isinstance(pair, list) and len(pair) == 2
         ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in pair)
         if not ok or not (0 < pair[0] < pair[1] < math.inf):
-            raise ValueError(f"{p}: [bounds] {name} = {pair!r} must be [lower, upper] with 0 < lower < upper")
+            raise ValueError(f"{src}: [bounds] {name} = {pair!r} must be [lower, upper] with 0 < lower < upper")
         bounds[name] = (float(pair[0]), float(pair[1]))
     return targets, bounds

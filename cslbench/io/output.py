@@ -40,8 +40,12 @@ MIN_FREE_BYTES = 50 * 2**20
 def check_output(path, *, overwrite: bool = False, option: str = "--out", job: dict | None = None) -> Path:
     """Raise ``ValueError`` naming ``option`` unless ``path`` can take a job's results: ``job``
     (a resumable job's identity, JSON-ready) accepts the folder that job wrote."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ValueError(f"{option} = {path!r} must be a folder's path")
     if not str(path).strip():  # Path("") is the working folder: never a folder a user meant
         raise ValueError(f"{option} = {str(path)!r} is empty; give a folder")
+    if str(path).startswith("~"):  # the shell expands it unquoted; pandas would, Path does not
+        raise ValueError(f"{option} = {str(path)!r} starts with '~', which was not expanded; give the full path")
     p = Path(path)
     if p.is_symlink() and not p.exists():
         raise ValueError(

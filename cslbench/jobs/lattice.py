@@ -120,6 +120,13 @@ def lattice_run(
     shape = registry.specimens.get(specimen, "specimen")
     integrator_cls = registry.integrators.get(integrator, "integrator")
     registry.laws.check(law, "law")
+    for name, value in (("rate", rate), ("max_strain", max_strain), ("particles_scale", particles_scale)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise ValueError(f"{name} = {value!r} must be a number")
+    if out is not None:  # refused now, not after the run (a command's own folder passes)
+        from ..io.output import claim
+
+        claim(out, option="out")
     if mode is not None:
         if mode not in MODES:
             raise ValueError(f"mode = {mode!r} must be one of {sorted(MODES)}")

@@ -3,6 +3,7 @@ a folder that is not ours refused, locked while in use, written through a stagin
 never outlives a failure."""
 
 import os
+from pathlib import Path
 
 import pytest
 
@@ -153,6 +154,24 @@ def test_overwrite_of_another_jobs_folder_removes_its_cache(tmp_path):
     assert read_manifest(out)["job"] is None and "results.csv" in read_manifest(out)["files"]
 
 
+def test_a_study_folder_takes_only_the_same_study(tmp_path, capsys):
+    """A study's folder is that study's: the same command resumes into it, and the same study
+    with another option (here the mode) is another job, refused before any run; the files a
+    study wrote are listed in its manifest, so that an --overwrite removes them."""
+    from cslbench.cli import _parser, _resumable_job
+    from cslbench.io.output import read_manifest, write_manifest
+
+    out = tmp_path / "dif"
+    out.mkdir()
+    tension = ["study", "dif", "--mode", "tension", "--out", str(out)]
+    write_manifest(out, [], job=_resumable_job(_parser().parse_args(tension)))
+    (out / "dif.csv").write_text("the tension study's table\n")
+    assert main(["study", "dif", "--mode", "compression", "--out", str(out)]) == 2
+    assert "another job's results (study dif)" in _one_line(capsys)
+    assert _resumable_job(_parser().parse_args(tension)) == read_manifest(out)["job"]
+    assert (out / "dif.csv").read_text() == "the tension study's table\n"
+
+
 def test_a_fit_folder_takes_only_the_same_fit(tmp_path, capsys):
     """calibrate into the folder of a fit of other free parameters is refused before any run
     (it would replace that fit's params.toml and report.md)."""
@@ -220,3 +239,25 @@ def test_version(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["--version"])
     assert exc.value.code == 0 and capsys.readouterr().out.startswith("cslbench ")
+
+
+def test_a_study_lists_the_files_it_wrote(tmp_path, monkeypatch):
+    """The files a study writes into its folder (its cache aside) go into the manifest, also
+    when it is interrupted, and a file that was there before it started does not."""
+    import cslbench.cli as cli
+    from cslbench.io.output import read_manifest
+
+    def study(args, interrupt):
+        (Path(args.out) / "dif.csv").write_text("the table\n")
+        if interrupt:
+            raise KeyboardInterrupt("SIGINT")
+        return 0
+
+    out = tmp_path / "s"
+    monkeypatch.setattr(cli, "_run_study", lambda args: study(args, False))
+    assert cli.main(["study", "dif", "--mode", "tension", "--out", str(out)]) == 0
+    assert read_manifest(out)["files"] == ["dif.csv"]
+    other = tmp_path / "t"
+    monkeypatch.setattr(cli, "_run_study", lambda args: study(args, True))
+    assert cli.main(["study", "dif", "--mode", "tension", "--out", str(other)]) == 130
+    assert read_manifest(other)["files"] == ["dif.csv"]

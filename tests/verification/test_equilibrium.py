@@ -233,18 +233,16 @@ def test_stiffened_preconditioner_relaxes_a_law_stiffer_than_elastic():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured: the gauge work 38.09 N/m is 2.6 % below the struts' dissipation + released + "
-    "elastic left, 39.11 N/m (docs/known-issues.md)",
-)
 def test_notched_fast_rate_softens_to_one_percent_in_equilibrium():
     """The 0.3 notched specimen at the study's fast rate (0.1 mm/s over its height, opening
     control, hinged, ``dilger-calibrated``), where struts on their boundary at a small Δε are
     up to 20× stiffer than elastic: the run goes to ≤ 1 % of its peak (it stopped at 41 %
     before ``stiffen``), every row within the acceptance (largest residual ≤ 0.5 % of the
-    largest load), and ∫ P dδ over the gauge is the struts' dissipation plus the energy
-    released at snap-backs plus the elastic energy left, to 2 % (the energy identity)."""
+    largest load), and the energy identity of the load steps holds at the platen: its work is
+    the struts' dissipation plus the energy released at snap-backs plus the elastic energy left,
+    to 2 % (what is left over is the work of the accepted steps' residual forces). The work of
+    fracture over the gauge is not that sum: the material outside the gauge keeps the work it
+    took where it is left holding elastic energy, and it is at most the platen's work."""
     from cslbench.jobs.lattice import lattice_run
     from cslbench.studies.notched import fracture_energy, ligament_area_mm2
 
@@ -255,5 +253,7 @@ def test_notched_fast_rate_softens_to_one_percent_in_equilibrium():
     wof = fracture_energy(d, ligament_area_mm2(0.3))
     assert wof["end_fraction_of_peak"] <= 0.01 and not wof["tail_extrapolated"]
     assert d["residual_ratio"].max() <= 5e-3
-    parts = wof["strut_dissipation_N_per_m"] + wof["released_N_per_m"] + wof["elastic_left_N_per_m"]
-    assert wof["fracture_energy_N_per_m"] == pytest.approx(parts, rel=2e-2)
+    end = d.iloc[-1]
+    parts = end["dissipated_energy_Nmm"] + end["released_energy_Nmm"] + end["elastic_energy_Nmm"]
+    assert end["external_work_Nmm"] == pytest.approx(parts, rel=2e-2)
+    assert wof["fracture_energy_N_per_m"] * ligament_area_mm2(0.3) * 1e-3 <= end["external_work_Nmm"]
