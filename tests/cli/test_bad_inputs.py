@@ -196,6 +196,8 @@ CASES = [
     (["calibrate", "--targets", "bounds_not_free.toml", "--free", "csl.G_s"], 2, "--targets 'bounds_not_free.toml'"),
     # repeated, contradictory or too short
     ([*C, "--laws", "csl,csl"], 2, "--laws = 'csl,csl' names csl more than once"),
+    ([*S, "--set", "csl.mu=0.5", "--set", "csl.mu=0.6"], 2, "csl.mu is set twice"),
+    (["strut", "--law", "csl", "--history", "twice.csv/"], 2, "ends with '/', but it is a file"),
     ([*K, "--duration-days", "1e-7"], 2, "--duration-days = 1e-07 must lie in (1e-06"),
     ([*K, "--stress-MPa", "1000"], 3, "run stopped: --stress-MPa 1000 MPa is beyond"),
 ]
