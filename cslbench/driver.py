@@ -96,7 +96,7 @@ def _result(specimen, material, integrator, protocol, raw: dict, wall: float, la
         meta["equilibrium"] = equilibrium_summary(raw)
     snapshots = []
     if raw.get("snapshots"):
-        # per-strut fields at the snapshot times: the crack openings (EQUATIONS.md §3) and the
+        # per-strut fields at the snapshot times: the crack openings (docs/equations.md, Rate-independent CSL) and the
         # fields the integrator measured itself (a load stepper's dissipation per strut)
         k = np.asarray(material.elastic_stiffness(specimen.struts))
         length = np.asarray(specimen.struts.l)

@@ -102,7 +102,7 @@ def maxwell_equivalent(t_load_s: float, ms, age_at_loading_days: float | None = 
 def strut_creep_compliance(
     t_after_days, ms, E_a: float, l_a: float, l_c: float, age_at_loading_days: float | None = None
 ) -> np.ndarray:
-    """Normal strain per unit constant normal stress of a strut (1/MPa), EQUATIONS.md §5:
+    """Normal strain per unit constant normal stress of a strut (1/MPa), docs/equations.md, Microprestress–Solidification creep:
     (l_a/E_a + l_c q1c)/l + (l_c/l)[q2 Q + q3 ln(1 + ((t - t0)/λ0)^n) + q4 ln(t/t0)]."""
     t0 = ms.age_at_loading_days if age_at_loading_days is None else age_at_loading_days
     t_after = np.asarray(t_after_days, dtype=float)

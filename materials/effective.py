@@ -57,7 +57,7 @@ def step_rate(d_eps, dt):
 
 def crack_opening(strain, stress, stiffness, l):
     """Crack opening w (mm) of struts: l·√((ε_N - σ_N/E_N)² + (ε_T - σ_T/E_T)²)
-    (EQUATIONS.md §8), with (E_N, E_T, E_T) = ``stiffness`` (n, 3), the law's elastic
+    (docs/equations.md, Crack opening), with (E_N, E_T, E_T) = ``stiffness`` (n, 3), the law's elastic
     (unloading) stiffness, and ε_T, σ_T the shear resultants."""
     inelastic = strain - stress / stiffness
     return l * jnp.sqrt(inelastic[..., 0] ** 2 + inelastic[..., 1] ** 2 + inelastic[..., 2] ** 2)

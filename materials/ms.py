@@ -188,12 +188,3 @@ class MS(AbstractMaterial):
         x_new = y - (b[:, None] / w) * sig_new
         gamma = state.gamma * (1.0 - k.P) + J * sig_old[..., None] * k.P + J * (sig_new - sig_old)[..., None] * k.R
         return sig_new, MSState(strain, x_new, sigma, gamma, k.S)
-
-    def describe_chain(self) -> dict:
-        return {
-            "tau_days": np.asarray(self.tau_days).tolist(),
-            "amplitude": np.asarray(self.amplitude).tolist(),
-            "range_days": list(self.chain_range_days),
-            "max_relative_error": self.chain_error,
-            "solver": type(self.solver).__name__,
-        }

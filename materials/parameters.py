@@ -95,7 +95,7 @@ class CSLParameters(eqx.Module):
     - ``long_strut_margin`` m (-), [0, 1), static (default 0, not in the paper): what to do
       with a strut at least as long as its characteristic length l_t or l_s, whose softening
       would snap back.  m = 0 refuses it (``ValueError`` naming the strut).  0 < m < 1
-      applies the LDPM strength reduction [EQUATIONS.md §3]: σ_t and σ_s of that strut are
+      applies the LDPM strength reduction [docs/equations.md, Rate-independent CSL]: σ_t and σ_s of that strut are
       both multiplied by r = min(1, √(m l_t/l), √(m l_s/l)), so that its regularised l_t, l_s
       are at least l/m; the fracture energies G_t, G_s are kept (``strut_strengths``).
 

@@ -44,7 +44,7 @@ def _cutoff(s, c, p):
 
 def strength_limit_sc(s, c, p):
     """σ0 from s = sin ω, c = cos ω (MPa): the hyperbola for ω >= 0, and the smaller
-    of hyperbola and cut-off for ω < 0 [EQUATIONS.md §3 interpretation]."""
+    of hyperbola and cut-off for ω < 0 [docs/equations.md, Rate-independent CSL interpretation]."""
     hyp = _hyperbola(s, c, p)
     return jnp.where(s >= 0.0, hyp, jnp.minimum(hyp, _cutoff(s, c, p)))
 
@@ -77,7 +77,7 @@ def characteristic_lengths(E0, p):
 def strength_reduction(E0, l, p):
     """Per-strut factor r = min(1, √(m l_t/l), √(m l_s/l)) on σ_t and σ_s, m = ``p.long_strut_margin``.
 
-    The LDPM reduction σ_t → σ_t √(0.99 l_t/l) [EQUATIONS.md §3], applied to σ_s with the
+    The LDPM reduction σ_t → σ_t √(0.99 l_t/l) [docs/equations.md, Rate-independent CSL], applied to σ_s with the
     same factor [choice: one factor keeps the shape of the strength domain, so σ_s >= μσ_t
     and Eq 5 stay valid].  Since l_t ∝ 1/σ_t², the reduced struts have l_t/r², l_s/r² >= l/m:
     finite softening moduli (K_t <= 2E0 m/(1 - m)) and unchanged fracture energies.
@@ -99,7 +99,7 @@ def strut_strengths(E0, l, p):
 
 def strength_slope(omega, K_t, K_s, K_c, alpha):
     """Boundary slope K(ω), MPa: linear in ω through K(π/2) = -K_t, K(0) = -K_s/α,
-    K(-π/2) = +K_c [EQUATIONS.md §3 interpretation of "linear interpolation"]."""
+    K(-π/2) = +K_c [docs/equations.md, Rate-independent CSL interpretation of "linear interpolation"]."""
     x = omega / HALF_PI  # in [-1, 1]
     shear = -K_s / alpha
     return jnp.where(x >= 0.0, shear + (-K_t - shear) * x, shear + (shear - K_c) * x)
@@ -128,6 +128,6 @@ def rate_factor(rate, l, c0, c1):
 def boundary(eps, F, sigma0, K, E0):
     """σ_b = F σ0 exp(K ⟨ε - F σ0/E0⟩ / σ0), MPa (Eq 9; Eq 4 for F = 1).
 
-    ⟨x⟩ = max(x, 0) [EQUATIONS.md §3: the mangled brackets read as Macaulay brackets].
+    ⟨x⟩ = max(x, 0) [docs/equations.md, Rate-independent CSL: the mangled brackets read as Macaulay brackets].
     """
     return F * sigma0 * jnp.exp(K * jnp.maximum(eps - F * sigma0 / E0, 0.0) / sigma0)

@@ -309,7 +309,7 @@ def lattice_creep(
     time_s, time_after_loading_d, sigma_A_MPa, sigma_R_MPa, gauge_strain, nominal_strain,
     compliance_per_MPa (gauge strain / stress), creep_coefficient (J(t)/J(FIRST_HELD_S) − 1),
     and the strut-level B3 curve at the mean l_a/l (``b3_compliance_per_MPa``,
-    ``b3_creep_coefficient``, EQUATIONS.md §5)."""
+    ``b3_creep_coefficient``, docs/equations.md, Microprestress–Solidification creep)."""
     for name, v in (("duration_days", duration_days), ("age_days", age_days), ("particles_scale", particles_scale)):
         if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
             raise ValueError(f"{name} = {v!r} must be a finite number > 0")

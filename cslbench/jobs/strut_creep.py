@@ -114,7 +114,7 @@ def compliance_figure(results, path=None):
         color="0.2",
         lw=3,
         alpha=0.35,
-        label="B3 (strut level, EQUATIONS.md §5)",
+        label="B3 (strut level, docs/equations.md, Microprestress–Solidification creep)",
     )
     for r in results:
         c = r.meta.get("creep", {})

@@ -55,14 +55,6 @@ class Shape:
             v -= float(np.prod(np.maximum(hi_c - lo_c, 0)))
         return v
 
-    def in_notch(self, x, tol=0.0):
-        """(n,) True where points lie strictly inside a notch (shrunk by ``tol``)."""
-        x = np.atleast_2d(x)
-        out = np.zeros(len(x), bool)
-        for lo, hi in self.notches:
-            out |= np.all((x > np.asarray(lo) + tol) & (x < np.asarray(hi) - tol), axis=1)
-        return out
-
     def clearance_ok(self, x, r):
         """(n,) True where spheres (centres x, radii r) keep clear of every notch box."""
         ok = np.ones(len(x), bool)

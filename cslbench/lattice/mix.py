@@ -1,4 +1,4 @@
-"""Concrete mix design -> number of coarse particles per size (paper §2, EQUATIONS.md §1).
+"""Concrete mix design -> number of coarse particles per size (paper §2, docs/equations.md, Geometry).
 
 n_i = j_i M_a / (ρ_a v_i), v_i = π D_i³/6, M_a = (a/c) c V, rounded to the nearest
 integer (ties to even).  Densities and the cement content are given in kg/m³ as in

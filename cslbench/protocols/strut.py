@@ -6,7 +6,7 @@ the target is a strain (-) or a stress (MPa).  It starts from the virgin state
 (time ``time[0]``, all targets zero).  Builders validate their input and raise a
 ``ValueError`` naming the argument, its value and the valid range.
 
-Direction-based helpers load along a fixed coupling angle ω (EQUATIONS.md §3):
+Direction-based helpers load along a fixed coupling angle ω (docs/equations.md, Rate-independent CSL):
 ε_N = ε sin ω, ε_M = ε cos ω/√α, ε_L = 0, so the effective strain is ε and its rate
 the requested one.
 """

@@ -1,4 +1,4 @@
-"""Rigid-particle kinematics of lattice struts (EQUATIONS.md §2), vectorised over struts.
+"""Rigid-particle kinematics of lattice struts (docs/equations.md, Kinematics), vectorised over struts.
 
 Particles carry 6 DOF: translation u (mm) and small rotation θ (rad).  A strut
 joins particles ``i`` (1) and ``j`` (2); its local frame rows are (n, m, ℓ) with n

@@ -32,7 +32,7 @@ def _skew(r):
 def strain_operator(data: LatticeData):
     """Per-strut blocks B_1, B_2 (s, 3, 6): ε = B_1 q_1 + B_2 q_2 with q = (u, θ) of the ends.
 
-    From EQUATIONS.md §2: u_c = u + θ x (c - x) = u - [c - x]x θ, ε = R Δ/l.
+    From docs/equations.md, Kinematics: u_c = u + θ x (c - x) = u - [c - x]x θ, ε = R Δ/l.
     """
     R = data.frames / data.length[:, None, None]
     blocks = []

@@ -1,6 +1,6 @@
 """The creep study: a lattice prism under sustained compression, a fraction of its own
 strength, with the full MS law for 10³–10⁴ days; its macroscopic compliance against the
-strut-level B3 curve (EQUATIONS.md §5).
+strut-level B3 curve (docs/equations.md, Microprestress–Solidification creep).
 
 Three runs, each from the public pieces and cached by ``cslbench.sweep``:
 
@@ -196,7 +196,7 @@ def _report(result, size, law, fraction, age, seed, out):
         f"({result['strength_MPa']:.2f} MPa, measured with the same law at {STRENGTH_RATE:g}/s, {result['strength_integrator']}): "
         f"{-result['stress_MPa']:.2f} MPa applied over {RAMP_S:g} s through the rigid top platen and held "
         f"{end:g} days (load-controlled quasi-static equilibrium).  Grey: the strut-level B3 compliance "
-        f"(EQUATIONS.md §5) at the lattice's mean aggregate share l_a/l = "
+        f"(docs/equations.md, Microprestress–Solidification creep) at the lattice's mean aggregate share l_a/l = "
         f"{result['meta']['mean_aggregate_ratio']:.3f}; dashed: the same lattice with every strut at that "
         f"share, where aging linear viscoelasticity makes the lattice's creep coefficient equal the strut's.*",
         "",

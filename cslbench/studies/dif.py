@@ -47,7 +47,7 @@ PAPER = {
     "compression": "with inertia 1-1.6, without ≈ 1-1.4 over 1e-6-10/s; quasi-static design strength ≈ 22 MPa",
     "tension": "with inertia 1-5, without ≈ 1-1.4 over 1e-9-10/s (close to compression's)",
 }
-"""What the paper reports (EQUATIONS.md §8)."""
+"""What the paper reports (docs/equations.md)."""
 
 
 def rates(mode: str, n: int) -> np.ndarray:
@@ -291,7 +291,7 @@ def _report(result, mode, size, law, seeds, params, static, out):
             for r, row in g.iterrows()
         ],
         "",
-        f"**Paper (EQUATIONS.md §8):** {PAPER[mode]}.",
+        f"**Paper (docs/equations.md):** {PAPER[mode]}.",
         f"**Bench:** with inertia {np.nanmin(g['dif_inertia']):.2f}-{np.nanmax(g['dif_inertia']):.2f}, without "
         f"{np.nanmin(g['dif_no_inertia']):.2f}-{np.nanmax(g['dif_no_inertia']):.2f} over "
         f"{g.index[np.isfinite(g['dif_no_inertia'])].min():.2g}-{g.index[np.isfinite(g['dif_no_inertia'])].max():.2g}/s.",

@@ -35,7 +35,7 @@ STOPPED_ABOVE = 0.1
 fraction of its peak is reported as failed; below it, its work of fracture is the rows' and
 the extrapolated tail's (``tail_extrapolated``), the stop named in the table."""
 PAPER = {"peak_load_N": (5088.0, 5728.0), "fracture_energy_N_per_m": (47.46, 52.05)}
-"""Slow and fast values the paper reports (EQUATIONS.md §8)."""
+"""Slow and fast values the paper reports (docs/equations.md, What the paper reports)."""
 
 
 def _cases(scale, law, params=None, platen="fixed", refine=1):
@@ -269,7 +269,7 @@ def _report(result, size, law, out):
         "gauge opening; the breakdown splits the platen's work as the integrator recorded it (its difference "
         "from the work of fracture is the work outside the gauge and the residual forces' work).",
         "",
-        f"**Paper (EQUATIONS.md §8):** peak {P_lo:g} → {P_hi:g} N ({P_hi / P_lo - 1:+.1%}), work of fracture "
+        f"**Paper (docs/equations.md):** peak {P_lo:g} → {P_hi:g} N ({P_hi / P_lo - 1:+.1%}), work of fracture "
         f"{G_lo:g} → {G_hi:g} N/m ({G_hi / G_lo - 1:+.1%}); "
         "after a 1000× increase softening reverses into hardening with a second peak; after a 1000× decrease "
         "the branch steepens until it rejoins the slow response.",

@@ -106,7 +106,7 @@ def test_strut_command_degrees_history_and_errors(tmp_path, capsys):
 def test_set_overrides_reach_the_law(tmp_path, capsys):
     """``--set``: σ_t = 4 MPa peaks at 4 MPa; a 40 mm strut (longer than l_s) is refused
     until ``csl.long_strut_margin`` is set, and then peaks at r σ_t, r = √(m l_s/l) with
-    l_s = 2αE0 G_s/σ_s² (EQUATIONS.md §3)."""
+    l_s = 2αE0 G_s/σ_s² (docs/equations.md, Rate-independent CSL)."""
     h = 1e-7  # strain step: the peak is caught to within E0 h below the strength
     base = [
         "strut",

@@ -72,7 +72,7 @@ def test_dif_small_is_physical(small_dif):
         if rec["inputs"]["integrator"] == "quasistatic":
             assert s[-1] < 0.8 * s.max() < s[-2]
     report = (out / "report.md").read_text()
-    assert "Paper (EQUATIONS.md §8)" in report and "dif.png" in report
+    assert "Paper (docs/equations.md)" in report and "dif.png" in report
     assert (out / "dif.png").stat().st_size > 0 and (out / "stress_strain.png").stat().st_size > 0
 
 
@@ -144,7 +144,7 @@ def test_notched_study_command(tmp_path):
     assert up["peak_load_N"] >= t.loc["slow", "peak_load_N"]
     # same loading as "fast" until the jump: the same peak
     assert down["peak_load_N"] == pytest.approx(t.loc["fast", "peak_load_N"], rel=1e-9)
-    assert (out / "notched.png").stat().st_size > 0 and "Paper (EQUATIONS.md §8)" in (out / "report.md").read_text()
+    assert (out / "notched.png").stat().st_size > 0 and "Paper (docs/equations.md)" in (out / "report.md").read_text()
 
 
 def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatch):

@@ -34,7 +34,7 @@ def test_uniform_lattice_creeps_like_its_strut(small_creep):
     """Aging linear viscoelasticity with one creep function for every strut (all at the
     same l_a/l; shear compliances 1/α of the normal ones, as the elastic ones): the lattice's
     compliance is that function times the elastic lattice's, so its creep coefficient is
-    the strut's B3 curve (EQUATIONS.md §5), independent of the lattice's structure."""
+    the strut's B3 curve (docs/equations.md, Microprestress–Solidification creep), independent of the lattice's structure."""
     out, res = small_creep
     t = pd.read_csv(out / "creep.csv")
     held = t["time_after_loading_d"] >= FIRST_HELD_S / DAY * (1 - 1e-9)

@@ -32,7 +32,7 @@ def q_reference(t, t0, ms):
 
 
 def b3_strut(t_after, t0, ps, scale=1.0):
-    """ε/σ of a strut under constant stress from age t0 (EQUATIONS.md §5), 1/MPa."""
+    """ε/σ of a strut under constant stress from age t0 (docs/equations.md, Microprestress–Solidification creep), 1/MPa."""
     ms, c = ps.ms, ps.csl
     q = np.array([q_reference(t0 + t, t0, ms) for t in t_after])
     creep = ms.q2 * q + ms.q3 * np.log1p((t_after / ms.lambda0_days) ** ms.n) + ms.q4 * np.log((t0 + t_after) / t0)

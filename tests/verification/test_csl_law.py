@@ -265,7 +265,7 @@ def _with_margin(p, m):
 
 
 def _reduction(E0, l, p, m):
-    """r = min(1, √(m l_t/l), √(m l_s/l)) in plain floats (EQUATIONS.md §3, LDPM)."""
+    """r = min(1, √(m l_t/l), √(m l_s/l)) in plain floats (docs/equations.md, Rate-independent CSL, LDPM)."""
     l_t, l_s = char_lengths(E0, p)
     return min(1.0, math.sqrt(m * l_t / l), math.sqrt(m * l_s / l))
 
