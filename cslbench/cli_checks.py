@@ -40,17 +40,32 @@ fields (a test checks this table against the built-ins' fields)."""
 
 
 def integrator_options(args) -> None:
-    """Refuse a ``lattice run`` option that the chosen built-in integrator has no setting for."""
+    """Refuse a ``lattice run`` option that the chosen built-in integrator has no setting for,
+    and an integrator option's value out of its range."""
     known = {name for _, owners in INTEGRATOR_OPTIONS.values() for name in owners} | {"explicit"}
-    if args.integrator not in known:
-        return
     for option, (dest, owners) in INTEGRATOR_OPTIONS.items():
-        if getattr(args, dest) is not None and args.integrator not in owners:
+        if args.integrator in known and getattr(args, dest) is not None and args.integrator not in owners:
             takes = [o for o, (_, own) in INTEGRATOR_OPTIONS.items() if args.integrator in own]
             raise ValueError(
                 f"{option} is not a setting of --integrator {args.integrator!r} (it sets {', '.join(owners)}); "
                 f"{args.integrator!r} takes {', '.join(takes)}"
             )
+    if args.record_every is not None:
+        count("--record-every", args.record_every)
+    if args.periods is not None:
+        number("--periods", args.periods, 0.0, lo_open=True)
+    if args.steps is not None:
+        refine = max(getattr(args, "refine", 1), 1) if isinstance(getattr(args, "refine", 1), int) else 1
+        if isinstance(args.steps, int) and args.steps * refine > MAX_LOAD_STEPS:
+            raise ValueError(
+                f"--steps = {args.steps} with --refine {refine} is {args.steps * refine:,} load steps, more "
+                f"than {MAX_LOAD_STEPS:,} (a bound on the run's size)"
+            )
+        count("--steps", args.steps)
+    if args.rtol is not None:
+        # below 1e-12 the residual's own round-off (float64 sums over thousands of struts)
+        # is of its order: such a tolerance is never met, the run only iterates
+        number("--rtol", args.rtol, 1e-12, 1.0, hi_open=True)
 
 
 def shipped_sets() -> tuple[str, ...]:
@@ -247,23 +262,7 @@ def check(args) -> None:
             number("--ramp-fraction", args.ramp_fraction, 0.0, 1.0)
             if args.stop_fraction is not None:
                 number("--stop-post-peak", args.stop_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
-            if args.record_every is not None:
-                count("--record-every", args.record_every)
             integrator_options(args)
-            if args.periods is not None:
-                number("--periods", args.periods, 0.0, lo_open=True)
-            if args.steps is not None:
-                refine = max(getattr(args, "refine", 1), 1) if isinstance(getattr(args, "refine", 1), int) else 1
-                if isinstance(args.steps, int) and args.steps * refine > MAX_LOAD_STEPS:
-                    raise ValueError(
-                        f"--steps = {args.steps} with --refine {refine} is {args.steps * refine:,} load steps, more "
-                        f"than {MAX_LOAD_STEPS:,} (a bound on the run's size)"
-                    )
-                count("--steps", args.steps)
-            if args.rtol is not None:
-                # below 1e-12 the residual's own round-off (float64 sums over thousands of struts)
-                # is of its order: such a tolerance is never met, the run only iterates
-                number("--rtol", args.rtol, 1e-12, 1.0, hi_open=True)
             count("--snapshots", args.snapshots, 0, maximum=MAX_SNAPSHOTS)
             if args.control == "opening":
                 if args.specimen != "notched":

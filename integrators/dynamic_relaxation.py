@@ -117,12 +117,9 @@ class DynamicRelaxation(AbstractIntegrator):
         try:
             out = explicit.integrate(specimen, material, protocol, progress=progress)
         except RunTooLong as err:  # its length is set by periods and refine, not by a time scale
-            raise RunTooLong(
+            raise err.renamed(
                 f"periods = {self.periods:g} (with refine = {self.refine}) would take {err.steps:.3g} relaxation "
-                f"steps of dt = {err.dt:.3g} s, more than {err.bound:.3g}: lower periods or refine",
-                steps=err.steps,
-                bound=err.bound,
-                dt=err.dt,
+                f"steps of dt = {err.dt:.3g} s, more than {err.bound:.3g}: lower periods or refine"
             ) from None
         out["time_scale"] = explicit.time_scale
         out["damping_per_s"] = explicit.damping

@@ -30,3 +30,7 @@ class RunTooLong(ValueError):
         self.steps = steps
         self.bound = bound
         self.dt = dt
+
+    def renamed(self, message: str) -> "RunTooLong":
+        """The same refusal in the words of the caller's own settings."""
+        return RunTooLong(message, steps=self.steps, bound=self.bound, dt=self.dt)

@@ -51,6 +51,20 @@ def placed_geometry(specimen: str, seed: int, particles_scale: float):
         ) from None
 
 
+def _integrator_settings(integrator: str, integrator_cls, **settings) -> dict:
+    """The settings given (not None; None is the integrator's own default). One the integrator
+    does not have is refused, not ignored: a user who gave it expects it to act."""
+    given = {k: v for k, v in settings.items() if v is not None}
+    own = {f.name for f in dataclasses.fields(integrator_cls)}
+    for name, value in given.items():
+        if name not in own:
+            raise ValueError(
+                f"{name} = {value} is not a setting of integrator = {integrator!r}, whose settings "
+                f"of these are {', '.join(sorted(own & set(settings)))}"
+            )
+    return given
+
+
 def lattice_run(
     *,
     specimen="prism",
@@ -162,21 +176,10 @@ def lattice_run(
     ps = materials.parameter_set(params, sections=registry.law_sections())
     duration = max_strain / abs(rate)
     times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
-    # None: the integrator's own default. A setting the integrator does not have is refused (a
-    # user who gave it expects it to act). Built before the lattice, so that its settings are
-    # refused before any work
-    given = {
-        k: v
-        for k, v in dict(steps=steps, rtol=rtol, periods=periods, record_every=record_every).items()
-        if v is not None
-    }
-    own = {f.name for f in dataclasses.fields(integrator_cls)}
-    for name, value in given.items():
-        if name not in own:
-            raise ValueError(
-                f"{name} = {value} is not a setting of integrator = {integrator!r}, whose settings "
-                f"of these are {', '.join(sorted(own & {'steps', 'rtol', 'periods', 'record_every'}))}"
-            )
+    # the integrator is built before the lattice, so that its settings are refused before any work
+    given = _integrator_settings(
+        integrator, integrator_cls, steps=steps, rtol=rtol, periods=periods, record_every=record_every
+    )
     options = dict(
         failure_dir=None if out is None else str(Path(out) / "failure"),
         snapshot_times=times,
@@ -226,12 +229,9 @@ def lattice_run(
     except RunTooLong as err:
         if not isinstance(integ, ExplicitDynamics):  # a relaxation names its own settings
             raise
-        raise RunTooLong(
+        raise err.renamed(
             f"rate = {rate:g} 1/s up to max_strain = {max_strain:g} would take {err.steps:.3g} explicit steps "
-            f"of dt = {err.dt:.3g} s, more than {err.bound:.3g}: raise the rate or lower the end strain",
-            steps=err.steps,
-            bound=err.bound,
-            dt=err.dt,
+            f"of dt = {err.dt:.3g} s, more than {err.bound:.3g}: raise the rate or lower the end strain"
         ) from None
     except ConvergenceError as err:
         # Newton stops where the descending branch snaps back: the curve up to there is the
