@@ -145,6 +145,16 @@ def _out_option(s, required=True, default=None):
     s.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
 
 
+def _geometry_option(s):
+    s.add_argument(
+        "--geometry",
+        default=None,
+        metavar="PREFIX",
+        help="a Chrono Workbench geometry (the prefix of its PREFIX-data-*.dat files) instead of --specimen; "
+        "loaded along z, its bounding box's faces the platens",
+    )
+
+
 REFINE_HELP = (
     "divide the integrator's numerical resolution by K: K x the load steps (and rtol / K), K x the "
     "relaxation's drive, dt / K of the explicit and strut steps; a converged answer does not move (default: 1)"
@@ -332,7 +342,24 @@ def _parser() -> argparse.ArgumentParser:
         "shear alpha E0) and solves a uniaxial test with laterally free ends. Writes DIR/elastic.json with E_MPa, "
         "nu, E0_MPa (mean strut modulus) and alpha.",
     )
-    for q in (b, e):
+    x = lsub.add_parser(
+        "export",
+        help="write a specimen's lattice as Chrono Workbench geometry files (Chrono, JAX-LDPM, FERIS, ParaView)",
+        description="Writes DIR/NAME-data-nodes.dat, -data-particles.dat (diameter 0: a surface node), "
+        "-data-tets.dat, -data-facets.dat (LDPM layout, 12 facets per tetrahedron), -data-facetsVertices.dat "
+        "and -para-mesh.000.vtk (docs/lattices.md, Geometry in and out). Reading them back with "
+        "'lattice import' gives the same lattice to round-off.",
+    )
+    x.add_argument("--format", default="workbench", choices=["workbench"], help="file layout (default: workbench)")
+    x.add_argument("--name", default=None, help="file prefix inside DIR (default: the specimen's name)")
+    x.add_argument(
+        "--particles-scale",
+        type=float,
+        default=1.0,
+        metavar="X",
+        help="scale the specimen dimensions by X^(1/3): about X times the particles (default: 1)",
+    )
+    for q in (b, e, x):
         q.add_argument(
             "--specimen",
             default="prism",
@@ -343,6 +370,23 @@ def _parser() -> argparse.ArgumentParser:
         q.add_argument("--mix", default=None, metavar="FILE", help="mix-design TOML (default: the Dilger mix)")
         q.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
         _out_option(q)
+    im = lsub.add_parser(
+        "import",
+        help="read a Chrono Workbench geometry (LDPM or CSL facets): statistics, VTK + JSON",
+        description="Reads PREFIX-data-nodes.dat, -data-particles.dat, -data-tets.dat, -data-facets.dat (19 "
+        "columns LDPM or 24 CSL, with -data-edges.dat) and -data-facetsVertices.dat into a lattice: a strut per "
+        "particle pair that shares facets, its area the facets' projected areas. Writes DIR/lattice.vtu and "
+        "DIR/lattice.json as 'lattice build' does; 'lattice elastic --geometry PREFIX' and 'lattice run "
+        "--geometry PREFIX' load it.",
+    )
+    im.add_argument(
+        "prefix", metavar="PREFIX", help="the files' common prefix, e.g. DIR/NAME of DIR/NAME-data-nodes.dat"
+    )
+    im.add_argument("--format", default="workbench", choices=["workbench"], help="file layout (default: workbench)")
+    im.add_argument("--mix", default=None, metavar="FILE", help="mix-design TOML for the density (default: Dilger)")
+    _out_option(im)
+    for q in (e,):
+        _geometry_option(q)
     rn = lsub.add_parser(
         "run",
         help="uniaxial lattice run with any law, with inertia (explicit) or without (quasistatic)",
@@ -354,6 +398,7 @@ def _parser() -> argparse.ArgumentParser:
         "that turns non-finite stops the run with its single-strut reproducer in DIR/failure/.",
     )
     rn.add_argument("--specimen", default="prism", choices=specimen_names, help="specimen (default: prism)")
+    _geometry_option(rn)
     rn.add_argument(
         "--platen",
         default="fixed",
@@ -828,6 +873,7 @@ def _lattice(args) -> int:
         params = _parameter_set(args)
         res = lattice_run(
             specimen=args.specimen,
+            geometry=args.geometry,
             law=args.law,
             rate=args.rate,
             mode=args.mode,
@@ -858,11 +904,23 @@ def _lattice(args) -> int:
         written = [str(p.relative_to(Path(args.out))) for p in res.written]
         return _finish(args, written, res.meta["interrupted_reason"], f"{len(d)} rows")
     from .io.output import staged
+    from .io.workbench import read_workbench, write_workbench
 
     mix = MixDesign.from_toml(args.mix)
-    data = registry.specimens.get(args.specimen, "--specimen").geometry(args.seed, mix=mix)
+    if args.lattice_command == "export":
+        from .jobs.lattice import placed_geometry
+
+        data = placed_geometry(args.specimen, args.seed, args.particles_scale, mix=mix)[0]
+        with staged(args.out) as out:
+            names = [p.name for p in write_workbench(data, out / (args.name or args.specimen))]
+        print(f"{data.n_particles} particles, {len(data.ends)} struts, {len(data.tets)} tetrahedra")
+        return _finish(args, names, None)
+    if args.lattice_command == "import" or getattr(args, "geometry", None):
+        data = read_workbench(args.prefix if args.lattice_command == "import" else args.geometry, mix=mix)
+    else:
+        data = registry.specimens.get(args.specimen, "--specimen").geometry(args.seed, mix=mix)
     stats = data.statistics()
-    if args.lattice_command == "build":
+    if args.lattice_command in ("build", "import"):
         with staged(args.out) as out:
             write_vtk(data, out / "lattice.vtu")
             write_json(out / "lattice.json", stats)
@@ -894,7 +952,7 @@ def _lattice(args) -> int:
             "alpha": ps.csl.alpha,
             "E0_MPa": float(k[:, 0].mean()),
             "seed": args.seed,
-            "specimen": args.specimen,
+            "specimen": args.specimen if args.geometry is None else data.source,
             "lattice": {key: stats[key] for key in ("particles", "struts")},
         }
     )

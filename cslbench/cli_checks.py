@@ -39,6 +39,33 @@ refused here, before JAX loads; a plugin integrator's are checked by ``lattice_r
 fields (a test checks this table against the built-ins' fields)."""
 
 
+def geometry_options(args) -> None:
+    """A Workbench geometry (``--geometry PREFIX``, ``lattice import PREFIX``) is the lattice: the
+    options that make one do not apply to it; its files are checked when read."""
+    prefix = args.prefix if args.lattice_command == "import" else getattr(args, "geometry", None)
+    if prefix is None:
+        return
+    if not prefix or prefix.endswith(("/", "\\")):
+        raise ValueError(
+            f"{'PREFIX' if args.lattice_command == 'import' else '--geometry'} = {prefix!r} must be "
+            "a path prefix such as DIR/NAME (of DIR/NAME-data-nodes.dat, ...)"
+        )
+    if args.lattice_command == "import":
+        return
+    given = [
+        f"{name} {value}"
+        for name, value, default in (
+            ("--specimen", args.specimen, "prism"),
+            ("--seed", args.seed, 0),
+            ("--particles-scale", getattr(args, "particles_scale", 1.0), 1.0),
+            ("--control", getattr(args, "control", "platen"), "platen"),
+        )
+        if value != default
+    ]
+    if given:
+        raise ValueError(f"--geometry {prefix} is the lattice: {', '.join(given)} do not apply to it")
+
+
 def integrator_options(args) -> None:
     """Refuse a ``lattice run`` option that the chosen built-in integrator has no setting for,
     and an integrator option's value out of its range."""
@@ -248,11 +275,18 @@ def check(args) -> None:
         number("--l-a", args.l_a, 0.0, lo_open=True, unit="mm")
         number("--l-c", args.l_c, 0.0, lo_open=True, unit="mm")
     elif cmd == "lattice":
-        if args.lattice_command in ("build", "elastic"):
+        geometry_options(args)
+        if args.lattice_command == "import":
+            existing_file("--mix", args.mix)
+        elif args.lattice_command in ("build", "elastic", "export"):
             count("--seed", args.seed, 0)
             existing_file("--mix", args.mix)
             if args.lattice_command == "elastic" and args.alpha is not None:
                 number("--alpha", args.alpha, 0.0, 1.0, lo_open=True)
+            if args.lattice_command == "export":
+                number("--particles-scale", args.particles_scale, 1e-3, 1e3)
+                if args.name is not None and (not args.name or Path(args.name).name != args.name):
+                    raise ValueError(f"--name = {args.name!r} must be a file name prefix, without a folder")
         else:
             count("--seed", args.seed, 0)
             rate("--rate", args.rate, signed=True)  # with --mode a magnitude, its sign ignored

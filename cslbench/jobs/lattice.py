@@ -28,7 +28,7 @@ MODES = {"compression": -1.0, "tension": 1.0}
 """Loading modes and the sign they give the strain rate."""
 
 
-def placed_geometry(specimen: str, seed: int, particles_scale: float):
+def placed_geometry(specimen: str, seed: int, particles_scale: float, *, mix=None):
     """(``LatticeData``, size mm, gauge length mm) of the registered ``specimen`` scaled by
     ``particles_scale``; a mix whose particles cannot be placed in it is a ``ValueError`` that
     names ``particles_scale`` (and, where one particle is wider than the specimen, the smallest
@@ -37,7 +37,7 @@ def placed_geometry(specimen: str, seed: int, particles_scale: float):
     size, gauge = shape.scaled(particles_scale)
     status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
     try:
-        return shape.geometry(seed, size=size), size, gauge
+        return shape.geometry(seed, size=size, mix=mix), size, gauge
     except PlacementError as err:
         if err.needed_mm is None:  # they fit one by one, not all together: a denser packing than the mix allows
             raise ValueError(
@@ -65,9 +65,20 @@ def _integrator_settings(integrator: str, integrator_cls, **settings) -> dict:
     return given
 
 
+def imported_geometry(prefix):
+    """(``LatticeData``, size mm, gauge length mm) of the Workbench geometry ``prefix``
+    (``io.workbench.read_workbench``): the gauge is half its height, as the notched specimen's."""
+    from ..io.workbench import read_workbench
+
+    status(f"reading the Workbench geometry {prefix}")
+    data = read_workbench(prefix)
+    return data, data.shape.size, 0.5 * data.shape.size[2]
+
+
 def lattice_run(
     *,
     specimen="prism",
+    geometry=None,
     law="csl-rate",
     rate=-0.2,
     mode=None,
@@ -99,7 +110,8 @@ def lattice_run(
     ρcv that can break the ends at high rates).
 
     ``specimen``, ``law`` and ``integrator`` are registered names (``cslbench.registry``):
-    specimens ``prism``, ``notched``; integrators ``explicit`` (inertia), ``quasistatic`` =
+    specimens ``prism``, ``notched``; or ``geometry``, the prefix of a Chrono Workbench geometry's
+    files (``io.workbench``), loaded on its bounding box's z faces, the gauge half its height; integrators ``explicit`` (inertia), ``quasistatic`` =
     ``equilibrium`` (``steps`` load steps, each relaxed to equilibrium, the steps cut where the
     load bends, snap-backs crossed and recorded; the recommended inertia-free one and the
     studies' default), ``dynamic-relaxation`` (damped pseudo-dynamics over ``periods``
@@ -160,6 +172,11 @@ def lattice_run(
     if stop_fraction is not None and not 0 < stop_fraction < 1:
         raise ValueError(f"stop_fraction = {stop_fraction!r} must lie in (0, 1)")
     check_count("refine", refine)
+    if geometry is not None and (specimen != "prism" or particles_scale != 1.0 or seed != 0):
+        raise ValueError(
+            f"geometry = {geometry!r} is the lattice: specimen, seed and particles_scale do not apply "
+            f"(given {specimen!r}, {seed!r}, {particles_scale!r})"
+        )
     if control == "opening":
         if specimen != "notched":
             raise ValueError(f"control = 'opening' needs the notched specimen, not {specimen!r}")
@@ -198,7 +215,10 @@ def lattice_run(
                 "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
             )
         differentiate = check_free(differentiate)
-    data, size, gauge = placed_geometry(specimen, seed, particles_scale)
+    if geometry is None:
+        data, size, gauge = placed_geometry(specimen, seed, particles_scale)
+    else:
+        data, size, gauge = imported_geometry(geometry)
     spec = LatticeSpecimen.from_data(data)
     loading = uniaxial(
         data,
@@ -246,7 +266,7 @@ def lattice_run(
     result.meta.update(
         {
             "job": "lattice run",
-            "specimen_name": specimen,
+            "specimen_name": specimen if geometry is None else data.source,
             "integrator_name": integrator,
             "seed": seed,
             "particles_scale": particles_scale,
@@ -256,7 +276,8 @@ def lattice_run(
             "parameters": ps.to_dict(),
             "differentiated": list(differentiate),
             "stopped": None if stopped is None else str(stopped),
-            "title": f"{specimen}, {law}, {rate:g}/s, {integrator}, seed {seed}",
+            "title": f"{specimen if geometry is None else Path(str(geometry)).name}, {law}, {rate:g}/s, "
+            f"{integrator}" + (f", seed {seed}" if geometry is None else ""),
         }
     )
     if out is not None:

@@ -43,6 +43,10 @@ class LatticeData:
     seed: int
     mix: MixDesign
     timings_s: dict = field(default_factory=dict)
+    tets: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.int64))
+    """(t, 4) the tetrahedra the struts and cells come from (particle indices)."""
+    source: str = "generated"
+    """Where the geometry comes from: "generated" (``build_lattice``) or the files it was read from."""
 
     @property
     def n_particles(self) -> int:
@@ -81,6 +85,7 @@ class LatticeData:
             "specimen_size_mm": list(self.shape.size),
             "notches_mm": [[list(lo), list(hi)] for lo, hi in self.shape.notches],
             "seed": self.seed,
+            "source": self.source,
             "mix": self.mix.name,
             "particles": int(self.n_aggregate),
             "particles_per_size": {f"{d:g}": int(c) for d, c in zip(sizes[::-1], counts[::-1])},
@@ -150,6 +155,18 @@ def build_lattice(
     t = time.perf_counter()
     T = tessellate(pts, tets)
     times["tessellation"] = time.perf_counter() - t
+    return assemble(shape, pts, diam, n_agg, tets, T, mix, seed=int(seed), surface=(d_s, spacing), times=times)
+
+
+def assemble(
+    shape, pts, diam, n_agg, tets, T, mix, *, seed=0, surface=(np.nan, np.nan), times=None, source="generated"
+) -> LatticeData:
+    """The ``LatticeData`` of a tessellation ``T`` (``tessellation.tessellate``'s dict) of the
+    particles ``pts`` (mm, the ``n_agg`` aggregate pieces first) of diameters ``diam`` (mm):
+    the struts that carry an area, lumped masses and inertias from the mix's density, strut
+    frames and the contact points at l1 = l d1/(d1 + d2).  ``surface`` is (surface-node
+    diameter, spacing), mm."""
+    times = {} if times is None else times
     keep = T["area"] > 1e-12 * T["area"].mean()  # edges of flat (zero-volume) tetrahedra carry nothing
     ends, length, area = T["ends"][keep], T["length"][keep], T["area"][keep]
     t = time.perf_counter()
@@ -179,11 +196,13 @@ def build_lattice(
         mass,
         inertia,
         float(T["tet_volume"].sum()),
-        d_s,
-        spacing,
+        float(surface[0]),
+        float(surface[1]),
         int(seed),
         mix,
         times,
+        np.asarray(tets, np.int64),
+        source,
     )
 
 

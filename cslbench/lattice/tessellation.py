@@ -29,6 +29,69 @@ def _det(a, b, c):
     return np.einsum("...i,...i->...", a, np.cross(b, c))
 
 
+def facet_triangles(points, tets):
+    """The 12 facets of each tetrahedron and the two pyramids over each.
+
+    Facet (e, f) of a tetrahedron is the triangle (centroid, centroid of face ``_EDGE_FACES[e,
+    f]``, midpoint of edge ``_EDGES[e]``) between the edge's two vertices; its index 2e + f is the
+    order of the Chrono Workbench facet files (``cslbench.io.workbench``).
+
+    Returns ``(tri, apex, vol)``: ``tri`` (t, 6, 2, 3 vertices, 3) the triangles, ``apex``
+    (t, 6, 2 ends, 3) the edge's end points and ``vol`` (t, 6, 2 faces, 2 ends) the volume of
+    the pyramid from each end over each facet (mm³).
+    """
+    x = points[tets]  # (t, 4, 3)
+    centroid = x.mean(axis=1)  # (t, 3)
+    face_c = (x.sum(axis=1, keepdims=True) - x) / 3.0  # face opposite vertex k, (t, 4, 3)
+    vi, vj = x[:, _EDGES[:, 0]], x[:, _EDGES[:, 1]]  # (t, 6, 3)
+    mid = 0.5 * (vi + vj)
+    faces = face_c[:, _EDGE_FACES]  # (t, 6, 2, 3)
+    tri = np.stack(
+        np.broadcast_arrays(centroid[:, None, None, :], faces, mid[:, :, None, :]), axis=-2
+    )  # (t, 6, 2, 3, 3)
+    apex = np.stack([vi, vj], axis=2)  # (t, 6, 2, 3)
+    return tri, apex, pyramid_volumes(tri, apex)
+
+
+def pyramid_volumes(tri, apex):
+    """Volumes (..., faces, ends) of the pyramids from each apex (..., ends, 3) over each
+    triangle (..., faces, 3, 3), mm³."""
+    p = tri[..., :, None, :, :] - apex[..., None, :, None, :]  # (..., faces, ends, 3, 3)
+    return np.abs(_det(p[..., 0, :], p[..., 1, :], p[..., 2, :])) / 6.0
+
+
+def pyramid_second_moments(tri, apex, vol):
+    """Second moments ∫(x − a)(x − a)ᵀ dV (..., faces, ends, 3, 3) of the same pyramids about
+    their apexes a, mm⁵: V/20 (Σ p pᵀ + (Σ p)(Σ p)ᵀ) over the vertices p relative to a."""
+    p = tri[..., :, None, :, :] - apex[..., None, :, None, :]
+    s = p.sum(axis=-2)
+    return vol[..., None, None] / 20.0 * (np.einsum("...ki,...kj->...ij", p, p) + s[..., :, None] * s[..., None, :])
+
+
+def cells(points, ends, strut_volume, owner, vol, moments, tet_volume):
+    """The tessellation's dict from pyramids: ``owner`` (k,) the particle at each pyramid's
+    apex, ``vol`` (k,) and ``moments`` (k, 3, 3) their volumes and second moments."""
+    n = len(points)
+    length = np.linalg.norm(points[ends[:, 1]] - points[ends[:, 0]], axis=1)
+    second = np.zeros((n, 3, 3))
+    np.add.at(second, owner, moments)
+    return {
+        "ends": ends,
+        "length": length,
+        "area": 3.0 * strut_volume / length,
+        "strut_volume": strut_volume,
+        "cell_volume": np.bincount(owner, weights=vol, minlength=n),
+        "cell_second_moment": second,
+        "tet_volume": tet_volume,
+    }
+
+
+def tet_volumes(points, tets):
+    """(t,) volumes of the tetrahedra, mm³."""
+    x = points[tets]
+    return np.abs(_det(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 3] - x[:, 0])) / 6.0
+
+
 def tessellate(points, tets):
     """Struts, areas, cell volumes and cell inertias of a tetrahedralisation.
 
@@ -37,44 +100,15 @@ def tessellate(points, tets):
     (p,) and ``cell_second_moment`` (p, 3, 3) = ∫(x - x_p)(x - x_p)ᵀ dV over each cell
     (mm⁵), and ``tet_volume`` (t,).
     """
-    x = points[tets]  # (t, 4, 3)
-    centroid = x.mean(axis=1)  # (t, 3)
-    face_c = (x.sum(axis=1, keepdims=True) - x) / 3.0  # face opposite vertex k, (t, 4, 3)
-    vi, vj = x[:, _EDGES[:, 0]], x[:, _EDGES[:, 1]]  # (t, 6, 3)
-    mid = 0.5 * (vi + vj)
-    faces = face_c[:, _EDGE_FACES]  # (t, 6, 2, 3)
-    ends_local = np.stack([vi, vj], axis=2)  # (t, 6, 2, 3)
-    # sub-tetrahedra (vertex e, edge midpoint, face f, centroid): (t, 6, 2 faces, 2 ends)
-    v = ends_local[:, :, None, :, :]
-    a = mid[:, :, None, None, :] - v
-    b = faces[:, :, :, None, :] - v
-    c = centroid[:, None, None, None, :] - v
-    vol = np.abs(_det(a, b, c)) / 6.0  # (t, 6, 2, 2)
-
+    tri, apex, vol = facet_triangles(points, tets)
     gi, gj = tets[:, _EDGES[:, 0]], tets[:, _EDGES[:, 1]]
     lo, hi = np.minimum(gi, gj).ravel(), np.maximum(gi, gj).ravel()
     n = len(points)
     keys, inverse = np.unique(lo * n + hi, return_inverse=True)
     ends = np.stack([keys // n, keys % n], axis=1)
     strut_volume = np.bincount(inverse, weights=vol.sum(axis=(2, 3)).ravel(), minlength=len(keys))
-    length = np.linalg.norm(points[ends[:, 1]] - points[ends[:, 0]], axis=1)
-
-    owner = np.stack([gi, gj], axis=2)[:, :, None, :]  # global vertex of each sub-tet
-    owner = np.broadcast_to(owner, vol.shape).ravel()
-    cell_volume = np.bincount(owner, weights=vol.ravel(), minlength=n)
-    # second moment of each sub-tet about its vertex: V/20 (Σ p pᵀ + (Σ p)(Σ p)ᵀ), p0 = 0
-    p = np.stack(np.broadcast_arrays(a, b, c), axis=-2)  # (t, 6, 2, 2, 3 vertices, 3)
-    s = p.sum(axis=-2)
-    mom = vol[..., None, None] / 20.0 * (np.einsum("...ki,...kj->...ij", p, p) + s[..., :, None] * s[..., None, :])
-    second = np.zeros((n, 3, 3))
-    np.add.at(second, owner, mom.reshape(-1, 3, 3))
-    tv = np.abs(_det(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0], x[:, 3] - x[:, 0])) / 6.0
-    return {
-        "ends": ends,
-        "length": length,
-        "area": 3.0 * strut_volume / length,
-        "strut_volume": strut_volume,
-        "cell_volume": cell_volume,
-        "cell_second_moment": second,
-        "tet_volume": tv,
-    }
+    owner = np.broadcast_to(np.stack([gi, gj], axis=2)[:, :, None, :], vol.shape)  # the apex of each pyramid
+    moments = pyramid_second_moments(tri, apex, vol)
+    return cells(
+        points, ends, strut_volume, owner.ravel(), vol.ravel(), moments.reshape(-1, 3, 3), tet_volumes(points, tets)
+    )

@@ -82,7 +82,8 @@ def dif_study(
     out,
 ) -> dict:
     """Run the DIF study into ``out``: ``dif.csv`` (rate_per_s, seed, peaks, dif_inertia,
-    dif_no_inertia), ``dif.png``, ``stress_strain.png``, ``report.md``; the runs are cached
+    dif_no_inertia, and the design codes' DIFs at the same rates divided by theirs at the
+    reference rate: ``references.column(name)``, e.g. dif_fib_mc2010), ``dif.png``, ``stress_strain.png``, ``report.md``; the runs are cached
     under ``out/cache``.  The law is the paper's §6 combination by default (``maxwell``:
     rate-dependent cohesion with the Maxwell creep simplification, E*_c and η*_c from each
     rate's own loading duration).  The DIF denominator is the inertia-free strength at the
@@ -174,6 +175,8 @@ def dif_study(
     table["dif_reference_rate_per_s"] = table["seed"].map(first["rate_per_s"])
     table["dif_inertia"] = table["peak_inertia_MPa"] / table["seed"].map(first["peak_no_inertia_MPa"])
     table["dif_no_inertia"] = table["peak_no_inertia_MPa"] / table["seed"].map(first["peak_no_inertia_MPa"])
+    for col, values in _codes(table, mode).items():
+        table[col] = values
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "dif.csv", index=False, float_format="%.6g")
     _figures(table, curves, mode, out)
@@ -208,8 +211,11 @@ def _figures(table, curves, mode, out):
         if table["seed"].nunique() > 1:
             ax.fill_between(x, lo.to_numpy(), hi.to_numpy(), alpha=0.2)
     fine = np.logspace(*np.log10(RANGES[mode]), 200)
-    for name, f in (references.COMPRESSION if mode == "compression" else references.TENSION).items():
-        ax.plot(np.log10(fine), f(fine), ":", label=name)
+    reference = table["dif_reference_rate_per_s"].min()
+    if np.isfinite(reference):
+        codes = references.rereferenced(mode, fine, reference)
+        for name in references.COMPRESSION if mode == "compression" else references.TENSION:
+            ax.plot(np.log10(fine), codes[references.column(name)], ":", label=name)
     ax.set_xlabel("log10 nominal strain rate (1/s)")
     ax.set_ylabel("DIF")
     ax.set_title(f"Dilger prism, {mode}: dynamic increase factor")
@@ -237,6 +243,16 @@ def _figures(table, curves, mode, out):
     plt.close(fig)
 
 
+def _codes(table, mode) -> dict:
+    """The design codes' DIF at each row's rate, divided by their value at the row's DIF
+    reference rate (NaN where no run of the seed finished)."""
+    ok = np.isfinite(table["dif_reference_rate_per_s"]).to_numpy()
+    ref = np.where(ok, table["dif_reference_rate_per_s"], 1.0)
+    codes = references.rereferenced(mode, table["rate_per_s"].to_numpy(), 1.0)
+    at_ref = references.rereferenced(mode, ref, 1.0)
+    return {col: np.where(ok, codes[col] / at_ref[col], np.nan) for col in codes}
+
+
 def _references(t):
     """The DIF denominator's row of each seed."""
     return t[t["rate_per_s"] == t["dif_reference_rate_per_s"]]
@@ -257,7 +273,10 @@ STATIC_WORDS = {
 
 def _report(result, mode, size, law, seeds, params, static, out):
     t = result["table"]
-    g = t.groupby("rate_per_s")[["peak_inertia_MPa", "peak_no_inertia_MPa", "dif_inertia", "dif_no_inertia"]].mean()
+    names = list(references.COMPRESSION if mode == "compression" else references.TENSION)
+    codes = [references.column(n) for n in names]
+    g = t.groupby("rate_per_s")[["peak_inertia_MPa", "peak_no_inertia_MPa", "dif_inertia", "dif_no_inertia", *codes]]
+    g = g.mean()
     slowest = g.index.min()
     ran = t.groupby("rate_per_s")["peak_no_inertia_MPa"].count()  # means are over these seeds
     lines = [
@@ -268,7 +287,8 @@ def _report(result, mode, size, law, seeds, params, static, out):
         f"*DIF of the {mode} strength vs nominal strain rate, with inertia (explicit dynamics, σ_A at the "
         f"driven end) and without ({STATIC_WORDS[static]}, σ*), "
         f"{seeds} seed(s){' (band: min-max over seeds)' if seeds > 1 else ''}, law `{law}`, size `{size}` "
-        f"(particles_scale {SIZES[size]}); dotted: code reference curves.  The DIF denominator is the "
+        f"(particles_scale {SIZES[size]}); dotted: the design codes' curves (docs/equations.md, Design-code "
+        f"DIF curves), divided by their value at the bench's reference rate.  The DIF denominator is the "
         f"inertia-free strength at the slowest rate that ran, per seed.  Parameters: "
         f"{_params_words(params)}.*",
         "",
@@ -283,11 +303,11 @@ def _report(result, mode, size, law, seeds, params, static, out):
         + ".",
         "",
         "| rate (1/s) | seeds that ran | peak with inertia (MPa) | peak without (MPa) | DIF with inertia "
-        "| DIF without inertia |",
-        "|---:|---:|---:|---:|---:|---:|",
+        "| DIF without inertia | " + " | ".join(names) + " |",
+        "|---:|---:|---:|---:|---:|---:|" + "---:|" * len(names),
         *[
             f"| {r:.3g} | {int(ran[r])} | {row.peak_inertia_MPa:.2f} | {row.peak_no_inertia_MPa:.2f} "
-            f"| {row.dif_inertia:.3f} | {row.dif_no_inertia:.3f} |"
+            f"| {row.dif_inertia:.3f} | {row.dif_no_inertia:.3f} | " + " | ".join(f"{row[c]:.3f}" for c in codes) + " |"
             for r, row in g.iterrows()
         ],
         "",

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..driver import versions
+from . import references
 from .dif import dif_study
 from .notched import PAPER as NOTCHED_PAPER
 from .notched import notched_study
@@ -108,6 +109,9 @@ def _table(results) -> pd.DataFrame:
             without_paper,
             lambda r, m=mode: _dif_at(r[m], 10.0, "dif_no_inertia"),
         )
+        for name in references.COMPRESSION if mode == "compression" else references.TENSION:
+            col = references.column(name)
+            add(f"{mode} DIF at 10/s, {name} (design code)", "—", lambda r, m=mode, c=col: _dif_at(r[m], 10.0, c))
     (p_lo, p_hi), (g_lo, g_hi) = NOTCHED_PAPER["peak_load_N"], NOTCHED_PAPER["fracture_energy_N_per_m"]
 
     def notched(case, col):
@@ -131,8 +135,6 @@ def _figures(results, sets, out) -> list[str]:
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    from . import references
-
     names = []
     for mode, fname, refs in (
         ("compression", "fig2c_dif_compression.png", references.COMPRESSION),
@@ -145,8 +147,9 @@ def _figures(results, sets, out) -> list[str]:
             ax.plot(x, t["dif_inertia"], style + "-", label=f"{name}, with inertia")
             ax.plot(x, t["dif_no_inertia"], style + "--", label=f"{name}, without inertia")
         fine = np.logspace(np.log10(RATES[0]), 1, 100)
-        for rname, f in refs.items():
-            ax.plot(np.log10(fine), f(fine), ":", label=rname)
+        codes = references.rereferenced(mode, fine, RATES[0])
+        for rname in refs:
+            ax.plot(np.log10(fine), codes[references.column(rname)], ":", label=rname)
         ax.set(xlabel="log10 nominal strain rate (1/s)", ylabel="DIF", title=f"{mode} DIF (paper Fig. 2c/f)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)

@@ -72,3 +72,20 @@ TENSION = {
     "Malvar & Ross 1998": malvar_ross1998_tension,
 }
 """The reference curves per loading mode (name -> function of the strain rate)."""
+
+
+def column(name: str) -> str:
+    """The table column of a reference curve: ``"fib MC2010"`` -> ``"dif_fib_mc2010"``."""
+    slug = "".join(c if c.isalnum() else "_" for c in name.lower().replace("&", ""))
+    return "dif_" + "_".join(part for part in slug.split("_") if part)
+
+
+def rereferenced(mode: str, rate, reference_rate: float) -> dict:
+    """Each code's DIF of ``mode`` at ``rate`` (1/s) divided by its value at ``reference_rate``
+    (1/s), so that it is 1 where the bench's DIF is 1 (the bench divides by its own strength at
+    the slowest rate it ran, not at each code's ε̇0).  Keys: ``column(name)``."""
+    if mode not in ("compression", "tension"):
+        raise ValueError(f"mode = {mode!r} must be 'compression' or 'tension'")
+    curves = COMPRESSION if mode == "compression" else TENSION
+    ref = _rate(reference_rate, "reference_rate")
+    return {column(name): f(rate) / f(ref) for name, f in curves.items()}

@@ -83,6 +83,14 @@ CASES = [
     (["lattice", "elastic", "--alpha", "0"], 2, "--alpha"),
     (["lattice", "elastic", "--alpha", "2"], 2, "--alpha"),
     (["lattice", "elastic", "--seed", "x"], 2, "--seed"),
+    # lattice export / import, --geometry
+    (["lattice", "export", "--name", "a/b"], 2, "--name"),
+    (["lattice", "export", "--particles-scale", "0"], 2, "--particles-scale"),
+    (["lattice", "export", "--format", "gmsh"], 2, "--format"),
+    (["lattice", "import", "no_such"], 2, "no_such-data-nodes.dat: no such file"),
+    (["lattice", "import", "somewhere/"], 2, "PREFIX = 'somewhere/' must be a path prefix"),
+    (["lattice", "elastic", "--geometry", "no_such"], 2, "no_such-data-nodes.dat: no such file"),
+    ([*R, "--geometry", "g", "--particles-scale", "0.5"], 2, "--particles-scale 0.5 do not apply"),
     # lattice run
     ([*R, "--rate", "0"], 2, "--rate"),
     ([*R, "--rate", "1e300"], 2, "--rate"),

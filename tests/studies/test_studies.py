@@ -42,6 +42,23 @@ def test_dif_two_rates_small(quick_dif):
     assert not res["failed"] and (out / "dif.png").stat().st_size > 0
 
 
+def test_dif_table_carries_the_design_codes(quick_dif):
+    """The codes' tension DIFs beside the bench's, divided by their value at the bench's
+    reference rate (1e-3/s).  Truth: the published formulas by hand.  fib MC2010 tension below
+    10/s: (10/1e-3)^0.018 = 10^0.072 = 1.18032; Malvar & Ross with f'c = 22 MPa: δ = 1/(1 + 17.6)
+    = 0.0537634, at 10/s β (1e7)^(1/3) with log10 β = 6δ − 2, over (1e3)^δ at 1e-3/s:
+    10^(6δ − 2 + 7/3 − 3δ) = 10^(1/3 + 3δ) = 10^0.494624 = 3.12337."""
+    out, _ = quick_dif
+    t = pd.read_csv(out / "dif.csv")
+    slow, fast = t.iloc[0], t.iloc[-1]
+    for col in ("dif_fib_mc2010", "dif_ceb_fip_mc1990", "dif_malvar_ross_1998"):
+        assert slow[col] == pytest.approx(1.0, abs=1e-12)
+    assert fast["dif_fib_mc2010"] == pytest.approx(1.18032, rel=1e-5)
+    assert fast["dif_malvar_ross_1998"] == pytest.approx(3.12337, rel=1e-5)
+    report = (out / "report.md").read_text()
+    assert "| fib MC2010 | CEB-FIP MC1990 | Malvar & Ross 1998 |" in report and "| 3.123 |" in report
+
+
 @pytest.fixture(scope="module")
 def small_dif(tmp_path_factory):
     out = tmp_path_factory.mktemp("dif")

@@ -246,7 +246,16 @@ def test_notched_specimen():
 
 def test_vtk_and_cli(tmp_path, small):
     m = meshio.read(write_vtk(small, tmp_path / "l.vtu", strut_fields={"w": np.arange(len(small.ends))}))
-    assert len(m.points) == small.n_particles and {"diameter_mm", "area_mm2", "w"} <= set(m.cell_data)
+    assert {"diameter_mm", "area_mm2", "w", "strut_id"} <= set(m.cell_data)
+    assert np.array_equal(m.points[: small.n_particles], small.positions)
+    assert np.array_equal(m.point_data["diameter_mm"][: small.n_particles], small.diameters)  # spheres in ParaView
+    # the facets: every strut's quads, projected on the plane normal to it, cover its area
+    quads, strut = m.cells_dict["quad"], m.cell_data["strut_id"][2].astype(int)
+    a, b, c, d = (m.points[quads[:, k]] for k in range(4))
+    normal = 0.5 * (np.cross(b - a, c - a) + np.cross(c - a, d - a))  # both triangles of the quad
+    projected = np.abs(np.einsum("qi,qi->q", normal, small.frames[strut, 0]))
+    assert np.bincount(strut, projected, len(small.ends)) == pytest.approx(small.area, rel=1e-9)
+    assert np.array_equal(m.cell_data["w"][2], strut)
     assert main(["lattice", "build", "--specimen", "notched", "--seed", "1", "--out", str(tmp_path / "b")]) == 0
     stats = json.loads((tmp_path / "b" / "lattice.json").read_text())
     for key in (
