@@ -18,6 +18,15 @@ markdown_extensions:
 
 plugins:
   - search
+  # the tutorials: examples/NN_*.py run at build time into docs/tutorials/ (docs/index.md, Tutorials)
+  - gallery:
+      examples_dirs: examples
+      gallery_dirs: docs/tutorials
+      filename_pattern: "/[0-9][0-9]_"
+      within_subsection_order: FileNameSortKey
+      abort_on_example_error: true
+      download_all_examples: false
+      image_srcset: []
   - mkdocstrings:
       handlers:
         python:
@@ -35,10 +44,12 @@ plugins:
 
 not_in_nav: |
   results/**
+  tutorials/mg_execution_times.md
 
 nav:
   - Home: index.md
   - Getting started: getting-started.md
+  - Tutorials: tutorials
   - Concepts: concepts.md
   - Equations: equations.md
   - Laws: laws.md

@@ -1,6 +1,7 @@
 """The creep and compare commands, the creep benchmark contract, and the examples."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -102,25 +103,37 @@ def test_creep_benchmark_json_contract(tmp_path):
     assert hist["exponential"] == pytest.approx(hist["diffrax"], rel=1e-3)
 
 
-SLOW_EXAMPLES = {"prism_fracture.py", "lattice_tension.py", "maxwell_vs_ms.py", "creep_vs_b3.py"}
-"""Examples that take a minute or more on 2 cores: run with ``-m slow``."""
+TUTORIALS = sorted(p.name for p in (ROOT / "examples").glob("[0-9][0-9]_*.py"))
+"""The gallery's tutorials.  The docs build runs every one of them (mkdocs-gallery, with
+``abort_on_example_error``), so here they run only with ``-m slow``, as a user runs a script."""
 
 
-@pytest.mark.parametrize(
-    "script",
-    [
-        pytest.param(p.name, marks=[pytest.mark.slow] if p.name in SLOW_EXAMPLES else [])
-        for p in sorted((ROOT / "examples").glob("*.py"))
-    ],
-)
-def test_examples_run(tmp_path, script):
-    out = tmp_path / ("out.png" if script != "custom_comparison.py" else "out")
+def test_every_tutorial_is_in_the_gallery():
+    assert len(TUTORIALS) >= 6 and not [p.name for p in (ROOT / "examples").glob("*.py") if p.name not in TUTORIALS]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", TUTORIALS)
+def test_tutorials_run_as_scripts(tmp_path, script):
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / script), "--out", str(out)],
+        [sys.executable, str(ROOT / "examples" / script)],
         capture_output=True,
         text=True,
         cwd=tmp_path,
         timeout=600,
+        env={**os.environ, "MPLBACKEND": "Agg"},
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert out.exists()
+
+
+@pytest.mark.slow
+def test_prism_fracture_script_runs(tmp_path):
+    """The script beside docs/results/fracture.csv, in its quick form."""
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "docs" / "results" / "prism_fracture.py"), "--out", str(tmp_path / "f")],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (tmp_path / "f" / "fracture.csv").exists()

@@ -1,7 +1,7 @@
 """Fracture of the Dilger prism in compression and tension at Dilger's three strain rates.
 
-    python examples/prism_fracture.py --out DIR            # quick: a scaled-down prism, one rate
-    python examples/prism_fracture.py --full --out DIR     # the paper's prism: 3 rates x 2 modes (~1.5 h)
+    python docs/results/prism_fracture.py --out DIR            # quick: a scaled-down prism, one rate
+    python docs/results/prism_fracture.py --full --out DIR     # the paper's prism: 3 rates x 2 modes (~1.5 h)
 
 Each run goes to half the peak on the descending branch with the rate-dependent CSL law.
 Without inertia (``stepped``: ``SteppedRelaxation``, equilibrium at every load step with the
