@@ -9,7 +9,7 @@ written as a single-strut reproducer:
     DIR/strut_<id>.json          strut id, particles, geometry, law, step, time, strain,
                                  stress and state before and at the failure
 
-``cslbench.io.replay_failure`` (or ``cslbench strut --history ... --steps-per-segment 1``)
+``cslbench.jobs.replay.replay_failure`` (or ``cslbench strut --history ... --steps-per-segment 1``)
 drives one strut of the same geometry through that history.
 """
 

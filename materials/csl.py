@@ -89,10 +89,6 @@ class _CSLFamily(AbstractMaterial):
     def __check_init__(self):
         check_type("params", self.params, CSLParameters)
 
-    @classmethod
-    def from_parameters(cls, parameter_set):
-        return cls(parameter_set.csl)
-
     @property
     def alpha(self):
         return self.params.alpha

@@ -22,10 +22,6 @@ class Elastic(AbstractMaterial):
     def parameter_names(cls) -> tuple[str, ...]:
         return ("csl.alpha", "csl.E_a", "csl.E_c")
 
-    @classmethod
-    def from_parameters(cls, parameter_set) -> Elastic:
-        return cls(parameter_set.csl)
-
     def init_state(self, struts: StrutGeometry):
         return ()
 

@@ -51,10 +51,6 @@ class Maxwell(AbstractMaterial):
         return cls(parameter_set.csl, e_star, eta_star)
 
     @classmethod
-    def from_parameters(cls, parameter_set, t_load_s: float = 180.0) -> Maxwell:
-        return cls.from_ms(parameter_set, t_load_s)
-
-    @classmethod
     def build(cls, parameter_set, span=None, **options) -> Maxwell:
         """E*_c, η*_c from the loading's duration (paper §5); 180 s without a span."""
         return cls.from_ms(parameter_set, 180.0 if span is None else span.duration_s)

@@ -2,7 +2,7 @@
 strength, with the full MS law for 10³–10⁴ days; its macroscopic compliance against the
 strut-level B3 curve (docs/equations.md, Microprestress–Solidification creep).
 
-Three runs, each from the public pieces and cached by ``cslbench.sweep``:
+Three runs, each from the public pieces and cached by ``cslbench.studies.sweep``:
 
 1. the strength: ``lattice_run`` in compression at the Dilger slowest rate (3.3e-5/s,
    quasistatic) with the same law and age;

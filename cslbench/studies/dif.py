@@ -3,7 +3,7 @@ log-spaced strain rates, with inertia (explicit dynamics) and without (the paper
 load-stepped relaxation, or dynamic relaxation), against the code reference curves.
 
 Built only from the public pieces (``lattice_run`` = specimen + law + integrator +
-uniaxial loading) and ``cslbench.sweep`` (Dask, cache).  Copy it and change a piece.
+uniaxial loading) and ``cslbench.studies.sweep`` (Dask, cache).  Copy it and change a piece.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 and the two rate jumps (1000× up, 1000× down) on the descending branch.
 
 Built from ``lattice_run`` (notched specimen, quasistatic integrator, rate-dependent law)
-and ``cslbench.sweep``.  Work of fracture = ∫ P dδ / ligament area, δ the opening over the
+and ``cslbench.studies.sweep``.  Work of fracture = ∫ P dδ / ligament area, δ the opening over the
 50 mm gauge across the notches, integrated over the complete separation: each run goes on to
 1 % of its peak (``fracture_energy``), and the report breaks the work down into the struts'
 dissipation, the energy released at snap-backs and the elastic energy left.

@@ -1,7 +1,7 @@
 """Sweeps of independent runs on Dask, cached on disk by a hash of their inputs.
 
 A study is a list of runs, each a dict of keyword arguments for one function (e.g.
-``cslbench.lattice.run.lattice_run``).  ``run_sweep`` computes the ones whose cache entry
+``cslbench.jobs.lattice.lattice_run``).  ``run_sweep`` computes the ones whose cache entry
 is missing, on a Dask cluster (an in-process ``LocalCluster`` by default, or the scheduler
 at ``scheduler``), and returns one record per run: its inputs, ``status`` ("cached",
 "done" or "failed"), its cache directory, and for failures the error and traceback.  A

@@ -65,3 +65,49 @@ def test_no_import_cycle():
     for m in sorted(graph):
         if m not in state:
             visit(m)
+
+
+def test_dotted_references_resolve():
+    """Every ``cslbench.x.y`` / ``materials.x`` / ``integrators.x`` a docstring, comment or page
+    names is a module or an attribute that exists (a renamed module leaves none behind)."""
+    import importlib
+    import tokenize
+
+    pattern = re.compile(r"(?<![\w.])((?:cslbench|materials|integrators)(?:\.[A-Za-z_]\w*)+)")
+    groups = {"cslbench.laws", "cslbench.integrators", "cslbench.specimens", "cslbench.quantities", "cslbench.shapes"}
+
+    def resolves(name):
+        parts = name.split(".")
+        for i in range(len(parts), 0, -1):
+            try:
+                obj = importlib.import_module(".".join(parts[:i]))
+            except ImportError:
+                continue
+            try:
+                for attr in parts[i:]:
+                    obj = getattr(obj, attr)
+                return True
+            except AttributeError:
+                return False
+        return False
+
+    files = [ROOT / "README.md", *(ROOT / "docs").glob("*.md")]
+    for pkg in ("materials", "integrators", "cslbench", "examples", "benchmarks"):
+        files += list((ROOT / pkg).rglob("*.py"))
+
+    def prose(path):  # a page, or a module's strings and comments (its code is checked by running it)
+        if path.suffix == ".md":
+            return path.read_text()
+        with path.open("rb") as f:
+            kinds = (tokenize.STRING, tokenize.COMMENT)
+            return "\n".join(t.string for t in tokenize.tokenize(f.readline) if t.type in kinds)
+
+    stale = {}
+    for path in files:
+        for m in pattern.finditer(prose(path)):
+            name = m.group(1)
+            if name in groups or name.endswith((".py", ".md", ".toml", ".json")):
+                continue
+            if not resolves(name):
+                stale.setdefault(name, str(path.relative_to(ROOT)))
+    assert not stale, stale
