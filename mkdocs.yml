@@ -26,6 +26,7 @@ plugins:
       within_subsection_order: FileNameSortKey
       abort_on_example_error: true
       download_all_examples: false
+      capture_repr: []  # the printed lines are the output, not the reprs of the last expressions
       image_srcset: []
   - mkdocstrings:
       handlers:

@@ -913,7 +913,10 @@ def _lattice(args) -> int:
         data = placed_geometry(args.specimen, args.seed, args.particles_scale, mix=mix)[0]
         with staged(args.out) as out:
             names = [p.name for p in write_workbench(data, out / (args.name or args.specimen))]
-        print(f"{data.n_particles} particles, {len(data.ends)} struts, {len(data.tets)} tetrahedra")
+        print(
+            f"{data.n_aggregate} particles, {data.n_particles - data.n_aggregate} surface nodes, {len(data.ends)} "
+            f"struts, {len(data.tets)} tetrahedra"
+        )
         return _finish(args, names, None)
     if args.lattice_command == "import" or getattr(args, "geometry", None):
         data = read_workbench(args.prefix if args.lattice_command == "import" else args.geometry, mix=mix)
@@ -951,7 +954,7 @@ def _lattice(args) -> int:
         {
             "alpha": ps.csl.alpha,
             "E0_MPa": float(k[:, 0].mean()),
-            "seed": args.seed,
+            "seed": args.seed if args.geometry is None else None,
             "specimen": args.specimen if args.geometry is None else data.source,
             "lattice": {key: stats[key] for key in ("particles", "struts")},
         }

@@ -50,6 +50,10 @@ def geometry_options(args) -> None:
             f"{'PREFIX' if args.lattice_command == 'import' else '--geometry'} = {prefix!r} must be "
             "a path prefix such as DIR/NAME (of DIR/NAME-data-nodes.dat, ...)"
         )
+    out = getattr(args, "out", None)
+    if out and Path(prefix).parent.resolve() == Path(out).resolve():
+        # --overwrite would clear the geometry before it is read
+        raise ValueError(f"--out {out} is the folder of the geometry {prefix}: give another folder for the results")
     if args.lattice_command == "import":
         return
     given = [
@@ -63,7 +67,8 @@ def geometry_options(args) -> None:
         if value != default
     ]
     if given:
-        raise ValueError(f"--geometry {prefix} is the lattice: {', '.join(given)} do not apply to it")
+        verb = "does" if len(given) == 1 else "do"
+        raise ValueError(f"--geometry {prefix} is the lattice: {', '.join(given)} {verb} not apply to it")
 
 
 def integrator_options(args) -> None:
@@ -285,7 +290,7 @@ def check(args) -> None:
                 number("--alpha", args.alpha, 0.0, 1.0, lo_open=True)
             if args.lattice_command == "export":
                 number("--particles-scale", args.particles_scale, 1e-3, 1e3)
-                if args.name is not None and (not args.name or Path(args.name).name != args.name):
+                if args.name is not None and (args.name in ("", ".", "..") or Path(args.name).name != args.name):
                     raise ValueError(f"--name = {args.name!r} must be a file name prefix, without a folder")
         else:
             count("--seed", args.seed, 0)

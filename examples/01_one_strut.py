@@ -21,7 +21,7 @@ import materials
 from cslbench import protocols
 from cslbench.jobs.compare import Case, run_cases
 from integrators import StrutControl
-from materials.strength import strength_limit
+from materials.strength import rate_factor, strength_limit
 
 ps = materials.load_parameters()  # the paper's set, docs/parameters.md
 csl = ps.csl
@@ -105,12 +105,17 @@ ax.legend()
 # %%
 # ## 3. The rate effect
 #
-# The rate-dependent law (`RateCSL`, Eqs 7–10) scales the strength by a factor F that grows
-# with the strut's own strain rate. A loading 1000 times faster is stronger. A sudden jump of
-# the rate on the descending branch turns softening back into hardening. This is the strut-level
-# root of the paper's rate-jump test on the notched specimen.
+# The rate-dependent law (`RateCSL`, Eqs 7–10) scales the strength by a factor
+# F = 1 + c1 asinh(l ε̇/c0) that grows with the strut's own strain rate. With the printed c0 the
+# factor is already above 1 at 1e-5/s, so even the slow curve peaks above σ_t. A loading 1000
+# times faster is stronger still. A sudden 1000× jump of the rate on the descending branch lifts
+# the stress at once to the fast loading's branch, and a 1000× drop brings it down to the slow
+# one: the strut-level root of the paper's rate-jump tests on the notched specimen, where the
+# jump up turns the specimen's softening into a second rise.
 
 rate_law = materials.RateCSL(csl)
+for r in (1e-5, 1e-2):
+    print(f"F at {r:g}/s on this strut: {float(rate_factor(r, length, csl.c0, csl.c1)):.3f}")
 kw = dict(max_strain=1.5e-3, alpha=csl.alpha, strain_step=1e-6)
 cases = {
     "1e-5/s": protocols.monotonic("tension", 1e-5, **kw),
@@ -156,7 +161,12 @@ ax.grid(alpha=0.3)
 ax.legend()
 
 # %%
-# Unloading follows the elastic slope back. Reloading picks up the damaged branch where it was
-# left. The rate factor at 1e-3/s lifts the curve of `csl-rate` above the rate-independent one.
-# Copy this block, swap a law or an override, and you have a model-comparison script.
+# Unloading follows the elastic slope back down. In this law the softening boundary is a
+# function of the current effective strain (Eq 4 as docs/equations.md reads it), not of the
+# largest strain reached. So a strut reloaded after unloading climbs the elastic slope until it
+# meets the boundary at its current strain. In the third cycle that is where the first cycle
+# unloaded: the reload runs up the first cycle's unloading line, and the strut softens along the
+# branch from there a second time. The rate factor at 1e-3/s lifts the `csl-rate` curves above the
+# rate-independent one. Copy this block, swap a law or an override, and you have a
+# model-comparison script.
 plt.show()

@@ -31,9 +31,9 @@ strut = cslbench.SingleStrut()  # l_a = 6 mm of aggregate, l_c = 4 mm of mortar
 # ## 1. Compliance under a held stress
 #
 # `creep_test` holds 2 MPa on the strut from the age t0 for 10⁴ days and records the
-# compliance J(t) = ε(t)/σ. The wide grey lines are the strut-level B3 compliance: the
-# mortar's B3 function in series with the elastic aggregate. The MS law is integrated
-# exactly over each step, and should lie on B3.
+# compliance J(t) = ε(t)/σ. The grey lines are the strut-level B3 compliance: the mortar's B3
+# function in series with the elastic aggregate. The MS law is integrated exactly over each
+# step, and should lie on B3: so closely that its lines hide the grey ones.
 
 results = []
 for t0 in (7.0, 28.0, 365.0):
@@ -88,8 +88,8 @@ for a in (ax, ax2):
     a.legend(fontsize=8)
 
 # %%
-# The viscosity η*_c falls by a factor of 3000 from the 180 s test to the 0.03 s one, and the
-# modulus E*_c by 7 %. Each Maxwell element stays within a few per cent of MS over its own test.
+# From the 180 s test to the 0.03 s one, the viscosity η*_c falls by a factor of 3000 and the
+# modulus E*_c rises by 8 %. Each Maxwell element stays within a few per cent of MS over its own test.
 # The 180 s test is softer because the paste creeps during it. A Maxwell law built for one
 # duration and used at another would be wrong by the gap between these curves. So the bench
 # builds it from each run's loading duration (`registry.build_law(..., protocol)`).

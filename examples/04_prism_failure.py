@@ -38,15 +38,17 @@ print(f"{data.n_aggregate} particles, {len(data.ends)} struts")
 # %%
 # ## 1. The two runs
 #
-# The explicit run takes a few thousand time steps of about 0.3 µs. The inertia-free run takes
-# 12 load steps, each relaxed to equilibrium. Near the peak it cuts its steps where the load
-# bends, which is why it records more rows than 12.
+# The explicit run takes time steps of 0.8 × the lattice's stable step, a few hundred of them
+# to the stop. The inertia-free run takes 12 load steps, each relaxed to equilibrium. Near the
+# peak it cuts its steps where the load bends, which is why it records more rows than 12.
 
 dynamic = cslbench.run(spec, law, ExplicitDynamics(record_every=10), loading, progress=False)
 # the inertia-free run to 0.7 of its peak: each load step past it iterates longer
 to_07 = uniaxial(data, rate, duration, gauge=40.0, ramp=0.1 * duration, stop_fraction=0.7)
 static = cslbench.run(spec, law, Equilibrium(steps=12), to_07, progress=False)
 dyn, sta = dynamic.data, static.data
+dt = dynamic.meta["dt_s"]
+print(f"explicit: dt = {dt * 1e6:.3g} µs, {dyn['time_s'].iloc[-1] / dt:.0f} steps; quasistatic: {len(sta)} rows")
 for name, d in (("with inertia", dyn), ("without inertia", sta)):
     k = int(np.argmax(d["sigma_A_MPa"]))
     print(f"{name:>16}: peak σ_A = {d['sigma_A_MPa'][k]:.3f} MPa at gauge strain {d['gauge_strain'][k]:.3g}")
@@ -62,9 +64,10 @@ ax.legend(fontsize=8)
 # %%
 # Up to the peak the two runs are close: the specimen is small and 2/s is a modest rate, so
 # inertia adds little here. σ_R lags σ_A by the time a wave takes to cross the specimen. Past
-# the peak they part. Without inertia, the gauge strain turns back as the material around the
-# crack unloads: a snap-back, which the equilibrium path follows and records. With inertia, the
-# particles' momentum carries the gauge on while the stress falls. The paper's figures go to
+# the peak they part. Without inertia the load falls at almost constant gauge strain: the crack
+# opens mostly above the central 40 mm gauge (z ≈ 55–70 mm, in the picture below), so the gauge
+# unloads while the crack opens. With inertia, the particles' momentum carries the gauge on
+# while the stress falls. The paper's figures go to
 # 10/s on the 240 mm prism, where inertia lifts the peak (`cslbench study dif`).
 
 # %%

@@ -13,6 +13,7 @@ seconds. A real calibration targets quasi-static strengths with the inertia-free
 a larger scale, the same way, and takes minutes an evaluation (docs/calibration.md).
 """
 
+import shutil
 import tempfile
 from pathlib import Path
 
@@ -27,9 +28,9 @@ from cslbench.jobs.calibrate import calibrate
 # A targets file holds one `[[target]]` table per measured quantity: what is measured, under
 # which run, its value and the relative tolerance within which it counts as met.
 
-work = Path(tempfile.mkdtemp())
+work = Path(tempfile.mkdtemp())  # removed at the end
 targets = work / "targets.toml"
-targets.write_text(
+_ = targets.write_text(
     """
 [[target]]
 name = "f_t at 1/s"
@@ -71,12 +72,12 @@ print("files:", sorted(p.name for p in out.iterdir() if p.is_file()))
 # describe the response, and the fit can trust its steps.
 
 report = (out / "report.md").read_text()
-print(report.split("## Sensitivities")[0])
+print(report.split("## Files")[0])
 
 # %%
 # `history.csv` has one row per evaluation (a point's values, or its derivatives). Here is the target and the parameter along the
 # fit: σ_t falls, and the prism's strength follows it almost in proportion. The sensitivity in
-# the report, ∂log f/∂log σ_t ≈ 0.9 to 1, says so.
+# the report (in brackets, ∂log f/∂log σ_t, 0.9 to 1) says so.
 
 h = pd.read_csv(out / "history.csv")
 h = h[h["kind"] == "values"].reset_index(drop=True)  # "jacobian" rows: the same point, its derivative
@@ -96,4 +97,5 @@ ax.legend()
 # was not fitted to, such as another rate or the compressive strength. A fit to one seed's
 # lattice is also a fit to that sample, so rerun it on another seed before trusting it.
 print((out / "params.toml").read_text().split("[csl]")[0])
+shutil.rmtree(work)
 plt.show()

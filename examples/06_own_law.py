@@ -12,6 +12,7 @@ docs/extending.md.
 """
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -113,7 +114,9 @@ ax.legend()
 
 # %%
 # The linear law peaks where its elastic line meets the softening line, just below 4 MPa, and
-# falls to zero at 2·10⁻³, as written. Its work is the triangle's, less that corner.
+# falls to zero at 2·10⁻³, as written. Its work is the triangle's, less that corner. It is a
+# law for monotonic loading only: unloaded from the softening branch, its stress stays constant
+# until it meets the elastic line through the origin, then follows that line down.
 
 # %%
 # ## 3. Plug it in by name
@@ -156,6 +159,7 @@ print(summary[["label", "peak_effective_stress_MPa"]].to_string(index=False))
 # The command line ran the plugin law by name, in a process of its own that found it through
 # the entry point alone. The studies (`cslbench study dif --law linear-softening ...`) and
 # `lattice run` take it the same way. Step 1 is all the code there is.
-sys.path.remove(str(site))  # this tutorial's package off the path again
+sys.path.remove(str(site))  # this tutorial's package off the path again, and its folder gone
 registry.refresh()
+shutil.rmtree(site)
 plt.show()

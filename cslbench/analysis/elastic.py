@@ -39,6 +39,11 @@ def uniaxial_elastic(data: LatticeData, strut_stiffness, *, strain=1e-4, axis=2,
         w = data.shape.size[a]
         lo_a = centre & (np.abs(data.positions[:, a]) <= 1e-9)
         hi_a = centre & (np.abs(data.positions[:, a] - w) <= 1e-9)
+        if not (lo_a.any() and hi_a.any()):
+            raise ValueError(
+                f"the lattice has no surface node on a lateral face ({'xyz'[a]} = 0 or {w:.4g} mm) in the central "
+                f"half of its length: Poisson's ratio cannot be measured on it"
+            )
         lateral.append((u[hi_a, a].mean() - u[lo_a, a].mean()) / w)
     axial = gauge_strain(data, u, axis, gauge=0.5 * L)
     return {

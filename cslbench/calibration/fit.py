@@ -21,6 +21,7 @@ from integrators.errors import ConvergenceError, IntegrationError
 from integrators.progress import status
 
 from .. import registry
+from .admissible import admissible_box
 from .free import values, with_values
 from .names import check_free
 from .quantities import ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
@@ -108,7 +109,7 @@ class Problem:
     """The targets, the free parameters and their bounds, the start set and the lattice
     (``particles_scale``, ``seed``) and the runs' ``refine``; evaluations are cached under ``cache``."""
 
-    def __init__(self, targets, free, start, *, particles_scale, seed, bounds=None, cache=None, refine=1):
+    def __init__(self, targets, free, start, *, particles_scale, seed, bounds=None, cache=None, refine=1, lattices=()):
         self.targets: tuple[Target, ...] = tuple(targets)
         self.free = check_free(free)
         self.start = start
@@ -135,7 +136,8 @@ class Problem:
                 raise ValueError(f"free parameter {n} starts at {v!r}, outside its bounds [{a!r}, {b!r}]")
             lo.append(a)
             hi.append(b)
-        self.lower, self.upper = np.log(lo), np.log(hi)
+        # the law's admissible region on the targets' lattices (``lattices``: their StrutGeometry)
+        self.lower, self.upper, self.admissible = admissible_box(self.free, np.log(lo), np.log(hi), start, lattices)
         self.x0 = np.log(p0)
         self.cache = None if cache is None else Path(cache)
         self.runs = {}
@@ -382,10 +384,16 @@ def missed(problem: Problem, best: Evaluation, evals, reason: str) -> list[str]:
     fit stopped there (a free parameter at a bound, evaluations the law refused, the budget,
     or none of these: the optimiser found no better point)."""
     why = []
+    law_bounds = {(b.name, b.side): b for b in problem.admissible}
     for name, x, lo, hi in zip(problem.free, best.x, problem.lower, problem.upper):
         for side, bound in (("lower", lo), ("upper", hi)):
             if abs(x - bound) <= 1e-6:
-                why.append(f"{name} at its {side} bound {math.exp(bound):.4g} (the targets file's [bounds])")
+                law = law_bounds.get((name, side))
+                why.append(
+                    law.sentence()
+                    if law is not None
+                    else f"{name} at its {side} bound {math.exp(bound):.4g} (the targets file's [bounds])"
+                )
     refused = [ev.error for _, ev in evals if ev.error]
     if refused:
         hint = "; set csl.long_strut_margin to admit them" if any("long_strut_margin" in e for e in refused) else ""

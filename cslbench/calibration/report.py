@@ -88,7 +88,9 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
         "# Calibration report",
         "",
         f"Stop: **{reason.rstrip('.')}**. Method: {method}; {len(evals)} evaluations, "
-        f"{problem.lattice_runs} lattice runs computed in this session (the rest from the cache), {wall_s:.0f} s.",
+        f"{problem.lattice_runs} lattice runs computed in this session"
+        + (" (the rest from the cache)" if problem.lattice_runs < len(evals) else "")
+        + f", {wall_s:.0f} s.",
         f"Lattice: particles_scale {problem.particles_scale:g}, seed {problem.seed}. "
         f"Start set: `{problem.start.source}`.",
         "",
@@ -115,6 +117,9 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
     ]
     for n, a, b, lo, hi in zip(free, np.exp(first.x), np.exp(best.x), np.exp(problem.lower), np.exp(problem.upper)):
         lines.append(f"| {n} | {a:.6g} | {b:.6g} | {lo:.4g} | {hi:.4g} |")
+    if problem.admissible:
+        lines += ["", "Bounds from the law's admissible region on the lattice (docs/calibration.md):", ""]
+        lines += [f"- {b.name} {b.side} bound {b.value:.4g}: {b.condition}." for b in problem.admissible]
     jac_evals = [ev for k, ev in evals if k == "jacobian" and ev.jacobian is not None]
     if jac_evals:
         last = min(jac_evals, key=lambda ev: np.linalg.norm(ev.x - best.x))

@@ -67,10 +67,11 @@ def _prefix(prefix) -> str:
 def _rows(path: Path, columns: tuple, what: str):
     """(values (r, c) float, line numbers (r,)) of the data lines of ``path``; every line must have
     one of ``columns`` fields (the first line's count is then kept)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise WorkbenchFileError(f"{path}: not a text file") from None
+    # a byte order mark is not a field; an undecodable byte in a comment is harmless, and in a
+    # data line it makes that line's numbers unreadable, which is said with the line
+    text = path.read_text(encoding="utf-8-sig", errors="replace")
+    if "\x00" in text:
+        raise WorkbenchFileError(f"{path}: not a text file (it holds NUL bytes)")
     rows, lines = [], []
     for number, line in enumerate(text.splitlines(), start=1):  # splitlines: CRLF files too
         s = line.strip()
@@ -97,8 +98,9 @@ def _rows(path: Path, columns: tuple, what: str):
 
 def _indices(values, lines, path, name, bound, bound_name):
     """Integer columns ``values`` (r, k) as int64, each in [0, bound)."""
-    ints = np.rint(values).astype(np.int64)
-    bad = np.flatnonzero(np.any((ints != values) | (ints < 0) | (ints >= bound), axis=1))
+    small = np.abs(values) < 2.0**53  # beyond, not an index (and not castable)
+    ints = np.rint(np.where(small, values, -1.0)).astype(np.int64)
+    bad = np.flatnonzero(np.any(~small | (ints != values) | (ints < 0) | (ints >= bound), axis=1))
     if len(bad):
         r = int(bad[0])
         raise WorkbenchFileError(
@@ -146,14 +148,15 @@ def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
     ids = _indices(part[:, :1], part_lines, paths["particles"], "particle number", n, f"{n} nodes")[:, 0]
     if len(np.unique(ids)) != n:
         r = int(np.flatnonzero(np.bincount(ids, minlength=n) > 1)[0])
-        raise WorkbenchFileError(f"{paths['particles']}: particle {r} is given twice")
+        lines = part_lines[ids == r].tolist()
+        raise WorkbenchFileError(f"{paths['particles']}, lines {lines[0]} and {lines[1]}: particle {r} is given twice")
     pts, diam = np.empty((n, 3)), np.empty(n)
     pts[ids], diam[ids] = part[:, 1:4], part[:, 4]
     negative = np.flatnonzero(part[:, 4] < 0)
     if len(negative):
         r = int(negative[0])
         raise WorkbenchFileError(
-            f"{paths['particles']}, line {part_lines[r]}: diameter d = {part[r, 4]:g} mm must be > 0 "
+            f"{paths['particles']}, line {part_lines[r]}: diameter d = {part[r, 4]:g} mm must be >= 0 "
             "(0 marks a surface node)"
         )
     if not np.any(diam > 0):
@@ -199,12 +202,17 @@ def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
             )
     else:
         counts = np.bincount(tet, minlength=len(tets))
-        grouped = np.all(np.diff(tet) >= 0)
-        if not grouped or np.any(counts != 12):
-            r = int(np.flatnonzero(counts != 12)[0]) if np.any(counts != 12) else 0
+        back = np.flatnonzero(np.diff(tet) < 0)
+        if len(back):
+            raise WorkbenchFileError(
+                f"{paths['facets']}, line {f_lines[back[0] + 1]}: LDPM facets come 12 per tetrahedron in "
+                f"tetrahedron order; this one's tetrahedron {tet[back[0] + 1]} comes after {tet[back[0]]}"
+            )
+        if np.any(counts != 12):
+            r = int(np.flatnonzero(counts != 12)[0])
             raise WorkbenchFileError(
                 f"{paths['facets']}: LDPM facets come 12 per tetrahedron in tetrahedron order; "
-                + (f"tetrahedron {r} has {counts[r]}" if grouped else "they are not in order")
+                f"tetrahedron {r} has {counts[r]}"
             )
         k = np.arange(len(tet)) - 12 * tet
         pair = np.take_along_axis(tets[tet], LOCAL_PAIR[k], axis=1)
@@ -219,6 +227,18 @@ def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
             f"{pair[r].tolist()} over its vertices {vid[r].tolist()} hold {v[r].sum():.6g} mm³: the facets and "
             f"the vertices file do not match"
         )
+    # Vol = pArea l/3 (the two pyramids over the facet, l the particles' distance): a wrong pArea shows
+    l_facet = np.linalg.norm(apex[:, 1] - apex[:, 0], axis=1)
+    wrong = np.flatnonzero(
+        (p_area < 0)
+        | (np.abs(p_area * l_facet / 3 - vol) > VOLUME_RTOL * np.maximum(vol, np.abs(p_area) * l_facet / 3) + 1e-12)
+    )
+    if len(wrong):
+        r = int(wrong[0])
+        raise WorkbenchFileError(
+            f"{paths['facets']}, line {f_lines[r]}: pArea = {p_area[r]:.6g} mm², but the facet's Vol = {vol[r]:.6g} "
+            f"mm³ over the particles' distance {l_facet[r]:.6g} mm needs pArea = 3 Vol/l = {3 * vol[r] / l_facet[r]:.6g}"
+        )
     # aggregates first, surface nodes after (stable), as a generated lattice
     order = np.argsort(diam <= 0, kind="stable")
     new = np.empty(n, np.int64)
@@ -230,6 +250,15 @@ def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
     lo, hi = np.sort(pair, axis=1).T
     keys, inverse = np.unique(lo * n + hi, return_inverse=True)
     ends = np.stack([keys // n, keys % n], axis=1)
+    distance = np.linalg.norm(pts[ends[:, 1]] - pts[ends[:, 0]], axis=1)
+    overlap = np.flatnonzero(distance < 0.5 * (diam[ends[:, 0]] + diam[ends[:, 1]]) * (1 - 1e-9))
+    if len(overlap):
+        a, b = order[ends[overlap[0]]]  # their numbers in the files
+        line = dict(zip(ids.tolist(), part_lines.tolist()))
+        raise WorkbenchFileError(
+            f"{paths['particles']}, lines {line[int(a)]} and {line[int(b)]}: particles {int(a)} and {int(b)} share "
+            f"facets but overlap: centre distance {distance[overlap[0]]:.4g} mm < the mean of their diameters"
+        )
     origin = pts.min(axis=0)
     pts = pts - origin
     length = np.linalg.norm(pts[ends[:, 1]] - pts[ends[:, 0]], axis=1)

@@ -52,6 +52,15 @@ def calibrate(
     target_list, bounds = load_targets(targets)
     ps = materials.parameter_set(params, sections=registry.law_sections())
     out = Path(out)
+    # each target's lattice placed once before any evaluation: a scale too small for the mix
+    # is refused here, naming particles_scale, not scored as failed evaluations; their struts
+    # give the law's admissible region (calibration.admissible)
+    from .lattice import placed_geometry
+
+    lattices = [
+        placed_geometry(specimen, seed, scale)[0].struts()
+        for specimen, scale in sorted({(t.specimen, t.particles_scale or particles_scale) for t in target_list})
+    ]
     try:
         problem = Problem(
             target_list,
@@ -62,17 +71,12 @@ def calibrate(
             bounds=bounds,
             cache=out / "cache",
             refine=refine,
+            lattices=lattices,
         )
     except ValueError as err:
         if "[bounds]" not in str(err):
             raise
         raise ValueError(f"targets = {str(Path(targets))!r}: {err}") from None  # the file that gave the bounds
-    # each target's lattice placed once before any evaluation: a scale too small for the mix
-    # is refused here, naming particles_scale, not scored as failed evaluations
-    from .lattice import placed_geometry
-
-    for specimen, scale in sorted({(t.specimen, t.particles_scale or particles_scale) for t in target_list}):
-        placed_geometry(specimen, seed, scale)
     out.mkdir(parents=True, exist_ok=True)
     best, evals, reason = fit(
         problem, method=method, max_iter=max_iter, history=lambda e: write_history(problem, e, out)

@@ -77,6 +77,8 @@ class LatticeData:
             np.where(is_surf.any(axis=1), "particle-surface", "particle-particle"),
         )
         vol_agg = float(np.sum(np.pi * agg**3 / 6))
+        # a read geometry's shape is its bounding box; its volume is that of its tetrahedra
+        volume = self.shape.volume if self.source == "generated" else self.tet_volume
 
         def stats(a):
             return {"min": float(a.min()), "mean": float(a.mean()), "max": float(a.max()), "std": float(a.std())}
@@ -101,10 +103,10 @@ class LatticeData:
             },
             "strut_length_mm": stats(self.length),
             "strut_area_mm2": stats(self.area),
-            "volume_mm3": self.shape.volume,
+            "volume_mm3": volume,
             "tetrahedra_volume_mm3": self.tet_volume,
             "strut_volume_mm3": float(np.sum(self.area * self.length) / 3.0),
-            "aggregate_volume_fraction": vol_agg / self.shape.volume,
+            "aggregate_volume_fraction": vol_agg / volume,
             "target_aggregate_volume_fraction": self.mix.aggregate_volume_fraction,
             "mass_t": float(self.mass.sum()),
             "density_t_per_mm3": self.mix.density_t_mm3,

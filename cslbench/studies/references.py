@@ -65,6 +65,13 @@ def malvar_ross1998_tension(rate, f_c=22.0):
     return np.where(x * 1e-6 <= 1.0, x**d, 10 ** (6.0 * d - 2.0) * x ** (1 / 3))
 
 
+# each code's quasi-static rate ε̇0 (1/s), where its DIF is 1 by definition
+fib2010_compression.static_rate = 30e-6
+fib2010_tension.static_rate = 1e-6
+ceb1990_compression.static_rate = 30e-6
+ceb1990_tension.static_rate = 3e-6
+malvar_ross1998_tension.static_rate = 1e-6
+
 COMPRESSION = {"fib MC2010": fib2010_compression, "CEB-FIP MC1990": ceb1990_compression}
 TENSION = {
     "fib MC2010": fib2010_tension,
@@ -83,9 +90,12 @@ def column(name: str) -> str:
 def rereferenced(mode: str, rate, reference_rate: float) -> dict:
     """Each code's DIF of ``mode`` at ``rate`` (1/s) divided by its value at ``reference_rate``
     (1/s), so that it is 1 where the bench's DIF is 1 (the bench divides by its own strength at
-    the slowest rate it ran, not at each code's ε̇0).  Keys: ``column(name)``."""
+    the slowest rate it ran, not at each code's ε̇0).  Below its ε̇0 a code's strength is the
+    quasi-static one (its formula is not extrapolated to DIF < 1): both rates are taken at
+    least at ε̇0, so a reference rate below every ε̇0 gives each code's own DIF.  Keys:
+    ``column(name)``."""
     if mode not in ("compression", "tension"):
         raise ValueError(f"mode = {mode!r} must be 'compression' or 'tension'")
     curves = COMPRESSION if mode == "compression" else TENSION
-    ref = _rate(reference_rate, "reference_rate")
-    return {column(name): f(rate) / f(ref) for name, f in curves.items()}
+    r, ref = _rate(rate), _rate(reference_rate, "reference_rate")
+    return {column(name): f(np.maximum(r, f.static_rate)) / f(max(ref, f.static_rate)) for name, f in curves.items()}

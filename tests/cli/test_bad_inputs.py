@@ -90,7 +90,7 @@ CASES = [
     (["lattice", "import", "no_such"], 2, "no_such-data-nodes.dat: no such file"),
     (["lattice", "import", "somewhere/"], 2, "PREFIX = 'somewhere/' must be a path prefix"),
     (["lattice", "elastic", "--geometry", "no_such"], 2, "no_such-data-nodes.dat: no such file"),
-    ([*R, "--geometry", "g", "--particles-scale", "0.5"], 2, "--particles-scale 0.5 do not apply"),
+    ([*R, "--geometry", "g", "--particles-scale", "0.5"], 2, "--particles-scale 0.5 does not apply"),
     # lattice run
     ([*R, "--rate", "0"], 2, "--rate"),
     ([*R, "--rate", "1e300"], 2, "--rate"),

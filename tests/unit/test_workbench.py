@@ -166,6 +166,20 @@ def _edit(path, old, new):
         ("facets", "\n0 33 34 35", "\n0 33 34 99", r"vertex ids .* \(36 facet vertices\)"),
         ("vertices", "0.5 0.5773502692 0.4082482905", "0.5 0.5773502692 0.9", r"line 31: Vol = .* do not match"),
         ("nodes", "0.5 0.2886751346 0.8164965809", "0.5 0.2886751346 0.9", r"particle 3 .* is not node 3"),
+        ("facets", "0.009820927516 0.02946278255", "0.009820927516 -0.02946278255", r"line 21: pArea = -0.0294628"),
+        (
+            "facets",
+            "0.009820927516 0.02946278255",
+            "0.009820927516 29.46278255",
+            r"line 21: pArea = 29.4628 .* 3 Vol/l",
+        ),
+        (
+            "particles",
+            "1 1.0 0.0 0.0 0.6",
+            "1 1.0 0.0 0.0 1.5",
+            r"lines 6 and 7: particles 0 and 1 share facets but overlap",
+        ),
+        ("particles", "1 1.0 0.0 0.0 0.6", "0 1.0 0.0 0.0 0.6", r"lines 6 and 7: particle 0 is given twice"),
     ],
 )
 def test_bad_files_name_the_file_and_line(tmp_path, key, old, new, match):
@@ -188,6 +202,14 @@ def test_missing_file_and_facet_counts(tmp_path):
         read_workbench(prefix)
 
 
+def test_a_byte_order_mark_and_windows_lines_are_read(tmp_path):
+    prefix = _copy(tmp_path)
+    for suffix in SUFFIXES.values():
+        path = Path(f"{prefix}{suffix}")
+        path.write_bytes(b"\xef\xbb\xbf" + path.read_bytes().replace(b"\n", b"\r\n"))
+    assert len(read_workbench(prefix).ends) == 6
+
+
 def test_export_is_all_or_nothing(exported, tmp_path):
     data, _ = exported
     prefix = tmp_path / "p"
@@ -208,7 +230,15 @@ def test_cli_import_and_bad_prefix(tmp_path):
     assert bad.returncode == 2 and "nothing-data-nodes.dat: no such file" in bad.stderr
     assert not (tmp_path / "x").exists()
     given = run("lattice", "elastic", "--geometry", str(REG_TET), "--seed", "3", "--out", str(tmp_path / "y"))
-    assert given.returncode == 2 and "--seed 3 do not apply" in given.stderr
+    assert given.returncode == 2 and "--seed 3 does not apply" in given.stderr
+    # one tetrahedron has no lateral face to measure Poisson's ratio on: refused, not NaN
+    tet = run("lattice", "elastic", "--geometry", str(REG_TET), "--out", str(tmp_path / "z"))
+    assert tet.returncode == 2 and "Poisson's ratio cannot be measured" in tet.stderr and "Warning" not in tet.stderr
+    # the geometry's own folder as --out: --overwrite would clear the geometry before it is read
+    own = _copy(tmp_path)
+    same = run("lattice", "import", str(own), "--out", str(own.parent), "--overwrite")
+    assert same.returncode == 2 and "is the folder of the geometry" in same.stderr
+    assert Path(f"{own}{SUFFIXES['nodes']}").is_file()
 
 
 @pytest.mark.slow

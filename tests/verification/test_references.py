@@ -54,3 +54,17 @@ def test_bad_rates_and_strengths():
         R.fib2010_tension(-1.0)
     with pytest.raises(ValueError, match="f_cm"):
         R.ceb1990_compression(1.0, f_cm=0.0)
+
+
+def test_rereferenced_codes_are_not_extrapolated_below_their_static_rate():
+    """Divided by their value at the bench's reference rate, the codes are 1 there; below its
+    ε̇0 a code's strength is the static one, so a reference rate below every ε̇0 (1e-9/s) gives
+    each code's own DIF.  By hand, Malvar & Ross, f'c = 22 MPa, 10/s: δ = 1/18.6 = 0.0537634,
+    β = 10^(6δ − 2) = 0.0210175, β (1e7)^(1/3) = 0.0210175 × 215.443 = 4.52808."""
+    codes = R.rereferenced("tension", np.array([1e-9, 1e-7, 10.0]), 1e-9)
+    assert codes["dif_malvar_ross_1998"] == pytest.approx([1.0, 1.0, 4.52808], rel=1e-5)
+    assert codes["dif_fib_mc2010"][2] == pytest.approx(R.fib2010_tension(10.0), rel=1e-12)
+    above = R.rereferenced("compression", np.array([1e-3]), 1e-4)  # both above ε̇0 = 3e-5: a plain ratio
+    assert above["dif_fib_mc2010"][0] == pytest.approx(10**0.014, rel=1e-12)
+    with pytest.raises(ValueError, match="mode"):
+        R.rereferenced("shear", 1.0, 1.0)
