@@ -43,6 +43,11 @@ plugins:
             merge_init_into_class: true
             show_if_no_docstring: false
 
+# the gallery's own bookkeeping (md5 sums, pickled code objects): not pages to publish
+exclude_docs: |
+  tutorials/*.md5
+  tutorials/*.pickle
+
 not_in_nav: |
   results/**
   tutorials/mg_execution_times.md
