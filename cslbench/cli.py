@@ -16,6 +16,7 @@ import re
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -175,14 +176,15 @@ def _output_options(s):
 
 def _parser() -> argparse.ArgumentParser:
     # nothing heavy here (no JAX): a bad option is refused at once
-    from . import constants as protocols
-    from . import constants as strut_defaults
     from . import registry
 
-    LAW_NAMES, LAW_HELP = law_names(), law_help()
-    # by name, without importing the classes; lattice_run refuses any other single-strut integrator
-    lattice_integrators = [n for n in registry.integrators.names() if n != "strut-control"]
-    specimen_names = registry.specimens.names()
+    names = SimpleNamespace(
+        laws=law_names(),
+        law_help=law_help(),
+        # by name, without importing the classes; lattice_run refuses any other single-strut integrator
+        lattice_integrators=[n for n in registry.integrators.names() if n != "strut-control"],
+        specimens=registry.specimens.names(),
+    )
 
     p = _Parser(
         prog="cslbench",
@@ -190,6 +192,22 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"cslbench {_version()}")
     sub = p.add_subparsers(dest="command", required=True)
+
+    for commands in (
+        _strut_commands,
+        _compare_and_creep_commands,
+        _lattice_commands,
+        _calibrate_command,
+        _study_commands,
+    ):
+        commands(sub, names)
+    return p
+
+
+def _strut_commands(sub, names) -> None:
+    """laws, demo and strut."""
+    from . import constants as protocols
+    from . import constants as strut_defaults
 
     sub.add_parser(
         "laws",
@@ -216,7 +234,7 @@ def _parser() -> argparse.ArgumentParser:
         "direction, or any piecewise-linear history from a CSV file. Writes DIR/results.csv (tidy; one "
         "block per rate, column rate_per_s), DIR/meta.json and DIR/curves.png.",
     )
-    s.add_argument("--law", required=True, choices=LAW_NAMES, help=LAW_HELP)
+    s.add_argument("--law", required=True, choices=names.laws, help=names.law_help)
     s.add_argument(
         "--solver",
         default="exponential",
@@ -268,6 +286,11 @@ def _parser() -> argparse.ArgumentParser:
     _refine_option(s)
     s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
+
+def _compare_and_creep_commands(sub, names) -> None:
+    """compare and creep: one strut under several laws or a held stress."""
+    from . import constants as strut_defaults
+
     c = sub.add_parser(
         "compare",
         help="one strut protocol with several laws: one table, one overlay figure",
@@ -279,7 +302,7 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument(
         "--laws",
         default="csl-rate,maxwell,ms",
-        help="comma-separated law names (default: csl-rate,maxwell,ms); " + LAW_HELP,
+        help="comma-separated law names (default: csl-rate,maxwell,ms); " + names.law_help,
     )
     c.add_argument("--direction", default="compression", help=DIRECTION_HELP + " (default: compression)")
     c.add_argument(
@@ -304,7 +327,7 @@ def _parser() -> argparse.ArgumentParser:
         "after loading. Writes DIR/results.csv (time_after_loading_d, strain_N, compliance_per_MPa, "
         "b3_compliance_per_MPa, ...), DIR/meta.json and DIR/compliance.png (against the strut-level B3 curve).",
     )
-    k.add_argument("--law", default="ms", choices=LAW_NAMES, help="creep law (default: ms): " + LAW_HELP)
+    k.add_argument("--law", default="ms", choices=names.laws, help="creep law (default: ms): " + names.law_help)
     k.add_argument(
         "--solver",
         default="exponential",
@@ -326,7 +349,12 @@ def _parser() -> argparse.ArgumentParser:
     _output_options(k)
     _refine_option(k)
 
-    lat = sub.add_parser("lattice", help="3D particle lattices: build, inspect, elastic check")
+
+def _lattice_commands(sub, names) -> None:
+    """lattice build, elastic, export and import."""
+    lat = sub.add_parser(
+        "lattice", help="3D particle lattices: build, inspect, elastic check, Workbench files in and out"
+    )
     lsub = lat.add_subparsers(dest="lattice_command", required=True)
     b = lsub.add_parser(
         "build",
@@ -363,7 +391,7 @@ def _parser() -> argparse.ArgumentParser:
         q.add_argument(
             "--specimen",
             default="prism",
-            choices=specimen_names,
+            choices=names.specimens,
             help="prism: 60 x 60 x 240 mm (Dilger); notched: 100 x 40 x 100 mm with two 12.5 mm side "
             "notches (default: prism)",
         )
@@ -387,6 +415,13 @@ def _parser() -> argparse.ArgumentParser:
     _out_option(im)
     for q in (e,):
         _geometry_option(q)
+    e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
+    _params_options(e)
+    _lattice_run_command(lsub, names)
+
+
+def _lattice_run_command(lsub, names) -> None:
+    """lattice run, a subcommand of ``lsub``."""
     rn = lsub.add_parser(
         "run",
         help="uniaxial lattice run with any law, with inertia (explicit) or without (quasistatic)",
@@ -397,7 +432,7 @@ def _parser() -> argparse.ArgumentParser:
         "DIR/meta.json, DIR/stress_strain.png and DIR/vtk/cracks_NNN.vtu (crack openings, ParaView). A strut "
         "that turns non-finite stops the run with its single-strut reproducer in DIR/failure/.",
     )
-    rn.add_argument("--specimen", default="prism", choices=specimen_names, help="specimen (default: prism)")
+    rn.add_argument("--specimen", default="prism", choices=names.specimens, help="specimen (default: prism)")
     _geometry_option(rn)
     rn.add_argument(
         "--platen",
@@ -412,7 +447,7 @@ def _parser() -> argparse.ArgumentParser:
         choices=["compression", "tension"],
         help="loading mode; with it --rate is a magnitude (default: the sign of --rate)",
     )
-    rn.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help=LAW_HELP)
+    rn.add_argument("--law", default="csl-rate", choices=names.laws, help=names.law_help)
     rn.add_argument(
         "--rate",
         type=float,
@@ -431,7 +466,7 @@ def _parser() -> argparse.ArgumentParser:
     rn.add_argument(
         "--integrator",
         default="explicit",
-        choices=lattice_integrators,
+        choices=names.lattice_integrators,
         help="explicit (inertia) | quasistatic (no inertia, every row an equilibrium: load steps relaxed "
         "to equilibrium, the law at each step's rate, steps cut where the load bends, snap-backs crossed and "
         "recorded) | equilibrium (the same) | dynamic-relaxation (damped pseudo-dynamics, the law at the "
@@ -499,6 +534,10 @@ def _parser() -> argparse.ArgumentParser:
     _refine_option(rn)
     _params_options(rn)
     _out_option(rn)
+
+
+def _calibrate_command(sub, names) -> None:
+    """calibrate."""
     cal = sub.add_parser(
         "calibrate",
         help="fit free parameters so that lattice runs hit targets (inverse analysis, JAX derivatives)",
@@ -539,6 +578,10 @@ def _parser() -> argparse.ArgumentParser:
     _refine_option(cal)
     _params_options(cal)
     _out_option(cal)
+
+
+def _study_commands(sub, names) -> None:
+    """study dif, notched, creep and paper."""
     st = sub.add_parser(
         "study",
         help="the paper's studies: DIF vs strain rate (with and without inertia), the "
@@ -571,7 +614,7 @@ def _parser() -> argparse.ArgumentParser:
     df.add_argument(
         "--law",
         default="maxwell",
-        choices=LAW_NAMES,
+        choices=names.laws,
         help="strut law (default: maxwell, the paper's section 6 combination)",
     )
     _params_options(df)
@@ -584,7 +627,7 @@ def _parser() -> argparse.ArgumentParser:
         "DIR/report.md; runs cached under DIR/cache.",
     )
     _size_option(nt, "~800 particles", "the full specimen, ~2 000")
-    nt.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
+    nt.add_argument("--law", default="csl-rate", choices=names.laws, help="strut law (default: csl-rate)")
     nt.add_argument(
         "--params", default=None, metavar="FILE|NAME", help="parameter file or shipped set (default: the paper's)"
     )
@@ -610,7 +653,7 @@ def _parser() -> argparse.ArgumentParser:
         help="the set beside the printed one (default: dilger-calibrated)",
     )
     _size_option(pp, "the studies' small specimens", "the paper's specimens")
-    pp.add_argument("--law", default="csl-rate", choices=LAW_NAMES, help="strut law (default: csl-rate)")
+    pp.add_argument("--law", default="csl-rate", choices=names.laws, help="strut law (default: csl-rate)")
     cr = ssub.add_parser(
         "creep",
         help="a lattice prism under sustained compression with the MS law, its compliance against B3",
@@ -628,16 +671,13 @@ def _parser() -> argparse.ArgumentParser:
     cr.add_argument("--age-days", type=float, default=28.0, help="age at loading, days (default: 28)")
     cr.add_argument("--per-decade", type=int, default=5, help="time steps per decade (default: 5)")
     cr.add_argument("--seed", type=int, default=0, help="particle placement seed (default: 0)")
-    cr.add_argument("--law", default="ms", choices=LAW_NAMES, help="strut law (default: ms, the full MS law)")
+    cr.add_argument("--law", default="ms", choices=names.laws, help="strut law (default: ms, the full MS law)")
     for q in (df, nt, cr, pp):
         _refine_option(q)
         q.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
         q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
         q.add_argument("--out", required=True, metavar="DIR", help=RESUME_HELP)
         q.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
-    e.add_argument("--alpha", type=float, default=None, help="override alpha (-) of the parameter set")
-    _params_options(e)
-    return p
 
 
 def _warn_coarse_step(args, ps, law, specimen) -> None:
