@@ -33,6 +33,7 @@ from ..lattice.tessellation import (
     facet_triangles,
     pyramid_second_moments,
     pyramid_volumes,
+    strut_pairs,
     tet_volumes,
 )
 
@@ -127,6 +128,97 @@ def _paths(prefix: str) -> dict:
     return paths
 
 
+def _particles(paths):
+    """(centres (n, 3) mm, diameters (n,) mm, the line of each particle (n,)) by particle number,
+    checked against the nodes file."""
+    nodes, _ = _rows(paths["nodes"], (3,), "a node line (x y z)")
+    part, part_lines = _rows(paths["particles"], (5,), "a particle line (n x y z d)")
+    n = len(nodes)
+    if len(part) != n:
+        raise WorkbenchFileError(f"{paths['particles']}: {len(part)} particles; {paths['nodes']} has {n} nodes")
+    ids = _indices(part[:, :1], part_lines, paths["particles"], "particle number", n, f"{n} nodes")[:, 0]
+    if len(np.unique(ids)) != n:
+        r = int(np.flatnonzero(np.bincount(ids, minlength=n) > 1)[0])
+        lines = part_lines[ids == r].tolist()
+        raise WorkbenchFileError(f"{paths['particles']}, lines {lines[0]} and {lines[1]}: particle {r} is given twice")
+    negative = np.flatnonzero(part[:, 4] < 0)
+    if len(negative):
+        r = int(negative[0])
+        raise WorkbenchFileError(
+            f"{paths['particles']}, line {part_lines[r]}: diameter d = {part[r, 4]:g} mm must be >= 0 "
+            "(0 marks a surface node)"
+        )
+    pts, diam, line = np.empty((n, 3)), np.empty(n), np.empty(n, np.int64)
+    pts[ids], diam[ids], line[ids] = part[:, 1:4], part[:, 4], part_lines
+    if not np.any(diam > 0):
+        raise WorkbenchFileError(f"{paths['particles']}: every diameter is 0: the geometry has no particle")
+    scale = float(np.ptp(pts, axis=0).max()) or 1.0
+    off = np.flatnonzero(np.abs(pts - nodes).max(axis=1) > 1e-8 * scale + 1e-12)
+    if len(off):
+        raise WorkbenchFileError(
+            f"{paths['particles']}: particle {int(off[0])} at {pts[off[0]].tolist()} is not node {int(off[0])} of "
+            f"{paths['nodes']} at {nodes[off[0]].tolist()}"
+        )
+    return pts, diam, line
+
+
+def _tetrahedra(paths, n):
+    tv, tet_lines = _rows(paths["tets"], (4,), "a tetrahedron line (4 node numbers)")
+    tets = _indices(tv, tet_lines, paths["tets"], "node numbers", n, f"{n} nodes")
+    flat = np.flatnonzero(np.sort(tets, axis=1)[:, 1:] == np.sort(tets, axis=1)[:, :-1])
+    if len(flat):
+        r = int(flat[0]) // 3
+        raise WorkbenchFileError(f"{paths['tets']}, line {tet_lines[r]}: a node appears twice in {tets[r].tolist()}")
+    return tets
+
+
+def _facets(prefix, paths, tets, n):
+    """Per facet: (its particle pair (f, 2), vertices (f, 3, 3), Vol (f,), pArea (f,), lines (f,),
+    "LDPM" or "CSL")."""
+    verts, _ = _rows(paths["vertices"], (3,), "a facet vertex line (x y z)")
+    fv, f_lines = _rows(paths["facets"], (LDPM_COLUMNS, CSL_COLUMNS), "a facet line (LDPM, CSL)")
+    csl = fv.shape[1] == CSL_COLUMNS
+    c = 1 if csl else 0  # the CSL rows start with their edge
+    where = paths["facets"]
+    tet = _indices(fv[:, c : c + 1], f_lines, where, "tetrahedron", len(tets), f"{len(tets)} tetrahedra")[:, 0]
+    vid = _indices(fv[:, c + 1 : c + 4], f_lines, where, "vertex ids", len(verts), f"{len(verts)} facet vertices")
+    if csl:
+        edge_path = Path(prefix + EDGES_SUFFIX)
+        if not edge_path.is_file():
+            raise WorkbenchFileError(f"{edge_path}: no such file (CSL facets name their edges in it)")
+        ev, e_lines = _rows(edge_path, (2,), "an edge line (2 node numbers)")
+        edges = _indices(ev, e_lines, edge_path, "node numbers", n, f"{n} nodes")
+        eid = _indices(fv[:, :1], f_lines, where, "edge", len(edges), f"{len(edges)} edges")[:, 0]
+        pair = edges[eid]
+        inside = np.all(np.any(pair[:, :, None] == tets[tet][:, None, :], axis=2), axis=1)
+        if not inside.all():
+            r = int(np.flatnonzero(~inside)[0])
+            raise WorkbenchFileError(
+                f"{where}, line {f_lines[r]}: edge {eid[r]} {pair[r].tolist()} is not an edge of "
+                f"tetrahedron {tet[r]} {tets[tet[r]].tolist()}"
+            )
+    else:
+        back = np.flatnonzero(np.diff(tet) < 0)
+        if len(back):
+            raise WorkbenchFileError(
+                f"{where}, line {f_lines[back[0] + 1]}: LDPM facets come 12 per tetrahedron in "
+                f"tetrahedron order; this one's tetrahedron {tet[back[0] + 1]} comes after {tet[back[0]]}"
+            )
+        counts = np.bincount(tet, minlength=len(tets))
+        if np.any(counts != 12):
+            r = int(np.flatnonzero(counts != 12)[0])
+            raise WorkbenchFileError(
+                f"{where}: LDPM facets come 12 per tetrahedron in tetrahedron order; tetrahedron {r} has {counts[r]}"
+            )
+        pair = np.take_along_axis(tets[tet], LOCAL_PAIR[np.arange(len(tet)) - 12 * tet], axis=1)
+    return pair, verts[vid], fv[:, c + 4], fv[:, c + 5], f_lines, "CSL" if csl else "LDPM"
+
+
+def _mismatch(a, b):
+    """Indices where two volumes (mm³) differ by more than the files' 10 digits allow."""
+    return np.flatnonzero(np.abs(a - b) > VOLUME_RTOL * np.maximum(np.abs(a), np.abs(b)) + 1e-12)
+
+
 def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
     """The lattice of the Workbench geometry ``PREFIX-data-*.dat`` (LDPM or CSL facets).
 
@@ -140,129 +232,51 @@ def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
     ``ValueError``) naming the file and the line."""
     prefix = _prefix(prefix)
     paths = _paths(prefix)
-    nodes, _ = _rows(paths["nodes"], (3,), "a node line (x y z)")
-    part, part_lines = _rows(paths["particles"], (5,), "a particle line (n x y z d)")
-    n = len(nodes)
-    if len(part) != n:
-        raise WorkbenchFileError(f"{paths['particles']}: {len(part)} particles; {paths['nodes']} has {n} nodes")
-    ids = _indices(part[:, :1], part_lines, paths["particles"], "particle number", n, f"{n} nodes")[:, 0]
-    if len(np.unique(ids)) != n:
-        r = int(np.flatnonzero(np.bincount(ids, minlength=n) > 1)[0])
-        lines = part_lines[ids == r].tolist()
-        raise WorkbenchFileError(f"{paths['particles']}, lines {lines[0]} and {lines[1]}: particle {r} is given twice")
-    pts, diam = np.empty((n, 3)), np.empty(n)
-    pts[ids], diam[ids] = part[:, 1:4], part[:, 4]
-    negative = np.flatnonzero(part[:, 4] < 0)
-    if len(negative):
-        r = int(negative[0])
-        raise WorkbenchFileError(
-            f"{paths['particles']}, line {part_lines[r]}: diameter d = {part[r, 4]:g} mm must be >= 0 "
-            "(0 marks a surface node)"
-        )
-    if not np.any(diam > 0):
-        raise WorkbenchFileError(f"{paths['particles']}: every diameter is 0: the geometry has no particle")
-    scale = float(np.ptp(pts, axis=0).max()) or 1.0
-    off = np.flatnonzero(np.abs(pts - nodes).max(axis=1) > 1e-8 * scale + 1e-12)
-    if len(off):
-        raise WorkbenchFileError(
-            f"{paths['particles']}: particle {int(off[0])} at {pts[off[0]].tolist()} is not node {int(off[0])} of "
-            f"{paths['nodes']} at {nodes[off[0]].tolist()}"
-        )
-    tv, tet_lines = _rows(paths["tets"], (4,), "a tetrahedron line (4 node numbers)")
-    tets = _indices(tv, tet_lines, paths["tets"], "node numbers", n, f"{n} nodes")
-    flat = np.flatnonzero(np.sort(tets, axis=1)[:, 1:] == np.sort(tets, axis=1)[:, :-1])
-    if len(flat):
-        r = int(flat[0]) // 3
-        raise WorkbenchFileError(f"{paths['tets']}, line {tet_lines[r]}: a node appears twice in {tets[r].tolist()}")
-    verts, _ = _rows(paths["vertices"], (3,), "a facet vertex line (x y z)")
-    fv, f_lines = _rows(paths["facets"], (LDPM_COLUMNS, CSL_COLUMNS), "a facet line (LDPM, CSL)")
-    csl = fv.shape[1] == CSL_COLUMNS
-    c = 1 if csl else 0  # the CSL rows start with their edge
-    tet = _indices(fv[:, c : c + 1], f_lines, paths["facets"], "tetrahedron", len(tets), f"{len(tets)} tetrahedra")[
-        :, 0
-    ]
-    vid = _indices(
-        fv[:, c + 1 : c + 4], f_lines, paths["facets"], "vertex ids", len(verts), f"{len(verts)} facet vertices"
-    )
-    vol, p_area = fv[:, c + 4], fv[:, c + 5]
-    if csl:
-        edge_path = Path(prefix + EDGES_SUFFIX)
-        if not edge_path.is_file():
-            raise WorkbenchFileError(f"{edge_path}: no such file (CSL facets name their edges in it)")
-        ev, e_lines = _rows(edge_path, (2,), "an edge line (2 node numbers)")
-        edges = _indices(ev, e_lines, edge_path, "node numbers", n, f"{n} nodes")
-        eid = _indices(fv[:, :1], f_lines, paths["facets"], "edge", len(edges), f"{len(edges)} edges")[:, 0]
-        pair = edges[eid]
-        inside = np.all(np.any(pair[:, :, None] == tets[tet][:, None, :], axis=2), axis=1)
-        if not inside.all():
-            r = int(np.flatnonzero(~inside)[0])
-            raise WorkbenchFileError(
-                f"{paths['facets']}, line {f_lines[r]}: edge {eid[r]} {pair[r].tolist()} is not an edge of "
-                f"tetrahedron {tet[r]} {tets[tet[r]].tolist()}"
-            )
-    else:
-        counts = np.bincount(tet, minlength=len(tets))
-        back = np.flatnonzero(np.diff(tet) < 0)
-        if len(back):
-            raise WorkbenchFileError(
-                f"{paths['facets']}, line {f_lines[back[0] + 1]}: LDPM facets come 12 per tetrahedron in "
-                f"tetrahedron order; this one's tetrahedron {tet[back[0] + 1]} comes after {tet[back[0]]}"
-            )
-        if np.any(counts != 12):
-            r = int(np.flatnonzero(counts != 12)[0])
-            raise WorkbenchFileError(
-                f"{paths['facets']}: LDPM facets come 12 per tetrahedron in tetrahedron order; "
-                f"tetrahedron {r} has {counts[r]}"
-            )
-        k = np.arange(len(tet)) - 12 * tet
-        pair = np.take_along_axis(tets[tet], LOCAL_PAIR[k], axis=1)
-    tri = verts[vid]  # (f, 3, 3)
+    pts, diam, line = _particles(paths)
+    n = len(pts)
+    tets = _tetrahedra(paths, n)
+    pair, tri, vol, p_area, f_lines, layout = _facets(prefix, paths, tets, n)
     apex = pts[pair]  # (f, 2, 3)
     v = pyramid_volumes(tri[:, None], apex)[:, 0]  # (f, 2)
-    wrong = np.flatnonzero(np.abs(v.sum(axis=1) - vol) > VOLUME_RTOL * np.maximum(vol, v.sum(axis=1)) + 1e-12)
-    if len(wrong):
-        r = int(wrong[0])
-        raise WorkbenchFileError(
-            f"{paths['facets']}, line {f_lines[r]}: Vol = {vol[r]:.6g} mm³, but the pyramids from particles "
-            f"{pair[r].tolist()} over its vertices {vid[r].tolist()} hold {v[r].sum():.6g} mm³: the facets and "
-            f"the vertices file do not match"
-        )
-    # Vol = pArea l/3 (the two pyramids over the facet, l the particles' distance): a wrong pArea shows
     l_facet = np.linalg.norm(apex[:, 1] - apex[:, 0], axis=1)
-    wrong = np.flatnonzero(
-        (p_area < 0)
-        | (np.abs(p_area * l_facet / 3 - vol) > VOLUME_RTOL * np.maximum(vol, np.abs(p_area) * l_facet / 3) + 1e-12)
-    )
-    if len(wrong):
-        r = int(wrong[0])
-        raise WorkbenchFileError(
-            f"{paths['facets']}, line {f_lines[r]}: pArea = {p_area[r]:.6g} mm², but the facet's Vol = {vol[r]:.6g} "
-            f"mm³ over the particles' distance {l_facet[r]:.6g} mm needs pArea = 3 Vol/l = {3 * vol[r] / l_facet[r]:.6g}"
-        )
+    facets = paths["facets"]
+    for wrong, say in (
+        (
+            _mismatch(v.sum(axis=1), vol),
+            lambda r: (
+                f"Vol = {vol[r]:.6g} mm³, but the pyramids from particles {pair[r].tolist()} over its "
+                f"vertices hold {v[r].sum():.6g} mm³: the facets and the vertices file do not match"
+            ),
+        ),
+        (  # Vol = pArea l/3: the two pyramids over the facet, l the particles' distance
+            np.union1d(np.flatnonzero(p_area < 0), _mismatch(p_area * l_facet / 3, vol)),
+            lambda r: (
+                f"pArea = {p_area[r]:.6g} mm², but the facet's Vol = {vol[r]:.6g} mm³ over the particles' "
+                f"distance {l_facet[r]:.6g} mm needs pArea = 3 Vol/l = {3 * vol[r] / l_facet[r]:.6g}"
+            ),
+        ),
+    ):
+        if len(wrong):
+            raise WorkbenchFileError(f"{facets}, line {f_lines[wrong[0]]}: {say(int(wrong[0]))}")
     # aggregates first, surface nodes after (stable), as a generated lattice
     order = np.argsort(diam <= 0, kind="stable")
     new = np.empty(n, np.int64)
     new[order] = np.arange(n)
-    pts, diam, tets, pair = pts[order], diam[order].copy(), new[tets], new[pair]
+    origin = pts.min(axis=0)
+    pts, diam, tets, pair = pts[order] - origin, diam[order].copy(), new[tets], new[pair]
     n_agg = int(np.sum(diam > 0))
     d_s = geometry.SURFACE_DIAMETER_FACTOR * float(diam[:n_agg].min())
     diam[n_agg:] = d_s
-    lo, hi = np.sort(pair, axis=1).T
-    keys, inverse = np.unique(lo * n + hi, return_inverse=True)
-    ends = np.stack([keys // n, keys % n], axis=1)
-    distance = np.linalg.norm(pts[ends[:, 1]] - pts[ends[:, 0]], axis=1)
-    overlap = np.flatnonzero(distance < 0.5 * (diam[ends[:, 0]] + diam[ends[:, 1]]) * (1 - 1e-9))
+    ends, inverse = strut_pairs(pair[:, 0], pair[:, 1], n)
+    length = np.linalg.norm(pts[ends[:, 1]] - pts[ends[:, 0]], axis=1)
+    overlap = np.flatnonzero(length < 0.5 * (diam[ends[:, 0]] + diam[ends[:, 1]]) * (1 - 1e-9))
     if len(overlap):
         a, b = order[ends[overlap[0]]]  # their numbers in the files
-        line = dict(zip(ids.tolist(), part_lines.tolist()))
         raise WorkbenchFileError(
-            f"{paths['particles']}, lines {line[int(a)]} and {line[int(b)]}: particles {int(a)} and {int(b)} share "
-            f"facets but overlap: centre distance {distance[overlap[0]]:.4g} mm < the mean of their diameters"
+            f"{paths['particles']}, lines {line[a]} and {line[b]}: particles {int(a)} and {int(b)} share "
+            f"facets but overlap: centre distance {length[overlap[0]]:.4g} mm < the mean of their diameters"
         )
-    origin = pts.min(axis=0)
-    pts = pts - origin
-    length = np.linalg.norm(pts[ends[:, 1]] - pts[ends[:, 0]], axis=1)
-    strut_volume = np.bincount(inverse, weights=p_area, minlength=len(keys)) * length / 3.0
+    strut_volume = np.bincount(inverse, weights=p_area, minlength=len(ends)) * length / 3.0
     moments = pyramid_second_moments(tri[:, None], apex, v[:, None])[:, 0]  # (f, 2, 3, 3)
     T = cells(pts, ends, strut_volume, pair.ravel(), v.ravel(), moments.reshape(-1, 3, 3), tet_volumes(pts, tets))
     shape = geometry.Shape(tuple(float(s) for s in pts.max(axis=0)))
@@ -276,7 +290,7 @@ def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
         T,
         mix or MixDesign.from_toml(),
         surface=(d_s, np.nan),
-        source=f"workbench {prefix} ({'CSL' if csl else 'LDPM'} facets{moved})",
+        source=f"workbench {prefix} ({layout} facets{moved})",
     )
 
 

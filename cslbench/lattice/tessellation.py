@@ -86,6 +86,14 @@ def cells(points, ends, strut_volume, owner, vol, moments, tet_volume):
     }
 
 
+def strut_pairs(i, j, n):
+    """The struts of the particle pairs (i, j) (k,) among ``n`` particles: ``ends`` (s, 2) the
+    distinct pairs, lower index first, in sorted order, and ``inverse`` (k,) each pair's strut."""
+    i, j = np.asarray(i), np.asarray(j)
+    keys, inverse = np.unique(np.minimum(i, j) * n + np.maximum(i, j), return_inverse=True)
+    return np.stack([keys // n, keys % n], axis=1), inverse.ravel()
+
+
 def tet_volumes(points, tets):
     """(t,) volumes of the tetrahedra, mm³."""
     x = points[tets]
@@ -102,11 +110,8 @@ def tessellate(points, tets):
     """
     tri, apex, vol = facet_triangles(points, tets)
     gi, gj = tets[:, _EDGES[:, 0]], tets[:, _EDGES[:, 1]]
-    lo, hi = np.minimum(gi, gj).ravel(), np.maximum(gi, gj).ravel()
-    n = len(points)
-    keys, inverse = np.unique(lo * n + hi, return_inverse=True)
-    ends = np.stack([keys // n, keys % n], axis=1)
-    strut_volume = np.bincount(inverse, weights=vol.sum(axis=(2, 3)).ravel(), minlength=len(keys))
+    ends, inverse = strut_pairs(gi.ravel(), gj.ravel(), len(points))
+    strut_volume = np.bincount(inverse, weights=vol.sum(axis=(2, 3)).ravel(), minlength=len(ends))
     owner = np.broadcast_to(np.stack([gi, gj], axis=2)[:, :, None, :], vol.shape)  # the apex of each pyramid
     moments = pyramid_second_moments(tri, apex, vol)
     return cells(

@@ -167,16 +167,7 @@ def dif_study(
             }
         )
         curves.append((seed, r, d_ex if explicit else None, d_qs))
-    table = pd.DataFrame(rows)
-    # denominator: the slowest rate whose inertia-free run finished (a failed slowest run,
-    # reported below, moves it up one rate instead of voiding the study)
-    ran = table[np.isfinite(table["peak_no_inertia_MPa"])].sort_values("rate_per_s")
-    first = ran.groupby("seed").head(1).set_index("seed")
-    table["dif_reference_rate_per_s"] = table["seed"].map(first["rate_per_s"])
-    table["dif_inertia"] = table["peak_inertia_MPa"] / table["seed"].map(first["peak_no_inertia_MPa"])
-    table["dif_no_inertia"] = table["peak_no_inertia_MPa"] / table["seed"].map(first["peak_no_inertia_MPa"])
-    for col, values in _codes(table, mode).items():
-        table[col] = values
+    table = _with_difs(pd.DataFrame(rows), mode)
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "dif.csv", index=False, float_format="%.6g")
     _figures(table, curves, mode, out)
@@ -243,14 +234,22 @@ def _figures(table, curves, mode, out):
     plt.close(fig)
 
 
-def _codes(table, mode) -> dict:
-    """The design codes' DIF at each row's rate, divided by their value at the row's DIF
-    reference rate (NaN where no run of the seed finished)."""
+def _with_difs(table, mode) -> pd.DataFrame:
+    """The table with its DIF columns: each seed's denominator is the slowest rate whose
+    inertia-free run finished (a failed slowest run, reported, moves it up one rate instead of
+    voiding the study), and the design codes' DIF at each row's rate is divided by theirs at
+    that reference rate (NaN where no run of the seed finished)."""
+    ran = table[np.isfinite(table["peak_no_inertia_MPa"])].sort_values("rate_per_s")
+    first = ran.groupby("seed").head(1).set_index("seed")
+    reference = table["seed"].map(first["peak_no_inertia_MPa"])
+    table["dif_reference_rate_per_s"] = table["seed"].map(first["rate_per_s"])
+    table["dif_inertia"] = table["peak_inertia_MPa"] / reference
+    table["dif_no_inertia"] = table["peak_no_inertia_MPa"] / reference
     ok = np.isfinite(table["dif_reference_rate_per_s"]).to_numpy()
     ref = np.where(ok, table["dif_reference_rate_per_s"], 1.0)
-    codes = references.rereferenced(mode, table["rate_per_s"].to_numpy(), 1.0)
-    at_ref = references.rereferenced(mode, ref, 1.0)
-    return {col: np.where(ok, codes[col] / at_ref[col], np.nan) for col in codes}
+    for col, values in references.rereferenced(mode, table["rate_per_s"].to_numpy(), ref).items():
+        table[col] = np.where(ok, values, np.nan)
+    return table
 
 
 def _references(t):

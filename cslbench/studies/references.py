@@ -92,10 +92,13 @@ def rereferenced(mode: str, rate, reference_rate: float) -> dict:
     (1/s), so that it is 1 where the bench's DIF is 1 (the bench divides by its own strength at
     the slowest rate it ran, not at each code's ε̇0).  Below its ε̇0 a code's strength is the
     quasi-static one (its formula is not extrapolated to DIF < 1): both rates are taken at
-    least at ε̇0, so a reference rate below every ε̇0 gives each code's own DIF.  Keys:
+    least at ε̇0, so a reference rate below every ε̇0 gives each code's own DIF.  ``rate`` and
+    ``reference_rate`` may be arrays of the same shape (a reference per row).  Keys:
     ``column(name)``."""
     if mode not in ("compression", "tension"):
         raise ValueError(f"mode = {mode!r} must be 'compression' or 'tension'")
     curves = COMPRESSION if mode == "compression" else TENSION
     r, ref = _rate(rate), _rate(reference_rate, "reference_rate")
-    return {column(name): f(np.maximum(r, f.static_rate)) / f(max(ref, f.static_rate)) for name, f in curves.items()}
+    return {
+        column(name): f(np.maximum(r, f.static_rate)) / f(np.maximum(ref, f.static_rate)) for name, f in curves.items()
+    }
