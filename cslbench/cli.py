@@ -11,7 +11,6 @@ so a law installed from another package is a choice here like the built-in ones.
 from __future__ import annotations
 
 import argparse
-import math
 import re
 import sys
 import time
@@ -194,6 +193,7 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     for commands in (
+        _spec_command,
         _strut_commands,
         _compare_and_creep_commands,
         _lattice_commands,
@@ -202,6 +202,19 @@ def _parser() -> argparse.ArgumentParser:
     ):
         commands(sub, names)
     return p
+
+
+def _spec_command(sub, names) -> None:
+    """run SPEC: a test spec file run again."""
+    sp = sub.add_parser(
+        "run",
+        help="run a test spec again (the spec.toml every run writes beside its results.csv)",
+        description="Runs the test that SPEC describes (a spec.toml that a run wrote, edited or not) and "
+        "writes what that run writes into DIR, spec.toml included: an unedited spec gives the same results.csv "
+        "byte for byte. docs/cli.md shows a spec.",
+    )
+    sp.add_argument("spec", metavar="SPEC", help="the test spec file (TOML: [test] and [parameters])")
+    _out_option(sp)
 
 
 def _strut_commands(sub, names) -> None:
@@ -680,18 +693,6 @@ def _study_commands(sub, names) -> None:
         q.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
 
 
-def _warn_coarse_step(args, ps, law, specimen) -> None:
-    """A warning on stderr when --strain-step is too coarse to resolve the peak: larger than a
-    fifth of the tensile elastic limit strain sigma_t/E0 of the strut."""
-    limit = ps.csl.sigma_t / float(np.asarray(law.elastic_stiffness(specimen.struts))[0, 0])
-    if args.strain_step > 0.2 * limit:
-        print(
-            f"cslbench {args.command}: warning: --strain-step = {args.strain_step:g} is more than a fifth of the "
-            f"elastic limit strain sigma_t/E0 = {limit:.3g}: the peak is not resolved",
-            file=sys.stderr,
-        )
-
-
 def _finish(args, written, interrupted, detail: str = "") -> int:
     """The success line, naming every file written; for an interrupted run the note on stderr
     and exit code 130."""
@@ -707,102 +708,29 @@ def _finish(args, written, interrupted, detail: str = "") -> int:
     return 0
 
 
-def _direction(text: str):
-    """A named direction as is, degrees as radians (``cli_checks.direction`` validated it)."""
-    from .constants import DIRECTIONS
-
-    return text if text in DIRECTIONS else math.radians(float(text))
-
-
 def _strut(args) -> int:
-    import matplotlib
+    from .jobs.strut import run_strut_test
+    from .spec import StrutTest
 
-    matplotlib.use("Agg")
-    import pandas as pd
-
-    from integrators import StrutControl
-    from integrators.base import interruption_reason
-
-    from . import protocols, registry
-    from .driver import run
-    from .io.output import staged
-    from .io.results import write_json
-    from .specimens import SingleStrut
-
-    ps = _parameter_set(args)
-    specimen = SingleStrut(args.strut_length, *args.diameters)
-    if args.history:  # the option combinations were checked by cli_checks
-        runs = [(None, protocols.from_csv(args.history, steps_per_segment=args.steps_per_segment))]
-    else:
-        control = tuple(c.strip() for c in args.control.split(","))
-        direction = _direction(args.direction)
-        runs = []
-        for r in args.rate:
-            pr = protocols.monotonic(
-                direction, r, max_strain=args.max_strain, alpha=ps.csl.alpha, strain_step=args.strain_step
-            )
-            runs.append((r, protocols.hold_stress(pr, control)))
-    frames, metas, interrupted = [], [], None
-    for rate, pr in runs:
-        law = registry.build_law(args.law, ps, pr, option="--law", solver=args.solver)
-        if rate is not None and rate == runs[0][0]:
-            _warn_coarse_step(args, ps, law, specimen)
-        try:
-            res = run(
-                specimen,
-                law,
-                StrutControl(refine=args.refine),
-                pr,
-                progress=False if args.no_progress else None,
-                law_name=args.law,
-            )
-        except KeyboardInterrupt as exc:  # between the steps (a compile, the rows' assembly)
-            if not frames:
-                raise
-            interrupted = interruption_reason(exc)
-            metas.append({"rate_per_s": rate, "rows": 0, "interrupted": True, "interrupted_reason": interrupted})
-            break
-        frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
-        metas.append({"rate_per_s": rate, **res.meta})
-        if res.meta["interrupted"]:  # the rows so far, this run's and the finished ones'
-            interrupted = res.meta["interrupted_reason"]
-            break
-    data = pd.concat(frames, ignore_index=True)
-    meta = {
-        "command": "strut",
-        "law": args.law,
-        "parameters": ps.to_dict(),
-        "runs": metas,
-        "interrupted": bool(interrupted),
-        "interrupted_reason": interrupted,
-    }
-    with staged(args.out) as out:
-        data.to_csv(out / "results.csv", index=False, float_format="%.10g")
-        write_json(out / "meta.json", meta)
-        if not args.no_figure:
-            _strut_figure(args, runs, frames, metas, out / "curves.png")
-        written = sorted(p.name for p in out.iterdir())
+    test = StrutTest(
+        law=args.law,
+        parameters=_parameter_set(args),
+        strut_length=args.strut_length,
+        diameters=tuple(args.diameters),
+        direction=args.direction,
+        rate=tuple(args.rate or ()),
+        control=args.control,
+        max_strain=args.max_strain,
+        strain_step=args.strain_step,
+        history=args.history,
+        steps_per_segment=args.steps_per_segment,
+        solver=args.solver,
+        refine=args.refine,
+    )
+    data, _, written, interrupted = run_strut_test(
+        test, args.out, progress=False if args.no_progress else None, figure=not args.no_figure
+    )
     return _finish(args, written, interrupted, f"{len(data)} rows")
-
-
-def _strut_figure(args, runs, frames, metas, path):
-    """The strut runs' curves in one figure, one line per rate."""
-    import matplotlib.pyplot as plt
-
-    from .io.results import Result
-
-    fig = None
-    for (rate, _), frame, m in zip(runs, frames, metas, strict=False):  # an interrupted job has fewer frames
-        r = Result(frame, m)
-        if fig is None:
-            fig = r.plot()
-        else:
-            r.plot(fig.axes)
-        if rate is not None:
-            fig.axes[-1].lines[-1].set_label(f"{args.law} {rate:g}/s")
-    fig.axes[-1].legend()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
 
 
 def _demo(args) -> int:
@@ -825,13 +753,14 @@ def _compare(args) -> int:
     from . import protocols, registry
     from .io.output import staged
     from .jobs.compare import Case, comparison_figure, run_cases, write_comparison
+    from .jobs.strut import direction_of, warn_coarse_step
     from .specimens import SingleStrut
 
     ps = _parameter_set(args)
     names = [n.strip() for n in args.laws.split(",") if n.strip()]
     for n in names:
         registry.laws.check(n, "--laws entry")
-    direction = _direction(args.direction)
+    direction = direction_of(args.direction)
     pr = protocols.monotonic(
         direction, args.rate, max_strain=args.max_strain, alpha=ps.csl.alpha, strain_step=args.strain_step
     )
@@ -841,7 +770,7 @@ def _compare(args) -> int:
         for n in names
     ]
     specimen = SingleStrut(args.strut_length, *args.diameters)
-    _warn_coarse_step(args, ps, cases[0].material, specimen)
+    warn_coarse_step(args.strain_step, ps, cases[0].material, specimen)
     curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=args.refine))
     interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
     meta = {
@@ -935,14 +864,7 @@ def _lattice(args) -> int:
             refine=args.refine,
             out=args.out,
         )
-        d = res.data
-        k = int(np.argmax(np.abs(d["sigma_A_MPa"])))
-        print(
-            f"peak |sigma_A| = {abs(d['sigma_A_MPa'].iloc[k]):.3f} MPa at gauge strain "
-            f"{d['gauge_strain'].iloc[k]:.4g}" + (" (interrupted: the rows so far)" if res.meta["interrupted"] else "")
-        )
-        written = [str(p.relative_to(Path(args.out))) for p in res.written]
-        return _finish(args, written, res.meta["interrupted_reason"], f"{len(d)} rows")
+        return _lattice_finish(args, res)
     from .io.output import staged
     from .io.workbench import read_workbench, write_workbench
 
@@ -1005,6 +927,31 @@ def _lattice(args) -> int:
         f"E = {res['E_MPa']:.0f} MPa, nu = {res['nu']:.4f} (alpha = {ps.csl.alpha:g}, mean E0 = {res['E0_MPa']:.0f} MPa)"
     )
     return _finish(args, ["elastic.json"], None)
+
+
+def _lattice_finish(args, res) -> int:
+    """The peak line and the success line of a lattice run written into ``args.out``."""
+    d = res.data
+    k = int(np.argmax(np.abs(d["sigma_A_MPa"])))
+    print(
+        f"peak |sigma_A| = {abs(d['sigma_A_MPa'].iloc[k]):.3f} MPa at gauge strain "
+        f"{d['gauge_strain'].iloc[k]:.4g}" + (" (interrupted: the rows so far)" if res.meta["interrupted"] else "")
+    )
+    written = [str(p.relative_to(Path(args.out))) for p in res.written]
+    return _finish(args, written, res.meta["interrupted_reason"], f"{len(d)} rows")
+
+
+def _run_spec(args) -> int:
+    print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
+    from .jobs.lattice import run_lattice_test
+    from .jobs.strut import run_strut_test
+    from .spec import LatticeTest, load_spec
+
+    test = load_spec(args.spec, option="SPEC")
+    if isinstance(test, LatticeTest):
+        return _lattice_finish(args, run_lattice_test(test, out=args.out))
+    data, _, written, interrupted = run_strut_test(test, args.out)
+    return _finish(args, written, interrupted, f"{len(data)} rows")
 
 
 def _calibrate(args) -> int:
@@ -1211,6 +1158,7 @@ def main(argv=None) -> int:
         )
         with folder:
             return {
+                "run": _run_spec,
                 "demo": _demo,
                 "strut": _strut,
                 "compare": _compare,

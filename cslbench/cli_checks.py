@@ -175,43 +175,51 @@ def existing_file(option: str, value):
         raise ValueError(f"{option} = {str(value)!r} ends with '/', but it is a file, not a folder")
 
 
-def direction(value: str):
+def option_name(field: str) -> str:
+    """The command-line option of an argument: ``max_strain`` -> ``--max-strain``."""
+    return "--" + field.replace("_", "-")
+
+
+def direction(value: str, opt=option_name):
     if value in DIRECTIONS:
         return
     try:
         degrees = float(value)
-    except ValueError:
+    except (TypeError, ValueError):
         raise ValueError(
-            f"--direction = {value!r} must be one of {sorted(DIRECTIONS)} or degrees in [-90, 90]"
+            f"{opt('direction')} = {value!r} must be one of {sorted(DIRECTIONS)} or degrees in [-90, 90]"
         ) from None
-    number("--direction", degrees, -90.0, 90.0, unit="degrees")
+    number(opt("direction"), degrees, -90.0, 90.0, unit="degrees")
 
 
-def strut_path(args):
-    """--max-strain and --strain-step of a strut command."""
-    number("--max-strain", args.max_strain, 0.0, MAX_STRAIN, lo_open=True)
-    number("--strain-step", args.strain_step, 0.0, math.inf, lo_open=True)
+def strut_path(args, opt=option_name):
+    """The end strain and strain step of a strut run (``args.max_strain``, ``args.strain_step``;
+    ``opt`` names them: the options, or a spec's fields)."""
+    top, step = opt("max_strain"), opt("strain_step")
+    number(top, args.max_strain, 0.0, MAX_STRAIN, lo_open=True)
+    number(step, args.strain_step, 0.0, math.inf, lo_open=True)
     if args.strain_step > args.max_strain:
         raise ValueError(
-            f"--strain-step = {args.strain_step:g} is larger than the run (--max-strain = "
+            f"{step} = {args.strain_step:g} is larger than the run ({top} = "
             f"{args.max_strain:g}): the path would be one step"
         )
     refine = getattr(args, "refine", 1)
     steps = args.max_strain / args.strain_step * refine
     if steps > MAX_STRUT_STEPS:
+        refined = f" with {opt('refine')}" if refine > 1 else ""
         raise ValueError(
-            f"--strain-step = {args.strain_step:g} makes {steps:.3g} steps to --max-strain = {args.max_strain:g}"
-            f"{' with --refine' if refine > 1 else ''}, more than {MAX_STRUT_STEPS:.3g} "
+            f"{step} = {args.strain_step:g} makes {steps:.3g} steps to {top} = {args.max_strain:g}"
+            f"{refined}, more than {MAX_STRUT_STEPS:.3g} "
             f"(a row each): at least {args.max_strain * refine / MAX_STRUT_STEPS:.3g}"
         )
 
 
-def strut_geometry(args):
+def strut_geometry(args, opt=option_name):
     d1, d2 = args.diameters
-    number("--diameters D1", d1, 0.0, lo_open=True, unit="mm")
-    number("--diameters D2", d2, 0.0, lo_open=True, unit="mm")
+    number(f"{opt('diameters')} D1", d1, 0.0, lo_open=True, unit="mm")
+    number(f"{opt('diameters')} D2", d2, 0.0, lo_open=True, unit="mm")
     number(
-        "--strut-length",
+        opt("strut_length"),
         args.strut_length,
         0.5 * (d1 + d2),
         lo_open=True,
@@ -219,15 +227,37 @@ def strut_geometry(args):
     )
 
 
-def control(text: str):
-    parts = tuple(c.strip() for c in text.split(","))
+def control(text: str, opt=option_name):
+    parts = tuple(c.strip() for c in str(text).split(","))
     if len(parts) != 3 or any(c not in ("strain", "stress") for c in parts):
-        raise ValueError(f"--control = {text!r} must be three of strain|stress for N,M,L, e.g. strain,stress,stress")
+        raise ValueError(
+            f"{opt('control')} = {text!r} must be three of strain|stress for N,M,L, e.g. strain,stress,stress"
+        )
     if all(c == "stress" for c in parts):
         raise ValueError(
-            f"--control = {text!r}: with every component stress-controlled (held at zero) nothing "
+            f"{opt('control')} = {text!r}: with every component stress-controlled (held at zero) nothing "
             "drives the strut; control at least one by strain"
         )
+
+
+def strut_test(args, opt=option_name) -> None:
+    """The options of one strut test (the ``strut`` command's, a ``StrutTest``'s fields)."""
+    strut_geometry(args, opt)
+    count(opt("steps_per_segment"), args.steps_per_segment)
+    if args.history:
+        existing_file(opt("history"), args.history)
+        if args.direction or args.rate:
+            raise ValueError(
+                f"{opt('history')}: give either {opt('history')} or {opt('direction')}/{opt('rate')}, not both"
+            )
+        return
+    if args.direction is None or not args.rate:
+        raise ValueError(f"{opt('direction')} and {opt('rate')} are required unless {opt('history')} is given")
+    direction(args.direction, opt)
+    for r in args.rate:
+        rate(opt("rate"), r, signed=False)
+    strut_path(args, opt)
+    control(args.control, opt)
 
 
 def check(args) -> None:
@@ -242,21 +272,10 @@ def check(args) -> None:
             raise ValueError(
                 f"--params = {args.params!r}: {_not_a_file(args.params)}, and not a shipped set {list(shipped_sets())}"
             )
-    if cmd == "strut":
-        strut_geometry(args)
-        count("--steps-per-segment", args.steps_per_segment)
-        if args.history:
-            existing_file("--history", args.history)
-            if args.direction or args.rate:
-                raise ValueError("--history: give either --history or --direction/--rate, not both")
-        else:
-            if args.direction is None or args.rate is None:
-                raise ValueError("--direction and --rate are required unless --history is given")
-            direction(args.direction)
-            for r in args.rate:
-                rate("--rate", r, signed=False)
-            strut_path(args)
-            control(args.control)
+    if cmd == "run":
+        existing_file("SPEC", args.spec)
+    elif cmd == "strut":
+        strut_test(args)
     elif cmd == "compare":
         names = [n.strip() for n in args.laws.split(",") if n.strip()]
         if not names:

@@ -32,6 +32,8 @@ from .parameters import (  # noqa: E402
     ParameterSet,
     load_parameters,
     parameter_set,
+    parameter_tables,
+    parameters_from_tables,
     write_parameters,
 )
 from .strength import (  # noqa: E402
@@ -65,6 +67,8 @@ __all__ = [
     "crack_opening",
     "elastic_modulus",
     "load_parameters",
+    "parameter_tables",
+    "parameters_from_tables",
     "write_parameters",
     "parameter_set",
     "maxwell_equivalent",

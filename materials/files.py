@@ -1,9 +1,10 @@
 """The user's own files, read once and checked the same way everywhere: the file exists, is a
 file, can be read and is UTF-8 text; the message names the argument (the option on the command
-line) and the file."""
+line) and the file.  And the TOML tables the bench writes for them (parameter sets, test specs)."""
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
@@ -27,3 +28,23 @@ def read_text(path, name: str, what: str = "file") -> str:
         ) from None
     except OSError as err:
         raise ValueError(f"{name} = {str(p)!r} cannot be read: {err.strerror}") from None
+
+
+def toml_value(v) -> str:
+    """``v`` (bool, int, float, str, or a list/tuple of them) as a TOML value that ``tomllib``
+    reads back to the same value: a float by ``repr``, so every bit survives."""
+    if isinstance(v, (bool, str)):
+        return json.dumps(v)
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise TypeError(f"{v!r} ({type(v).__name__}) has no TOML form here")
+
+
+def toml_table(name: str, table: dict) -> list[str]:
+    """The lines of the TOML table ``[name]`` holding ``table`` (None values left out: TOML
+    has no null, and a field left out takes its default)."""
+    return [f"[{name}]"] + [f"{k} = {toml_value(v)}" for k, v in table.items() if v is not None]

@@ -18,7 +18,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from .files import read_text
+from .files import read_text, toml_table
 
 INF = math.inf
 
@@ -292,6 +292,13 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"params = {source!r} is not valid TOML: {err}") from None
+    return parameters_from_tables(doc, source, sections=sections, **overrides)
+
+
+def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) -> ParameterSet:
+    """The ``ParameterSet`` of a parameter file's parsed tables ``doc`` ({"csl": {...}, "ms":
+    {...}, ...}), checked as ``load_parameters`` checks a file; ``source`` labels it (a test
+    spec's ``[parameters]`` tables are read this way)."""
     extra_names = sorted(set(sections) - {"csl", "ms"})
     valid = ["csl", "ms", *extra_names]
     unknown = sorted(set(doc) - set(valid))
@@ -390,19 +397,23 @@ def parameter_set(params=None, *, sections=(), **overrides) -> ParameterSet:
     raise ValueError(f"params = {params!r} must be None, a file path, a dict of overrides or a ParameterSet")
 
 
+def parameter_tables(ps: ParameterSet) -> dict[str, dict]:
+    """{table: {field: value}} of ``ps`` as a parameter file holds it: [csl] (E_c as the number
+    it is), [ms] and the extra tables, every number a float."""
+    return {
+        "csl": module_to_dict(ps.csl),
+        "ms": module_to_dict(ps.ms),
+        **{n: {k: v if isinstance(v, (bool, str)) else float(v) for k, v in t.items()} for n, t in ps.extra.items()},
+    }
+
+
 def write_parameters(ps: ParameterSet, path, header: str = "") -> Path:
     """Write ``ps`` as a complete parameter TOML file that ``load_parameters`` reads back to
     the same values (E_c as a number; every field of [csl] and [ms], and the extra tables);
     ``header`` lines become comments at the top.  Returns the path."""
-
-    import json
-
-    def value(v):
-        return json.dumps(v) if isinstance(v, (bool, str)) else repr(float(v))
-
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
-    for name, table in (("csl", module_to_dict(ps.csl)), ("ms", module_to_dict(ps.ms)), *ps.extra.items()):
-        lines += ["", f"[{name}]"] + [f"{k} = {value(v)}" for k, v in table.items()]
+    for name, table in parameter_tables(ps).items():
+        lines += ["", *toml_table(name, table)]
     path = Path(path)
     path.write_text("\n".join(lines).lstrip("\n") + "\n")
     return path

@@ -171,10 +171,12 @@ class Problem:
         return with_values(self.start, self.free, [float(v) for v in np.exp(x)])
 
     # --- evaluations -------------------------------------------------------------------
-    def _key(self, x, kind) -> str:
+    def _key(self, x, kind, only=None) -> str:
         d = {
             "x": [float(f"{v:.15g}") for v in x],
             "kind": kind,
+            # a secant step's partial evaluation (only=None keeps the keys of earlier fits)
+            **({"only": list(only)} if only is not None else {}),
             # what is measured, not the goals: a new goal, tolerance or weight reuses the runs
             "measured": [(t.quantity, t.runs()) for t in self.targets],
             "free": self.free,
@@ -189,19 +191,25 @@ class Problem:
             d["derivatives"] = "jax where the steps converged, else secants"
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
-    def evaluate(self, x, jacobian: bool = False) -> Evaluation:
+    def evaluate(self, x, jacobian: bool = False, only=None) -> Evaluation:
         """The targets at log-parameters ``x`` (with their derivatives when ``jacobian``),
-        from the cache when this point was evaluated before."""
+        from the cache when this point was evaluated before.  ``only`` (indices of targets,
+        values only): run just their lattice runs, the other values NaN (a secant step needs
+        only the targets without a forward-mode derivative)."""
         x = np.asarray(x, float)
         kind = "jacobian" if jacobian else "values"
-        path = None if self.cache is None else self.cache / f"{kind}-{self._key(x, kind)}.json"
+        if only is not None:
+            only = sorted({int(i) for i in only})
+            if jacobian or only == list(range(len(self.targets))):
+                only = None
+        path = None if self.cache is None else self.cache / f"{kind}-{self._key(x, kind, only)}.json"
         if path is not None and path.is_file():
             cached = _read_entry(path)
             if cached is not None:
                 return cached
         start = time.perf_counter()
         try:
-            ev = self._compute(x, jacobian)
+            ev = self._compute(x, jacobian, only)
         except (ValueError, IntegrationError) as err:
             ev = Evaluation(x, np.full(len(self.targets), np.nan), error=" ".join(str(err).split()))
         ev.wall_s = time.perf_counter() - start
@@ -240,7 +248,7 @@ class Problem:
             ligament = ligament_area_mm2(scale)
         return RunRows.from_result(res, float(size[0] * size[1]), gauge, ligament)
 
-    def _compute(self, x, jacobian) -> Evaluation:
+    def _compute(self, x, jacobian, only=None) -> Evaluation:
         if jacobian:
             # the values come from their own (cached) evaluation; here only the derivative runs
             base = self.evaluate(x)
@@ -249,8 +257,13 @@ class Problem:
             jac, sources = self._jacobian(x, base.values)
             return Evaluation(base.x, base.values, jac, base.curves, sources=sources)
         ps = self.parameters(x)
-        rows = {k: self._run(inputs, ps) for k, inputs in self.runs.items()}
-        vals = np.array([measure(t.quantity, [rows[run_key(i)] for i in t.runs()])[0] for t in self.targets])
+        wanted = range(len(self.targets)) if only is None else only
+        needed = {run_key(i) for j in wanted for i in self.targets[j].runs()}
+        rows = {k: self._run(inputs, ps) for k, inputs in self.runs.items() if k in needed}
+        vals = np.full(len(self.targets), np.nan)
+        for j in wanted:
+            t = self.targets[j]
+            vals[j] = measure(t.quantity, [rows[run_key(i)] for i in t.runs()])[0]
         curves = {
             k: {
                 "strain": np.abs(r.columns["gauge_strain"]).tolist(),
@@ -264,7 +277,7 @@ class Problem:
         """(d target / d log p, and per target where its row came from): forward-mode JAX
         through the target's runs for the elastic-branch targets, and for the peak targets of
         load-stepped runs where ``derivative_caveat`` finds every step to the peak converged;
-        forward differences of ``SECANT_STEP`` (towards the inside of the bounds) for the rest."""
+        forward differences of ``SECANT_STEP`` (towards the inside of the bounds) for the rest, each difference step running only their runs."""
         jac = np.zeros((len(self.targets), len(self.free)))
         sources = [None] * len(self.targets)
         ps, diff = self.parameters(x), {}
@@ -288,7 +301,7 @@ class Problem:
                 h = SECANT_STEP if x[j] + SECANT_STEP <= self.upper[j] else -SECANT_STEP
                 step = np.array(x, float)
                 step[j] += h
-                ev = self.evaluate(step)
+                ev = self.evaluate(step, only=rest)
                 if ev.error is not None:
                     raise ValueError(f"the difference step of {self.free[j]} failed: {ev.error}")
                 jac[rest, j] = (ev.values[rest] - vals[rest]) / h

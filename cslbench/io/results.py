@@ -33,6 +33,8 @@ class Result:
     snapshots: list = field(default_factory=list)
     lattice: object = None
     tangents: dict | None = None
+    spec: object = None
+    """The test that gave it (``cslbench.spec``), written as ``spec.toml``; None: none kept."""
     written: list = field(default_factory=list, repr=False)
     """The files the last ``save`` wrote."""
 
@@ -41,7 +43,7 @@ class Result:
         return "sigma_A_MPa" in self.data
 
     def save(self, directory, *, figure: bool = False, overwrite: bool = False) -> Path:
-        """Write ``results.csv``, ``meta.json`` and, with snapshots and a lattice,
+        """Write ``results.csv``, ``meta.json``, with a ``spec`` its ``spec.toml``, and, with snapshots and a lattice,
         ``vtk/cracks_NNN.vtu`` + ``vtk/times.csv`` into ``directory`` (created); with
         ``figure`` also the plot (``curves.png`` for a strut, ``stress_strain.png`` for a
         lattice).  Returns the directory; ``written`` lists every file written.
@@ -62,6 +64,11 @@ class Result:
         written = [d / "results.csv", d / "meta.json"]
         self.data.to_csv(written[0], index=False, float_format="%.10g")
         written[1].write_text(json.dumps(self.meta, indent=2, default=json_default) + "\n")
+        if self.spec is not None:
+            from ..spec import spec_text
+
+            written.append(d / "spec.toml")
+            written[-1].write_text(spec_text(self.spec))
         if self.snapshots and self.lattice is not None:
             from .vtk import write_vtk
 

@@ -3,29 +3,23 @@
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import equinox as eqx
 import numpy as np
 
 import materials
-from integrators import ConvergenceError, ExplicitDynamics, LoadStepping, Newton, RunTooLong
-from integrators.base import check_count
-from integrators.interfaces import AbstractLatticeSpecimen
+from integrators import ConvergenceError, ExplicitDynamics, Newton, RunTooLong
 from integrators.progress import status
 
 from .. import registry
-from ..constants import MIN_ROWS
 from ..driver import run
 from ..io.results import Result
 from ..lattice.geometry import PlacementError
 from ..protocols.lattice import sustained, uniaxial
+from ..spec.lattice import LatticeTest
 from ..specimens import LatticeSpecimen, Prism
 from .strut_creep import DAY, creep_parameters
-
-MODES = {"compression": -1.0, "tension": 1.0}
-"""Loading modes and the sign they give the strain rate."""
 
 
 def placed_geometry(specimen: str, seed: int, particles_scale: float, *, mix=None):
@@ -51,20 +45,6 @@ def placed_geometry(specimen: str, seed: int, particles_scale: float, *, mix=Non
         ) from None
 
 
-def _integrator_settings(integrator: str, integrator_cls, **settings) -> dict:
-    """The settings given (not None; None is the integrator's own default). One the integrator
-    does not have is refused, not ignored: a user who gave it expects it to act."""
-    given = {k: v for k, v in settings.items() if v is not None}
-    own = {f.name for f in dataclasses.fields(integrator_cls)}
-    for name, value in given.items():
-        if name not in own:
-            raise ValueError(
-                f"{name} = {value} is not a setting of integrator = {integrator!r}, whose settings "
-                f"of these are {', '.join(sorted(own & set(settings)))}"
-            )
-    return given
-
-
 def imported_geometry(prefix):
     """(``LatticeData``, size mm, gauge length mm) of the Workbench geometry ``prefix``
     (``io.workbench.read_workbench``): the gauge is half its height, as the notched specimen's."""
@@ -75,34 +55,7 @@ def imported_geometry(prefix):
     return data, data.shape.size, 0.5 * data.shape.size[2]
 
 
-def lattice_run(
-    *,
-    specimen="prism",
-    geometry=None,
-    law="csl-rate",
-    rate=-0.2,
-    mode=None,
-    max_strain=None,
-    integrator="explicit",
-    seed=0,
-    params=None,
-    end="free",
-    platen="fixed",
-    record_every=None,
-    steps=None,
-    rtol=None,
-    periods=None,
-    ramp_fraction=0.1,
-    stop_fraction=None,
-    particles_scale=1.0,
-    snapshots=10,
-    jump=None,
-    differentiate=(),
-    control="platen",
-    refine=1,
-    keep_stopped=False,
-    out=None,
-) -> Result:
+def lattice_run(*, out=None, keep_stopped=False, **options) -> Result:
     """Uniaxial run of a lattice specimen at the nominal strain rate ``rate`` (1/s; negative =
     compression, or give ``mode`` "compression"/"tension" and the magnitude) up to the nominal end
     strain ``max_strain`` (default 5e-3 in compression, 1e-3 in tension), the end velocity reached
@@ -143,105 +96,46 @@ def lattice_run(
     rows up to its last converged step are written (``meta.json`` "stopped" says why) and the
     error is raised with them as ``err.result``; with ``keep_stopped`` they are returned as the
     result instead (a study's cache entry: its reader checks "stopped" and how far the run got)."""
-    shape = registry.specimens.get(specimen, "specimen")
-    integrator_cls = registry.integrators.get(integrator, "integrator")
-    registry.laws.check(law, "law")
-    for name, value in (("rate", rate), ("max_strain", max_strain), ("particles_scale", particles_scale)):
-        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
-            raise ValueError(f"{name} = {value!r} must be a number")
+    return run_lattice_test(LatticeTest.create(**options), out=out, keep_stopped=keep_stopped)
+
+
+def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Result:
+    """Run the lattice test ``test`` (``spec.LatticeTest``); with ``out`` write its result
+    and ``spec.toml`` there.  ``lattice_run`` documents the result and the stops."""
     if out is not None:  # refused now, not after the run (a command's own folder passes)
         from ..io.output import claim
 
         claim(out, option="out")
-    if mode is not None:
-        if mode not in MODES:
-            raise ValueError(f"mode = {mode!r} must be one of {sorted(MODES)}")
-        rate = MODES[mode] * abs(rate)
-    if not (np.isfinite(rate) and rate != 0):
-        raise ValueError(f"rate = {rate!r} 1/s must be finite and non-zero")
-    if max_strain is None:
-        max_strain = 5e-3 if rate < 0 else 1e-3
-    if not (np.isfinite(max_strain) and max_strain > 0):
-        raise ValueError(f"max_strain = {max_strain!r} must be > 0")
-    if not (np.isfinite(particles_scale) and 1e-3 <= particles_scale <= 1e3):
-        raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
-    if not 0 <= ramp_fraction <= 1:
-        raise ValueError(f"ramp_fraction = {ramp_fraction!r} must lie in [0, 1]")
-    if isinstance(snapshots, bool) or not isinstance(snapshots, int) or snapshots < 0:
-        raise ValueError(f"snapshots = {snapshots!r} must be an integer >= 0")
-    if stop_fraction is not None and not 0 < stop_fraction < 1:
-        raise ValueError(f"stop_fraction = {stop_fraction!r} must lie in (0, 1)")
-    check_count("refine", refine)
-    if geometry is not None and (specimen != "prism" or particles_scale != 1.0 or seed != 0):
-        raise ValueError(
-            f"geometry = {geometry!r} is the lattice: specimen, seed and particles_scale do not apply "
-            f"(given {specimen!r}, {seed!r}, {particles_scale!r})"
-        )
-    if control == "opening":
-        if specimen != "notched":
-            raise ValueError(f"control = 'opening' needs the notched specimen, not {specimen!r}")
-        if not issubclass(integrator_cls, LoadStepping):
-            raise ValueError(
-                "control = 'opening' needs a load-stepping integrator (quasistatic = equilibrium, "
-                f"stepped-relaxation, newton), not {integrator!r}: a dynamic run drives its platen at a set velocity"
-            )
-    if not issubclass(integrator_cls.specimen_type, AbstractLatticeSpecimen):
-        raise ValueError(
-            f"integrator = {integrator!r} steps a single strut, not a lattice; "
-            f"choose one of {registry.lattice_integrator_names()}"
-        )
-    ps = materials.parameter_set(params, sections=registry.law_sections())
-    duration = max_strain / abs(rate)
-    times = tuple(float(t) for t in np.linspace(0.0, duration, snapshots + 1)[1:-1]) if snapshots > 1 else ()
-    # the integrator is built before the lattice, so that its settings are refused before any work
-    given = _integrator_settings(
-        integrator, integrator_cls, steps=steps, rtol=rtol, periods=periods, record_every=record_every
-    )
-    options = dict(
-        failure_dir=None if out is None else str(Path(out) / "failure"),
-        snapshot_times=times,
-        refine=refine,
-        min_rows=MIN_ROWS,
-        **given,
-    )
-    options["record_every"] = record_every  # None, too, is a setting: about 400 rows (explicit)
-    integ = integrator_cls.from_options(**options)
-    if differentiate:
-        from ..calibration.names import check_free
-
-        if "material_tangents" not in {f.name for f in dataclasses.fields(integrator_cls)}:
-            raise ValueError(
-                f"integrator = {integrator!r} cannot propagate derivatives; differentiate needs "
-                "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
-            )
-        differentiate = check_free(differentiate)
-    if geometry is None:
-        data, size, gauge = placed_geometry(specimen, seed, particles_scale)
+    shape = registry.specimens.get(test.specimen, "specimen")
+    integ = test.integrator_object(failure_dir=None if out is None else str(Path(out) / "failure"))
+    if test.geometry is None:
+        data, size, gauge = placed_geometry(test.specimen, test.seed, test.particles_scale)
     else:
-        data, size, gauge = imported_geometry(geometry)
+        data, size, gauge = imported_geometry(test.geometry)
     spec = LatticeSpecimen.from_data(data)
     loading = uniaxial(
         data,
-        rate,
-        duration,
-        end=end,
+        test.rate,
+        test.duration,
+        end=test.end,
         gauge=gauge,
-        ramp=ramp_fraction * duration,
-        stop_fraction=stop_fraction,
-        jump=None if jump is None else tuple(jump),
-        platen=platen,
-        control=control,
+        ramp=test.ramp_fraction * test.duration,
+        stop_fraction=test.stop_fraction,
+        jump=test.jump,
+        platen=test.platen,
+        control=test.control,
     )
     # the loading duration sets the Maxwell parameters and the MS chain range
+    law, ps = test.law, test.parameters
     material = registry.build_law(law, ps, loading)
-    if differentiate:
+    if test.differentiate:
         from ..calibration.free import law_tangents
 
-        tangents = law_tangents(lambda p: registry.build_law(law, p, loading), ps, differentiate)
-        integ = integrator_cls.from_options(**options, material_tangents=tangents)
+        tangents = law_tangents(lambda p: registry.build_law(law, p, loading), ps, test.differentiate)
+        integ = test.integrator_object(failure_dir=integ.failure_dir, material_tangents=tangents)
     stopped = None
     status(
-        f"{data.n_particles} particles, {spec.struts.n} struts; running {integrator} with {law} "
+        f"{data.n_particles} particles, {spec.struts.n} struts; running {test.integrator} with {law} "
         "(the first steps compile)"
     )
     try:
@@ -250,8 +144,8 @@ def lattice_run(
         if not isinstance(integ, ExplicitDynamics):  # a relaxation names its own settings
             raise
         raise err.renamed(
-            f"rate = {rate:g} 1/s up to max_strain = {max_strain:g} would take {err.steps:.3g} explicit steps "
-            f"of dt = {err.dt:.3g} s, more than {err.bound:.3g}: raise the rate or lower the end strain"
+            f"rate = {test.rate:g} 1/s up to max_strain = {test.max_strain:g} would take {err.steps:.3g} explicit "
+            f"steps of dt = {err.dt:.3g} s, more than {err.bound:.3g}: raise the rate or lower the end strain"
         ) from None
     except ConvergenceError as err:
         # Newton stops where the descending branch snaps back: the curve up to there is the
@@ -261,25 +155,26 @@ def lattice_run(
             raise
         stopped, result = err, err.result
     result.data = shape.add_columns(result.data, size, gauge)
-    if snapshots == 0:  # the integrators keep the final state; none asked for
+    if test.snapshots == 0:  # the integrators keep the final state; none asked for
         result.snapshots = []
+    imported = test.geometry is not None
     result.meta.update(
         {
             "job": "lattice run",
-            "specimen_name": specimen if geometry is None else data.source,
-            "integrator_name": integrator,
-            "seed": seed if geometry is None else None,
-            "particles_scale": particles_scale if geometry is None else None,
+            "specimen_name": data.source if imported else test.specimen,
+            "integrator_name": test.integrator,
+            "seed": None if imported else test.seed,
+            "particles_scale": None if imported else test.particles_scale,
             "gauge_mm": gauge,
-            "control": control,
-            "refine": refine,
+            "control": test.control,
+            "refine": test.refine,
             "parameters": ps.to_dict(),
-            "differentiated": list(differentiate),
+            "differentiated": list(test.differentiate),
             "stopped": None if stopped is None else str(stopped),
-            "title": f"{specimen if geometry is None else Path(str(geometry)).name}, {law}, {rate:g}/s, "
-            f"{integrator}" + (f", seed {seed}" if geometry is None else ""),
+            "title": test.title,
         }
     )
+    result.spec = test
     if out is not None:
         result.save(out, figure=True)
     if stopped is not None and not keep_stopped:

@@ -20,7 +20,7 @@ REF = np.log([3e4, 0.2])
 
 
 class PowerLaws(Problem):
-    def _compute(self, x, jacobian):
+    def _compute(self, x, jacobian, only=None):
         self.computed = getattr(self, "computed", 0) + 1
         v = C * np.exp(A @ (np.asarray(x) - REF))
         return Evaluation(np.asarray(x), v, (A * v[:, None]) if jacobian else None, {})
@@ -139,6 +139,7 @@ class Parabolas(Problem):
     unconverged_row = None
 
     def _run(self, inputs, ps, differentiate=()):
+        self.ran = getattr(self, "ran", []) + [(inputs["integrator"], bool(differentiate))]
         e_a, g_s = (float(v) for v in values(ps, FREE))
         a, b = 2e4 * e_a / 3e4, 5e6 * 0.2 / g_s
         eps = np.linspace(0.0, 3e-3, 61)
@@ -174,6 +175,12 @@ def test_jacobian_takes_jax_where_the_steps_converged_and_secants_elsewhere(unco
     if unconverged_row is None:
         assert ev.sources[0] == "jax"
         np.testing.assert_allclose(ev.jacobian[0], [2 * strength, strength], rtol=1e-12)
+        # the difference steps run only the secant target's run: the values, one derivative
+        # run, and one step per free parameter of the dynamic-relaxation run alone
+        assert sorted(problem.ran) == sorted(
+            [("quasistatic", False), ("dynamic-relaxation", False), ("quasistatic", True)]
+            + [("dynamic-relaxation", False)] * len(FREE)
+        )
     else:
         assert ev.sources[0].startswith("secant: step 20 accepted")
         np.testing.assert_allclose(ev.jacobian[0], secant, rtol=1e-12)
@@ -186,7 +193,7 @@ class InterruptedRuns(PowerLaws):
 
     from_call = 3
 
-    def _compute(self, x, jacobian):
+    def _compute(self, x, jacobian, only=None):
         self.calls = getattr(self, "calls", 0) + 1
         if self.calls >= self.from_call:
 
@@ -200,7 +207,7 @@ class InterruptedRuns(PowerLaws):
                 self._run({"specimen": "prism"}, None)
             finally:
                 jobs.lattice_run = real
-        return super()._compute(x, jacobian)
+        return super()._compute(x, jacobian, only)
 
 
 def test_an_interrupted_run_is_not_an_evaluation(tmp_path):
@@ -239,7 +246,7 @@ def test_an_interrupted_calibrate_says_so_and_resumes_to_the_same_fit(tmp_path, 
     )
     calls = []
 
-    def compute(self, x, jacobian):
+    def compute(self, x, jacobian, only=None):
         calls.append(1)
         if interrupt_at is not None and len(calls) == interrupt_at:
             raise KeyboardInterrupt("SIGINT")
@@ -267,7 +274,7 @@ def test_a_fit_that_misses_its_targets_says_why_and_is_not_a_success(tmp_path, c
     from cslbench.cli import main
     from cslbench.jobs.calibrate import calibrate
 
-    def strength_of_G_s(self, x, jacobian):  # strength = 30 (G_s/0.2)^0.3 MPa
+    def strength_of_G_s(self, x, jacobian, only=None):  # strength = 30 (G_s/0.2)^0.3 MPa
         v = np.array([30.0 * np.exp(0.3 * (x[0] - np.log(0.2)))])
         return Evaluation(np.asarray(x), v, np.array([[0.3 * v[0]]]) if jacobian else None, {})
 

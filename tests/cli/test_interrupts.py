@@ -156,10 +156,10 @@ def test_a_run_of_long_rows_can_be_stopped(tmp_path, extra):
 def test_an_interrupt_between_two_strut_rates_keeps_the_first(tmp_path, capsys, monkeypatch):
     """`strut` with two rates, interrupted as the second starts (in its compile, say): the
     first rate's rows are written, meta.json marks the job interrupted, exit 130."""
-    import cslbench.driver
+    import cslbench.jobs.strut as job
     from cslbench.cli import main
 
-    real, calls = cslbench.driver.run, []
+    real, calls = job.run, []
 
     def run(*args, **kwargs):
         calls.append(1)
@@ -167,7 +167,7 @@ def test_an_interrupt_between_two_strut_rates_keeps_the_first(tmp_path, capsys, 
             raise KeyboardInterrupt("SIGTERM")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(cslbench.driver, "run", run)
+    monkeypatch.setattr(job, "run", run)
     out = tmp_path / "s"
     argv = ["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3", "1e-2", "--max-strain", "2e-4"]
     assert main([*argv, "--no-figure", "--out", str(out)]) == 130

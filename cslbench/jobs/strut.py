@@ -1,0 +1,122 @@
+"""The single-strut job: a ``StrutTest`` run at each of its rates (or through its history) and
+its rows, metadata, figure and spec written side by side."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from integrators import StrutControl
+from integrators.base import interruption_reason
+from integrators.progress import status
+
+from .. import protocols, registry
+from ..constants import DIRECTIONS
+from ..driver import run
+from ..io.output import staged
+from ..io.results import Result, write_json
+from ..spec import spec_text
+from ..spec.strut import StrutTest
+from ..specimens import SingleStrut
+
+COARSE_FRACTION = 0.2
+"""A strain step above this fraction of the elastic limit strain σ_t/E0 does not resolve the
+peak (about five steps up to it): warned, not refused."""
+
+
+def _protocols(test: StrutTest):
+    """[(rate or None, protocol)]: one monotonic path per rate, or the history's."""
+    if test.history:
+        return [(None, protocols.from_csv(test.history, steps_per_segment=test.steps_per_segment))]
+    direction = direction_of(test.direction)
+    alpha = test.parameters.csl.alpha
+    return [
+        (r, protocols.hold_stress(
+            protocols.monotonic(direction, r, max_strain=test.max_strain, alpha=alpha, strain_step=test.strain_step),
+            test.components,
+        ))
+        for r in test.rate
+    ]  # fmt: skip
+
+
+def direction_of(text: str):
+    """A named direction (``constants.DIRECTIONS``) as is, degrees from the normal as radians."""
+    return text if text in DIRECTIONS else math.radians(float(text))
+
+
+def warn_coarse_step(strain_step: float, ps, law, specimen) -> None:
+    """A warning on stderr where ``strain_step`` exceeds ``COARSE_FRACTION`` of the strut's
+    elastic limit strain σ_t/E0."""
+    limit = ps.csl.sigma_t / float(np.asarray(law.elastic_stiffness(specimen.struts))[0, 0])
+    if strain_step > COARSE_FRACTION * limit:
+        status(
+            f"warning: strain_step = {strain_step:g} is more than a fifth of the elastic limit strain "
+            f"sigma_t/E0 = {limit:.3g}: the peak is not resolved"
+        )
+
+
+def run_strut_test(test: StrutTest, out, *, progress=None, figure: bool = True):
+    """Run ``test`` and write ``out/results.csv`` (tidy, one block per rate with column
+    rate_per_s), ``meta.json``, ``spec.toml`` and (``figure``) ``curves.png``.  Returns
+    (rows, meta, the names written, the interruption's reason or None): an interrupt keeps
+    the finished runs and the one under way up to where it stopped."""
+    specimen = SingleStrut(test.strut_length, *test.diameters)
+    runs = _protocols(test)
+    frames, metas, interrupted = [], [], None
+    for i, (rate, pr) in enumerate(runs):
+        law = registry.build_law(test.law, test.parameters, pr, option="--law", solver=test.solver)
+        if rate is not None and i == 0:
+            warn_coarse_step(test.strain_step, test.parameters, law, specimen)
+        try:
+            res = run(specimen, law, StrutControl(refine=test.refine), pr, progress=progress, law_name=test.law)
+        except KeyboardInterrupt as exc:  # between the steps (a compile, the rows' assembly)
+            if not frames:
+                raise
+            interrupted = interruption_reason(exc)
+            metas.append({"rate_per_s": rate, "rows": 0, "interrupted": True, "interrupted_reason": interrupted})
+            break
+        frames.append(res.data.assign(rate_per_s=rate) if rate is not None else res.data)
+        metas.append({"rate_per_s": rate, **res.meta})
+        if res.meta["interrupted"]:  # the rows so far, this run's and the finished ones'
+            interrupted = res.meta["interrupted_reason"]
+            break
+    data = pd.concat(frames, ignore_index=True)
+    meta = {
+        "command": "strut",
+        "law": test.law,
+        "parameters": test.parameters.to_dict(),
+        "runs": metas,
+        "interrupted": bool(interrupted),
+        "interrupted_reason": interrupted,
+    }
+    with staged(out) as d:
+        data.to_csv(d / "results.csv", index=False, float_format="%.10g")
+        write_json(d / "meta.json", meta)
+        (d / "spec.toml").write_text(spec_text(test))
+        if figure:
+            _figure(test, runs, frames, metas, d / "curves.png")
+        written = sorted(p.name for p in d.iterdir())
+    return data, meta, written, interrupted
+
+
+def _figure(test, runs, frames, metas, path):
+    """The strut runs' curves in one figure, one line per rate."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig = None
+    for (rate, _), frame, m in zip(runs, frames, metas, strict=False):  # an interrupted job has fewer frames
+        r = Result(frame, m)
+        if fig is None:
+            fig = r.plot()
+        else:
+            r.plot(fig.axes)
+        if rate is not None:
+            fig.axes[-1].lines[-1].set_label(f"{test.law} {rate:g}/s")
+    fig.axes[-1].legend()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

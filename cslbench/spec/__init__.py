@@ -1,0 +1,8 @@
+"""Test specs: a test described once, checked once, written beside its results and run
+again from the file (``LatticeTest``, ``StrutTest``, ``load_spec``, ``spec_text``)."""
+
+from .files import load_spec, spec_text
+from .lattice import LatticeTest
+from .strut import StrutTest
+
+__all__ = ["LatticeTest", "StrutTest", "load_spec", "spec_text"]

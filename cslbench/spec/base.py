@@ -1,0 +1,24 @@
+"""What every test spec shares: its fields as a ``spec.toml`` holds them, and the check of
+the options its ``create`` is given."""
+
+from __future__ import annotations
+
+import dataclasses
+
+
+class AbstractTest:
+    """A frozen dataclass describing one test completely (its ``parameters`` the set, every
+    value as run); the final classes are ``LatticeTest`` and ``StrutTest``."""
+
+    @classmethod
+    def _unknown_options(cls, options: dict, accepted=()) -> None:
+        """``TypeError`` naming any option that is not a field (nor one of ``accepted``)."""
+        own = {f.name for f in dataclasses.fields(cls)} - {"parameters"}
+        unknown = sorted(set(options) - own)
+        if unknown:
+            raise TypeError(f"unknown option(s) {unknown}; the options: {sorted(own | set(accepted))}")
+
+    def fields(self) -> dict:
+        """The test's own fields (not the parameter set), as ``spec.toml``'s ``[test]`` holds them."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "parameters"}
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}

@@ -1,0 +1,66 @@
+"""``spec.toml``: a test as a file.  Every run writes one beside its ``results.csv``;
+``cslbench run SPEC --out DIR`` runs it again.  The parameter set travels whole (every value
+as run, under ``[parameters.csl]``, ``[parameters.ms]``, …), so the file does not depend on
+a parameter file that may change later."""
+
+from __future__ import annotations
+
+import tomllib
+
+import materials
+from materials.files import read_text, toml_table, toml_value
+
+from .. import registry
+from .lattice import LatticeTest
+from .strut import StrutTest
+
+KINDS = {"lattice": LatticeTest, "strut": StrutTest}
+"""``[test] kind`` → the spec class it names."""
+HEADER = "# A cslbench test spec: `cslbench run THIS_FILE --out DIR` runs it again.\n"
+
+
+def spec_text(test) -> str:
+    """The TOML text of ``test`` (a ``LatticeTest`` or ``StrutTest``): ``[test]`` with its kind and fields
+    (None left out), then ``[parameters]`` with the set's label and its tables."""
+    kind = next(k for k, cls in KINDS.items() if isinstance(test, cls))
+    ps = test.parameters
+    lines = [HEADER.rstrip(), *toml_table("test", {"kind": kind, **test.fields()})]
+    lines += ["", "[parameters]", f"source = {toml_value(ps.source)}"]
+    for name, table in materials.parameter_tables(ps).items():
+        lines += ["", *toml_table(f"parameters.{name}", table)]
+    return "\n".join(lines) + "\n"
+
+
+def load_spec(path, *, option: str = "spec"):
+    """The test that the spec file ``path`` describes, checked as when it was built
+    (``ValueError`` naming the file and the field)."""
+    text = read_text(path, option, "test spec")
+    where = f"{option} = {str(path)!r}"
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{where} is not valid TOML: {err}") from None
+    unknown = sorted(set(doc) - {"test", "parameters"})
+    if unknown or "test" not in doc or "parameters" not in doc:
+        raise ValueError(f"{where} must hold the tables [test] and [parameters] only (found {sorted(doc)})")
+    fields = dict(doc["test"])
+    kind = fields.pop("kind", None)
+    if kind not in KINDS:
+        raise ValueError(f"{where}: [test] kind = {kind!r} must be one of {sorted(KINDS)}")
+    cls = KINDS[kind]
+    tables = dict(doc["parameters"])
+    source = tables.pop("source", "spec")
+    if not isinstance(source, str):
+        raise ValueError(f"{where}: [parameters] source = {source!r} must be a string")
+    try:
+        ps = materials.parameters_from_tables(tables, f"{path} (from {source})", sections=registry.law_sections())
+        known = {f for f in cls.__dataclass_fields__ if f != "parameters"}
+        extra = sorted(set(fields) - known)
+        if extra:
+            raise ValueError(f"[test] has unknown field(s) {extra}; the {kind} test's fields: {sorted(known)}")
+        for key in ("jump", "differentiate", "rate", "diameters"):
+            if isinstance(fields.get(key), list):
+                fields[key] = tuple(fields[key])
+        return cls(parameters=ps, **fields)
+    except (ValueError, TypeError) as err:
+        raise ValueError(f"{where}: {err}") from None

@@ -1,0 +1,182 @@
+"""``LatticeTest``: one uniaxial test of a lattice specimen, complete, checked when built, and
+written beside its results as ``spec.toml``."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import materials
+from integrators import LoadStepping
+from integrators.base import check_count
+from integrators.interfaces import AbstractLatticeSpecimen
+
+from .. import registry
+from .base import AbstractTest
+
+MODES = {"compression": -1.0, "tension": 1.0}
+"""Loading modes and the sign they give the strain rate."""
+DEFAULT_MAX_STRAIN = {"compression": 5e-3, "tension": 1e-3}
+"""Nominal end strain when none is given: past the compressive peak (about 2e-3 at the paper's
+strengths) and well past the tensile one (about 2e-4)."""
+SETTINGS = ("steps", "rtol", "periods", "record_every")
+"""The integrator settings a test may give (None: the integrator's own default)."""
+
+
+def _number(name, value):
+    if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+        raise ValueError(f"{name} = {value!r} must be a number")
+
+
+@dataclass(frozen=True)
+class LatticeTest(AbstractTest):
+    """A uniaxial test of a lattice specimen: every choice that changes its rows, resolved
+    (the rate signed, the end strain, the parameter set with every value as run).
+
+    ``specimen`` a registered shape (``prism``, ``notched``) scaled by ``particles_scale`` X
+    (dimensions × X^(1/3)), its lattice from ``seed``; or ``geometry``, the prefix of a Chrono
+    Workbench geometry.  ``rate`` the nominal strain rate (1/s, negative = compression) up to
+    ``max_strain``, reached over ``ramp_fraction`` of the run; ``end``, ``platen`` and
+    ``control`` the boundary; ``stop_fraction`` and ``jump`` the events past the peak.
+    ``law`` and ``parameters`` the material (None: the paper's set); ``integrator`` with ``steps``, ``rtol``,
+    ``periods``, ``record_every`` (None: its default) and ``refine``; ``snapshots`` the VTK
+    states; ``differentiate`` the parameters whose forward-mode derivatives travel with the
+    rows.  ``jobs.lattice.lattice_run`` documents each option in full.
+
+    Build one with ``LatticeTest.create(**options)`` (``lattice_run``'s options), which
+    checks it: a bad value is a ``ValueError`` naming the option, before any work."""
+
+    specimen: str = "prism"
+    geometry: str | None = None
+    law: str = "csl-rate"
+    parameters: materials.ParameterSet | None = None
+    rate: float = -0.2
+    max_strain: float = DEFAULT_MAX_STRAIN["compression"]
+    integrator: str = "explicit"
+    seed: int = 0
+    end: str = "free"
+    platen: str = "fixed"
+    record_every: int | None = None
+    steps: int | None = None
+    rtol: float | None = None
+    periods: float | None = None
+    ramp_fraction: float = 0.1
+    stop_fraction: float | None = None
+    particles_scale: float = 1.0
+    snapshots: int = 10
+    jump: tuple | None = None
+    differentiate: tuple = ()
+    control: str = "platen"
+    refine: int = 1
+
+    @classmethod
+    def create(cls, *, mode=None, params=None, rate=-0.2, max_strain=None, geometry=None, **options) -> LatticeTest:
+        """The test of ``lattice_run``'s options: ``mode`` ("compression"/"tension") signs the
+        ``rate`` magnitude, ``max_strain`` None takes the mode's ``DEFAULT_MAX_STRAIN``,
+        ``params`` (None, a file or shipped name, a dict of overrides, a ``ParameterSet``)
+        becomes the set, ``geometry`` an absolute prefix."""
+        cls._unknown_options(options, {"mode", "params"})
+        _number("rate", rate)
+        _number("max_strain", max_strain)
+        if mode is not None:
+            if mode not in MODES:
+                raise ValueError(f"mode = {mode!r} must be one of {sorted(MODES)}")
+            rate = MODES[mode] * abs(rate)
+        if max_strain is None:
+            max_strain = DEFAULT_MAX_STRAIN["compression" if rate < 0 else "tension"]
+        if geometry is not None:
+            geometry = str(Path(geometry).expanduser().resolve())
+        ps = materials.parameter_set(params, sections=registry.law_sections())
+        for key in ("jump", "differentiate"):
+            if options.get(key) is not None:
+                options[key] = tuple(options[key])
+        return cls(rate=float(rate), max_strain=float(max_strain), geometry=geometry, parameters=ps, **options)
+
+    def __post_init__(self):
+        registry.specimens.get(self.specimen, "specimen")
+        integrator_cls = registry.integrators.get(self.integrator, "integrator")
+        registry.laws.check(self.law, "law")
+        for name in ("rate", "max_strain", "particles_scale"):
+            _number(name, getattr(self, name))
+        if not (np.isfinite(self.rate) and self.rate != 0):
+            raise ValueError(f"rate = {self.rate!r} 1/s must be finite and non-zero")
+        if not (np.isfinite(self.max_strain) and self.max_strain > 0):
+            raise ValueError(f"max_strain = {self.max_strain!r} must be > 0")
+        if not (np.isfinite(self.particles_scale) and 1e-3 <= self.particles_scale <= 1e3):
+            raise ValueError(f"particles_scale = {self.particles_scale!r} must lie in [1e-3, 1e3]")
+        if not 0 <= self.ramp_fraction <= 1:
+            raise ValueError(f"ramp_fraction = {self.ramp_fraction!r} must lie in [0, 1]")
+        if isinstance(self.snapshots, bool) or not isinstance(self.snapshots, int) or self.snapshots < 0:
+            raise ValueError(f"snapshots = {self.snapshots!r} must be an integer >= 0")
+        if self.stop_fraction is not None and not 0 < self.stop_fraction < 1:
+            raise ValueError(f"stop_fraction = {self.stop_fraction!r} must lie in (0, 1)")
+        check_count("refine", self.refine)
+        if self.geometry is not None and (self.specimen != "prism" or self.particles_scale != 1.0 or self.seed != 0):
+            raise ValueError(
+                f"geometry = {self.geometry!r} is the lattice: specimen, seed and particles_scale do not apply "
+                f"(given {self.specimen!r}, {self.seed!r}, {self.particles_scale!r})"
+            )
+        if self.control == "opening":
+            if self.specimen != "notched":
+                raise ValueError(f"control = 'opening' needs the notched specimen, not {self.specimen!r}")
+            if not issubclass(integrator_cls, LoadStepping):
+                raise ValueError(
+                    "control = 'opening' needs a load-stepping integrator (quasistatic = equilibrium, "
+                    f"stepped-relaxation, newton), not {self.integrator!r}: a dynamic run drives its platen at a "
+                    "set velocity"
+                )
+        if not issubclass(integrator_cls.specimen_type, AbstractLatticeSpecimen):
+            raise ValueError(
+                f"integrator = {self.integrator!r} steps a single strut, not a lattice; "
+                f"choose one of {registry.lattice_integrator_names()}"
+            )
+        if self.parameters is None:  # the paper's set, as lattice_run's params=None
+            object.__setattr__(self, "parameters", materials.parameter_set(None, sections=registry.law_sections()))
+        if not isinstance(self.parameters, materials.ParameterSet):
+            raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (LatticeTest.create makes one)")
+        self.integrator_object()  # its settings refused now, not after the lattice is built
+        if self.differentiate:
+            from ..calibration.names import check_free
+
+            if "material_tangents" not in {f.name for f in dataclasses.fields(integrator_cls)}:
+                raise ValueError(
+                    f"integrator = {self.integrator!r} cannot propagate derivatives; differentiate needs "
+                    "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
+                )
+            object.__setattr__(self, "differentiate", tuple(check_free(self.differentiate)))
+
+    @property
+    def duration(self) -> float:
+        """The loading's duration, s."""
+        return self.max_strain / abs(self.rate)
+
+    @property
+    def title(self) -> str:
+        where = Path(self.geometry).name if self.geometry is not None else self.specimen
+        seed = f", seed {self.seed}" if self.geometry is None else ""
+        return f"{where}, {self.law}, {self.rate:g}/s, {self.integrator}{seed}"
+
+    def integrator_object(self, *, failure_dir=None, material_tangents=None):
+        """The integrator with this test's settings; one it does not have is refused, not
+        ignored (a user who gave it expects it to act)."""
+        from ..constants import MIN_ROWS
+
+        cls = registry.integrators.get(self.integrator, "integrator")
+        own = {f.name for f in dataclasses.fields(cls)}
+        given = {k: getattr(self, k) for k in SETTINGS if getattr(self, k) is not None}
+        for name, value in given.items():
+            if name not in own:
+                raise ValueError(
+                    f"{name} = {value} is not a setting of integrator = {self.integrator!r}, whose settings "
+                    f"of these are {', '.join(sorted(own & set(SETTINGS)))}"
+                )
+        n = self.snapshots
+        times = tuple(float(t) for t in np.linspace(0.0, self.duration, n + 1)[1:-1]) if n > 1 else ()
+        options = dict(failure_dir=failure_dir, snapshot_times=times, refine=self.refine, min_rows=MIN_ROWS, **given)
+        options["record_every"] = self.record_every  # None, too, is a setting: about 400 rows (explicit)
+        if material_tangents is not None:
+            options["material_tangents"] = material_tangents
+        return cls.from_options(**options)

@@ -1,0 +1,80 @@
+"""``StrutTest``: one law on a single strut, monotonic at one or more rates along a direction or
+through a history file; checked when built, written beside its results as ``spec.toml``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import materials
+
+from .. import cli_checks, registry
+from ..constants import DEFAULT_DIAMETER_MM, DEFAULT_LENGTH_MM, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_STEP
+from .base import AbstractTest
+
+SOLVERS = ("exponential", "diffrax")
+"""Creep ODE solvers of the ``ms`` law."""
+
+
+@dataclass(frozen=True)
+class StrutTest(AbstractTest):
+    """A single strut of centre distance ``strut_length`` (mm) between particles of
+    ``diameters`` (mm), loaded by ``law`` with ``parameters`` (None: the paper's set).
+
+    Either along ``direction`` (a name of ``constants.DIRECTIONS`` or degrees from the normal)
+    at each effective strain rate of ``rate`` (1/s, one run each) to ``max_strain`` in steps of
+    ``strain_step``, the components ``control`` (``"strain"`` or ``"stress"`` for N, M, L; a
+    stress-controlled one held at zero); or through ``history``, a CSV file of time_s and per
+    component strain_X or stress_X_MPa, ``steps_per_segment`` steps between its rows.
+    ``solver`` the ``ms`` law's creep ODE solver, ``refine`` K substeps per step.  The fields
+    are the ``strut`` command's options, checked as it checks them (``ValueError`` naming the
+    field)."""
+
+    law: str = "csl-rate"
+    parameters: materials.ParameterSet | None = None
+    strut_length: float = DEFAULT_LENGTH_MM
+    diameters: tuple = (DEFAULT_DIAMETER_MM, DEFAULT_DIAMETER_MM)
+    direction: str | None = None
+    rate: tuple = ()
+    control: str = "strain,strain,strain"
+    max_strain: float = DEFAULT_MAX_STRAIN
+    strain_step: float = DEFAULT_STRAIN_STEP
+    history: str | None = None
+    steps_per_segment: int = 100
+    solver: str = "exponential"
+    refine: int = 1
+
+    @classmethod
+    def create(cls, *, params=None, **options) -> StrutTest:
+        """The test of the ``strut`` command's options: ``params`` (None, a file or shipped
+        name, a dict of overrides, a ``ParameterSet``) becomes the set, ``history`` an
+        absolute path, ``rate`` and ``diameters`` tuples of floats."""
+        cls._unknown_options(options, {"params"})
+        ps = materials.parameter_set(params, sections=registry.law_sections())
+        return cls(parameters=ps, **options)
+
+    def __post_init__(self):
+        def put(name, value):
+            object.__setattr__(self, name, value)
+
+        registry.laws.check(self.law, "law")
+        if self.parameters is None:
+            put("parameters", materials.parameter_set(None, sections=registry.law_sections()))
+        if not isinstance(self.parameters, materials.ParameterSet):
+            raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (StrutTest.create makes one)")
+        rates = () if self.rate is None else (self.rate,) if isinstance(self.rate, (int, float)) else self.rate
+        put("rate", tuple(float(r) if isinstance(r, int) and not isinstance(r, bool) else r for r in rates))
+        put("diameters", tuple(self.diameters))
+        if len(self.diameters) != 2:
+            raise ValueError(f"diameters = {list(self.diameters)!r} must be two particle diameters D1, D2 (mm)")
+        if self.history is not None:
+            put("history", str(Path(self.history).expanduser().resolve()))
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver = {self.solver!r} must be one of {list(SOLVERS)}")
+        cli_checks.count("refine", self.refine)
+        cli_checks.strut_test(self, opt=str)
+
+    @property
+    def components(self) -> tuple[str, str, str]:
+        """``control`` as its three components N, M, L."""
+        return tuple(c.strip() for c in self.control.split(","))

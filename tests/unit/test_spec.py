@@ -1,0 +1,142 @@
+"""Test specs: a lattice run writes ``spec.toml``; ``cslbench run`` of it gives the same
+``results.csv`` byte for byte; an edited spec runs as edited; a bad spec is refused naming the
+file and the field."""
+
+import tomllib
+
+import pytest
+
+import materials
+from cslbench.cli import main
+from cslbench.spec import LatticeTest, StrutTest, load_spec, spec_text
+
+# an elastic-branch Newton run on the 0.1-scale prism: three load steps, seconds
+RUN = [
+    "lattice", "run", "--specimen", "prism", "--mode", "tension", "--rate", "1e-3", "--max-strain", "1e-4",
+    "--integrator", "newton", "--steps", "3", "--particles-scale", "0.1", "--snapshots", "0",
+]  # fmt: skip
+
+
+def test_a_spec_reads_back_to_the_same_test(tmp_path):
+    test = LatticeTest.create(
+        specimen="notched",
+        mode="tension",
+        rate=2e-3,
+        integrator="quasistatic",
+        control="opening",
+        jump=(0.9, 1000.0),
+        stop_fraction=0.01,
+        params="dilger-calibrated",
+        differentiate=("csl.G_t",),
+        particles_scale=0.3,
+    )
+    assert test.rate == 2e-3 and test.max_strain == 1e-3  # the mode's sign and default end strain, resolved
+    text = spec_text(test)
+    (tmp_path / "spec.toml").write_text(text)
+    back = load_spec(tmp_path / "spec.toml")
+    assert back.fields() == test.fields()
+    # every parameter bit for bit (repr of a float round-trips), E_c as the number it was
+    assert materials.parameter_tables(back.parameters) == materials.parameter_tables(test.parameters)
+    assert spec_text(back).split("[parameters]")[1].splitlines()[2:] == text.split("[parameters]")[1].splitlines()[2:]
+
+
+def test_compression_is_the_default_sign_and_end_strain():
+    t = LatticeTest.create(rate=0.2, mode="compression")
+    assert t.rate == -0.2 and t.max_strain == 5e-3
+
+
+def test_a_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):
+    assert main([*RUN, "--out", str(tmp_path / "a")]) == 0
+    spec = tmp_path / "a" / "spec.toml"
+    assert tomllib.loads(spec.read_text())["test"]["steps"] == 3
+    assert main(["run", str(spec), "--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+    assert (tmp_path / "b" / "spec.toml").read_text().split("[parameters]")[0] == spec.read_text().split(
+        "[parameters]"
+    )[0]
+    # an edited spec runs as edited: twice the end strain, the same three steps
+    edited = tmp_path / "edited.toml"
+    edited.write_text(spec.read_text().replace("max_strain = 0.0001", "max_strain = 0.0002"))
+    assert main(["run", str(edited), "--out", str(tmp_path / "c")]) == 0
+    import pandas as pd
+
+    a, c = (pd.read_csv(tmp_path / n / "results.csv") for n in ("a", "c"))
+    assert c["nominal_strain"].iloc[-1] == pytest.approx(2 * a["nominal_strain"].iloc[-1], rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    "edit, names",
+    [
+        (lambda s: s.replace('kind = "lattice"', 'kind = "bridge"'), "kind = 'bridge'"),
+        (lambda s: s.replace("steps = 3", "steps = 0"), "steps"),
+        (lambda s: s.replace("rate = 0.001", "rate = 0.0"), "rate"),
+        (lambda s: s.replace("steps = 3", "steps = 3\nspeed = 2"), "speed"),
+        (lambda s: s.replace("[parameters]", "[params]"), "[test] and [parameters]"),
+        (lambda s: s.replace("sigma_t = 6.0", "sigma_t = -6.0"), "sigma_t"),
+        (lambda s: s.replace("steps = 3", "periods = 20"), "periods"),
+        (lambda s: s + "\n[[", "not valid TOML"),
+    ],
+    ids=["kind", "steps", "rate", "unknown field", "tables", "parameter", "other integrator's", "toml"],
+)
+def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, edit, names):
+    text = spec_text(LatticeTest.create(mode="tension", rate=1e-3, integrator="newton", steps=3))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(edit(text))
+    assert main(["run", str(bad), "--out", str(tmp_path / "out")]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if "loading JAX" not in line]
+    assert len(err) == 1 and "SPEC = " in err[0] and "bad.toml" in err[0] and names in err[0], err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_missing_spec_is_refused_before_jax(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "out")]) == 2
+    assert "SPEC = " in capsys.readouterr().err
+
+
+def test_an_unknown_option_of_lattice_run_is_named():
+    with pytest.raises(TypeError, match=r"unknown option\(s\) \['speed'\]"):
+        LatticeTest.create(speed=2)
+
+
+def test_a_strut_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):
+    argv = ["strut", "--law", "csl-rate", "--direction", "30", "--rate", "1e-3", "1e-1", "--max-strain", "2e-4"]
+    assert main([*argv, "--no-figure", "--out", str(tmp_path / "a")]) == 0
+    spec = tmp_path / "a" / "spec.toml"
+    fields = tomllib.loads(spec.read_text())["test"]
+    assert fields["kind"] == "strut" and fields["rate"] == [1e-3, 1e-1] and fields["direction"] == "30"
+    assert main(["run", str(spec), "--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+
+
+def test_a_strut_history_spec_names_the_file_absolutely(tmp_path, monkeypatch):
+    (tmp_path / "h.csv").write_text("time_s,strain_N\n0,0\n1,1e-4\n")
+    monkeypatch.chdir(tmp_path)
+    test = StrutTest.create(law="csl", history="h.csv", steps_per_segment=5)
+    assert test.history == str(tmp_path / "h.csv")
+    assert load_spec(_spec(tmp_path, spec_text(test))).history == test.history
+
+
+def _spec(tmp_path, text):
+    path = tmp_path / "spec.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    "options, names",
+    [
+        (dict(direction="tension", rate=(1e-3,), control="strain,strain"), "control = 'strain,strain'"),
+        (dict(direction="sideways", rate=(1e-3,)), "direction = 'sideways'"),
+        (dict(direction="tension", rate=(0.0,)), "rate = 0"),
+        (dict(direction="tension"), "direction and rate are required"),
+        (dict(direction="tension", rate=(1e-3,), strain_step=1e-2), "strain_step = 0.01 is larger"),
+        (dict(direction="tension", rate=(1e-3,), diameters=(6.0, 6.0), strut_length=2.0), "strut_length = 2"),
+        (dict(direction="tension", rate=(1e-3,), solver="euler"), "solver = 'euler'"),
+        (dict(direction="tension", rate=(1e-3,), refine=0), "refine = 0"),
+    ],
+    ids=["control", "direction", "rate", "no path", "step", "overlap", "solver", "refine"],
+)
+def test_a_bad_strut_test_names_its_field(options, names):
+    with pytest.raises(ValueError) as err:
+        StrutTest.create(law="csl", **options)
+    assert names in str(err.value)
