@@ -107,7 +107,8 @@ def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Resu
 
         claim(out, option="out")
     shape = registry.specimens.get(test.specimen, "specimen")
-    integ = test.integrator_object(failure_dir=None if out is None else str(Path(out) / "failure"))
+    failure_dir = None if out is None else str(Path(out) / "failure")
+    integ = test.integrator_object(failure_dir=failure_dir)
     if test.geometry is None:
         data, size, gauge = placed_geometry(test.specimen, test.seed, test.particles_scale)
     else:
@@ -132,7 +133,7 @@ def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Resu
         from ..calibration.free import law_tangents
 
         tangents = law_tangents(lambda p: registry.build_law(law, p, loading), ps, test.differentiate)
-        integ = test.integrator_object(failure_dir=integ.failure_dir, material_tangents=tangents)
+        integ = test.integrator_object(failure_dir=failure_dir, material_tangents=tangents)
     stopped = None
     status(
         f"{data.n_particles} particles, {spec.struts.n} struts; running {test.integrator} with {law} "

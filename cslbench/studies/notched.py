@@ -152,7 +152,9 @@ def notched_study(
         # how far the slowed-down curve ends from the slow one, at the last opening both reached
         (u_s, P_s), (u_d, P_d) = curves["slow"], curves["jump_down"]
         u_end = min(u_d[-1], u_s[-1])
-        gap = np.interp(u_end, u_d, P_d) / np.interp(u_end, u_s, P_s) - 1.0
+        # over the slow peak, not the local load: both curves end near 1 % of their peaks, where
+        # a ratio of the two loads says nothing about whether they have met
+        gap = (np.interp(u_end, u_d, P_d) - np.interp(u_end, u_s, P_s)) / np.max(P_s)
         table.loc[table["case"] == "jump_down", "end_gap_to_slow"] = gap
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "notched.csv", index=False, float_format="%.6g")
@@ -166,6 +168,15 @@ def notched_study(
     }
     _report(result, size, law, out)
     return result
+
+
+def _work_cell(r) -> str:
+    """The work of fracture of a table row; an extrapolated tail shown apart from the rows' work
+    (a model's share is not a measurement)."""
+    if not r.get("tail_extrapolated", False):
+        return f"{r.fracture_energy_N_per_m:.2f}"
+    tail = r.get("tail_N_per_m", np.nan)
+    return f"{r.fracture_energy_N_per_m:.2f} = {r.fracture_energy_N_per_m - tail:.2f} in the rows + {tail:.2f} extrapolated"
 
 
 def fracture_energy(d: pd.DataFrame, ligament_mm2: float) -> dict:
@@ -257,8 +268,7 @@ def _report(result, size, law, out):
         "elastic left | drag | end / peak | worst imbalance after the peak |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
         *[
-            f"| {c} | {r.peak_load_N:.1f} | {r.fracture_energy_N_per_m:.2f}"
-            f"{' (tail extrapolated)' if r.get('tail_extrapolated', False) else ''} | "
+            f"| {c} | {r.peak_load_N:.1f} | {_work_cell(r)} | "
             f"{r.get('strut_dissipation_N_per_m', np.nan):.2f} | {r.get('released_N_per_m', np.nan):.2f} | "
             f"{r.get('elastic_left_N_per_m', np.nan):.2f} | {r.get('drag_N_per_m', np.nan):.2f} | "
             f"{r.get('end_fraction_of_peak', np.nan):.3f} | {r.get('worst_imbalance_after_peak', np.nan):.1e} |"
@@ -289,8 +299,8 @@ def _report(result, size, law, out):
         )
     if down is not None and np.isfinite(down.get("load_at_jump_N", np.nan)):
         lines.append(
-            f"Jump down: load {down.load_at_jump_N:.0f} N at the jump; at its end the load is "
-            f"{down.get('end_gap_to_slow', np.nan):+.1%} from the slow curve at the last opening both reached."
+            f"Jump down: load {down.load_at_jump_N:.0f} N at the jump; at the last opening both reached the "
+            f"load differs from the slow curve's by {down.get('end_gap_to_slow', np.nan):+.1%} of the slow peak."
         )
     lines += [
         "",

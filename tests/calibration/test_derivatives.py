@@ -109,3 +109,48 @@ def test_law_tangent_is_the_parameter_itself_for_a_plain_field():
     t = law_tangents(lambda p: registry.build_law("csl", p), BASE, ("csl.G_s",))
     assert float(t.params.G_s[0]) == pytest.approx(BASE.csl.G_s)
     assert t.params.G_t is None  # no dependence: no tangent (a zero to the integrators)
+
+
+PRISM = dict(
+    specimen="prism",
+    mode="compression",
+    rate=3.3e-5,
+    integrator="quasistatic",
+    particles_scale=0.15,
+    seed=0,
+    stop_fraction=0.8,
+    snapshots=0,
+)
+PRISM_FREE = ("csl.sigma_t", "csl.G_t")
+PRISM_STEP = np.log(1.01)
+"""Central differences over ±1 % in p: far above the runs' own noise (rtol 1e-5), small enough
+that the struts fail in the same order."""
+
+
+@pytest.mark.slow  # five 0.15-scale prism runs to past the compressive peak (about 40 min on 2 cores)
+def test_quasistatic_prism_strength_derivative_matches_central_differences():
+    """The calibration's f_c target as it runs it (the 0.15-scale prism, compression at
+    3.3e-5/s, the default inertia-free integrator, ``dilger-calibrated``): every step to the
+    peak converged, so its forward-mode derivative is taken ("jax" in the report); it is the
+    derivative of the path, within 5 % of central differences for σ_t and G_t."""
+    from cslbench.jobs.lattice import lattice_run
+    from cslbench.specimens import Prism
+
+    start = materials.load_parameters("dilger-calibrated")
+    size, gauge = Prism.scaled(PRISM["particles_scale"])
+    area = float(size[0] * size[1])
+
+    def rows(res):
+        return RunRows.from_result(res, area, gauge)
+
+    res = rows(lattice_run(params=start, differentiate=PRISM_FREE, **PRISM))
+    assert derivative_caveat("strength", [res]) is None
+    value, jac = measure("strength", [res])
+    for j, name in enumerate(PRISM_FREE):
+        sides = []
+        for sign in (1, -1):
+            ps = with_values(start, [name], values(start, [name]) * np.exp(sign * PRISM_STEP))
+            sides.append(measure("strength", [rows(lattice_run(params=ps, **PRISM))])[0])
+        fd = (sides[0] - sides[1]) / (2 * PRISM_STEP)
+        print(f"{name}: f_c {value:.4f} MPa, jax {jac[j]:.4f}, central {fd:.4f} MPa per log p")
+        assert abs(jac[j] - fd) <= 0.05 * abs(fd), (name, jac[j], fd)

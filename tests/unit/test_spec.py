@@ -4,6 +4,7 @@ file and the field."""
 
 import tomllib
 
+import numpy as np
 import pytest
 
 import materials
@@ -140,3 +141,18 @@ def test_a_bad_strut_test_names_its_field(options, names):
     with pytest.raises(ValueError) as err:
         StrutTest.create(law="csl", **options)
     assert names in str(err.value)
+
+
+def test_a_differentiated_lattice_run_carries_its_tangents():
+    """On the elastic branch the stress is homogeneous of degree one in the two moduli, so
+    d σ/d log E_a + d σ/d log E_c = σ on every row (Euler's theorem), whatever the lattice."""
+    from cslbench.jobs.lattice import lattice_run
+
+    res = lattice_run(
+        specimen="prism", mode="tension", rate=1e-3, max_strain=1e-5, integrator="quasistatic", steps=3,
+        particles_scale=0.1, snapshots=0, differentiate=("csl.E_a", "csl.E_c"),
+    )  # fmt: skip
+    sigma = res.data["sigma_A_MPa"].to_numpy()
+    d = res.tangents["sigma_A_MPa"]
+    assert sigma[-1] > 0 and d.shape == (sigma.size, 2)
+    np.testing.assert_allclose(d.sum(axis=1), sigma, rtol=1e-6, atol=1e-9 * sigma.max())
