@@ -16,6 +16,8 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
 
+hooks:
+  - docs/hooks/parameter_tables.py
 plugins:
   - search
   # the tutorials: examples/NN_*.py run at build time into docs/tutorials/ (docs/index.md, Tutorials)
@@ -47,6 +49,7 @@ plugins:
 exclude_docs: |
   tutorials/*.md5
   tutorials/*.pickle
+  hooks/
 
 not_in_nav: |
   results/**

@@ -222,12 +222,14 @@ def _strut_commands(sub, names) -> None:
     from . import constants as protocols
     from . import constants as strut_defaults
 
-    sub.add_parser(
+    lw = sub.add_parser(
         "laws",
         help="list every registered law (built-in and plugin) with its parameters",
         description="One line per law registered in the entry-point group cslbench.laws: name, class, "
-        "the parameter table it reads and its parameters.",
+        "the parameter table it reads and its parameters. With --parameters: one line per declared "
+        "parameter instead (section.field, unit, valid range, meaning; static ones cannot be freed).",
     )
+    lw.add_argument("--parameters", action="store_true", help="list the declared parameters of every law")
     d = sub.add_parser(
         "demo",
         help="run the main job: single-strut law comparison (table + figure)",
@@ -563,7 +565,11 @@ def _calibrate_command(sub, names) -> None:
     )
     cal.add_argument("--targets", required=True, metavar="FILE", help="targets TOML ([[target]] tables)")
     cal.add_argument(
-        "--free", required=True, metavar="NAMES", help="comma-separated parameters to fit, e.g. csl.G_s,csl.c0"
+        "--free",
+        required=True,
+        metavar="NAMES",
+        help="comma-separated parameters to fit, section.field: any declared parameter of any registered law "
+        "(csl.*, ms.*, a plugin's table; cslbench laws lists them), e.g. csl.G_s,csl.c0",
     )
     cal.add_argument(
         "--particles-scale",
@@ -956,6 +962,7 @@ def _run_spec(args) -> int:
 
 def _calibrate(args) -> int:
     print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
+    from .calibration.free import values
     from .jobs.calibrate import calibrate
 
     res = calibrate(
@@ -972,7 +979,8 @@ def _calibrate(args) -> int:
     problem = res["problem"]
     for t, v in zip(problem.targets, res["best"].values):
         print(f"{t.label}: {v:.4g} {t.unit} (goal {t.value:g} ± {t.tolerance:.0%})")
-    print("fitted: " + ", ".join(f"{n} = {getattr(res['parameters'].csl, n[4:]):.6g}" for n in problem.free))
+    fitted = values(res["parameters"], problem.free)
+    print("fitted: " + ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, fitted)))
     print(f"stop: {res['reason']}")
     print(f"wrote {args.out}/: " + ", ".join(res["files"]) + f" ({len(res['evaluations'])} evaluations)")
     if res["reason"].startswith("interrupted"):
@@ -991,6 +999,12 @@ def _calibrate(args) -> int:
 def _laws(args) -> int:
     from . import registry
 
+    if args.parameters:
+        declared = registry.declared_parameters()
+        width = max(map(len, declared), default=0)
+        for name, p in declared.items():
+            print(f"{name:<{width}}  {p.describe():<24}  {p.description}" + ("  (static)" if p.static else ""))
+        return 0
     sources = registry.laws.sources()
     width = max(map(len, sources), default=0)
     source_width = max(map(len, sources.values()), default=0)

@@ -338,10 +338,10 @@ def check(args) -> None:
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)
         count("--seed", args.seed, 0)
         count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
-        from .calibration.names import check_free
+        from .calibration.names import check_free_syntax
 
-        try:
-            check_free(args.free)
+        try:  # the names' syntax here; which ones the laws declare once they are loaded (calibrate)
+            check_free_syntax(args.free)
         except ValueError as err:
             text = str(err)
             raise ValueError(f"--free {text[7:]}" if text.startswith("free = ") else f"--free: {text}") from None

@@ -154,6 +154,17 @@ def law_sections() -> dict[str, tuple[str, ...]]:
     return {s: tuple(sorted(f)) for s, f in sorted(fields.items())}
 
 
+def declared_parameters() -> dict:
+    """{``section.field``: ``materials.Parameter``} over every loadable registered law
+    (``AbstractMaterial.parameter_declarations``); imports the law classes."""
+    out = {}
+    for cls in loadable_laws().values():
+        for name, declared in cls.parameter_declarations().items():
+            out.setdefault(name, declared)
+    # [csl] and [ms] first, each in its declaration order (a stable sort keeps it)
+    return dict(sorted(out.items(), key=lambda kv: {"csl": 0, "ms": 1}.get(kv[0].partition(".")[0], 2)))
+
+
 def build_law(name: str, parameter_set, span=None, *, option: str = "law", **options):
     """The registered law ``name`` built from ``parameter_set`` for a loading of ``span``
     (``materials.LoadingSpan``, or a protocol, whose ``span()`` is taken)."""

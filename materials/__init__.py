@@ -29,6 +29,7 @@ from .ms import MS, MSState  # noqa: E402
 from .parameters import (  # noqa: E402
     CSLParameters,
     MSParameters,
+    Parameter,
     ParameterSet,
     load_parameters,
     parameter_set,
@@ -58,6 +59,7 @@ __all__ = [
     "LoadingSpan",
     "MSParameters",
     "AbstractMaterial",
+    "Parameter",
     "ParameterSet",
     "RateCSL",
     "StrutGeometry",

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float, PyTree
 
-from .parameters import _Range, check_range
+from .parameters import Parameter, check_range
 
 
 class StrutGeometry(eqx.Module):
@@ -34,10 +34,10 @@ class StrutGeometry(eqx.Module):
     area: Float[Array, " n"]
 
     def __check_init__(self):
-        check_range("l", self.l, _Range(0.0, np.inf, "mm"))
-        check_range("l_a", self.l_a, _Range(0.0, np.inf, "mm", lo_open=False))
-        check_range("l_c", self.l_c, _Range(0.0, np.inf, "mm", lo_open=False))
-        check_range("area", self.area, _Range(0.0, np.inf, "mm^2"))
+        check_range("l", self.l, Parameter("mm", "a length"))
+        check_range("l_a", self.l_a, Parameter("mm", "a length", lo_open=False))
+        check_range("l_c", self.l_c, Parameter("mm", "a length", lo_open=False))
+        check_range("area", self.area, Parameter("mm^2", "an area"))
 
     @classmethod
     def from_diameters(cls, l, d1, d2, area=1.0) -> StrutGeometry:
@@ -47,8 +47,8 @@ class StrutGeometry(eqx.Module):
         """
         l, d1, d2, area = (jnp.atleast_1d(jnp.asarray(a, dtype=jnp.float64)) for a in (l, d1, d2, area))
         l, d1, d2, area = jnp.broadcast_arrays(l, d1, d2, area)
-        check_range("d1", d1, _Range(0.0, np.inf, "mm"))
-        check_range("d2", d2, _Range(0.0, np.inf, "mm"))
+        check_range("d1", d1, Parameter("mm", "a length"))
+        check_range("d2", d2, Parameter("mm", "a length"))
         l_a = 0.5 * (d1 + d2)
         if np.any(np.asarray(l) < np.asarray(l_a)):
             i = int(np.argmax(np.asarray(l) < np.asarray(l_a)))
@@ -147,6 +147,25 @@ class AbstractMaterial(eqx.Module):
         from .parameters import CSLParameters
 
         return tuple(f"csl.{f.name}" for f in dataclass_fields(CSLParameters))
+
+    own_parameters: ClassVar[dict] = {}
+    """A plugin law's declarations of its own table's fields, {field: ``materials.Parameter``}
+    (unit, meaning, range): read by ``cslbench laws``, the docs and ``calibrate --free``."""
+
+    @classmethod
+    def parameter_declarations(cls) -> dict:
+        """{``section.field``: ``materials.Parameter``} of every parameter the law reads
+        (``parameter_names``): the built-in tables' from ``CSL_PARAMETERS`` and
+        ``MS_PARAMETERS``, its own table's from ``own_parameters``; a field named but not
+        declared is ``UNDECLARED`` (no unit, any number; not free-able)."""
+        from .parameters import CSL_PARAMETERS, MS_PARAMETERS, UNDECLARED
+
+        tables = {"csl": CSL_PARAMETERS, "ms": MS_PARAMETERS}
+        out = {}
+        for name in cls.parameter_names():
+            section, _, field = name.partition(".")
+            out[name] = tables.get(section, cls.own_parameters).get(field, UNDECLARED)
+        return out
 
     @classmethod
     def build(cls, parameter_set, span: LoadingSpan | None = None, **options) -> AbstractMaterial:

@@ -28,7 +28,7 @@ import diffrax
 import equinox as eqx
 import jax.numpy as jnp
 
-from .parameters import _Range, check_range
+from .parameters import Parameter, check_range
 
 
 class Environment(eqx.Module):
@@ -40,9 +40,9 @@ class Environment(eqx.Module):
     h: jnp.ndarray
 
     def __check_init__(self):
-        check_range("T_K", self.T_K, _Range(250.0, 373.15, "K", lo_open=False))
-        check_range("h", self.h, _Range(0.0, 1.0, "(-)"))
-        check_range("age_days", self.age_days, _Range(0.0, float("inf"), "day", lo_open=False))
+        check_range("T_K", self.T_K, Parameter("K", "temperature", lo=250.0, hi=373.15, lo_open=False))
+        check_range("h", self.h, Parameter("(-)", "relative humidity", hi=1.0))
+        check_range("age_days", self.age_days, Parameter("day", "age", lo_open=False))
         if jnp.ndim(self.age_days) != 1 or not (jnp.shape(self.age_days) == jnp.shape(self.T_K) == jnp.shape(self.h)):
             raise ValueError("age_days, T_K and h must be 1-D arrays of the same length")
         if jnp.any(jnp.diff(self.age_days) <= 0):

@@ -9,7 +9,7 @@ from .base import AbstractMaterial, StrutGeometry, check_type, diagonal_stiffnes
 from .compliance import maxwell_equivalent
 from .csl import CSLState, check_no_snapback, vertical_return
 from .effective import effective_strain, step_rate, stress_components
-from .parameters import CSLParameters, _Range, check_range
+from .parameters import CSLParameters, Parameter, check_range
 from .strength import rate_factor
 
 
@@ -41,8 +41,8 @@ class Maxwell(AbstractMaterial):
 
     def __check_init__(self):
         check_type("params", self.params, CSLParameters)
-        check_range("E_star", self.E_star, _Range(0.0, float("inf"), "MPa"))
-        check_range("eta_star", self.eta_star, _Range(0.0, float("inf"), "MPa s"))
+        check_range("E_star", self.E_star, Parameter("MPa", "Maxwell modulus E*_c"))
+        check_range("eta_star", self.eta_star, Parameter("MPa s", "Maxwell viscosity eta*_c"))
 
     @classmethod
     def from_ms(cls, parameter_set, t_load_s: float, age_at_loading_days: float | None = None) -> Maxwell:

@@ -24,12 +24,22 @@ INF = math.inf
 
 
 @dataclass(frozen=True)
-class _Range:
-    lo: float
-    hi: float
+class Parameter:
+    """The declaration of one parameter of a law, written once: its ``unit``, what it is
+    (``description``, with its source where the paper does not give it), its valid range
+    (``lo``, ``hi``, each open or closed), the ``default`` of an optional field, and whether it
+    is ``static`` (it picks a code path, not a value: it cannot be traced, so not fitted).  The
+    range check of a file, of an override and of ``--set``, the parameter tables of the docs,
+    ``cslbench laws`` and the calibration's ``--free`` all read these declarations."""
+
     unit: str
+    description: str
+    lo: float = 0.0
+    hi: float = INF
     lo_open: bool = True
     hi_open: bool = False
+    default: float | None = None
+    static: bool = False
 
     def describe(self) -> str:
         left = "(" if self.lo_open else "["
@@ -44,7 +54,12 @@ class _Range:
         return above & below & np.isfinite(v)
 
 
-def check_range(name: str, value, rng: _Range) -> None:
+UNDECLARED = Parameter("", "named by its law, not declared", lo=-INF, static=True)
+"""A plugin law's field without a declaration: any finite number, and not free-able (static),
+for nothing says its range or that it can be traced."""
+
+
+def check_range(name: str, value, rng: Parameter) -> None:
     """Raise ``ValueError`` unless every entry of the concrete ``value`` lies in ``rng``."""
     if isinstance(value, jax.core.Tracer):
         return
@@ -59,39 +74,46 @@ def _concrete(*values) -> bool:
     return not any(isinstance(v, jax.core.Tracer) for v in values)
 
 
-_CSL_RANGES = {
-    "alpha": _Range(0.0, 1.0, "(-)", lo_open=True, hi_open=False),
-    "E_a": _Range(0.0, INF, "MPa"),
-    "E_c": _Range(0.0, INF, "MPa"),
-    "sigma_t": _Range(0.0, INF, "MPa"),
-    "G_t": _Range(0.0, INF, "N/mm"),
-    "sigma_s": _Range(0.0, INF, "MPa"),
-    "G_s": _Range(0.0, INF, "N/mm"),
-    "sigma_c": _Range(0.0, INF, "MPa"),
-    "mu": _Range(0.0, INF, "(-)"),
-    "beta": _Range(0.0, INF, "(-)"),
-    "kc_over_ec": _Range(0.0, INF, "(-)", lo_open=False),
-    "c0": _Range(0.0, INF, "mm/s"),
-    "c1": _Range(0.0, INF, "(-)", lo_open=False),
-    "long_strut_margin": _Range(0.0, 1.0, "(-)", lo_open=False, hi_open=True),
+CSL_PARAMETERS = {
+    "alpha": Parameter("(-)", "shear-normal coupling of the effective strain: shear over normal stiffness", hi=1.0),
+    "E_a": Parameter("MPa", "elastic modulus of the aggregate (Eq 2)"),
+    "E_c": Parameter("MPa", "elastic modulus of the mortar (Eq 2; or the Maxwell E*_c of the MS compliance, §5)"),
+    "sigma_t": Parameter("MPa", "tensile strength of a strut (Eq 5)"),
+    "G_t": Parameter("N/mm", "tensile fracture energy of a strut (its softening length l_t = 2 E0 G_t / sigma_t^2)"),
+    "sigma_s": Parameter("MPa", "shear strength of a strut (Eq 5)"),
+    "G_s": Parameter(
+        "N/mm", "shear fracture energy of a strut (its softening length l_s = 2 alpha E0 G_s / sigma_s^2)"
+    ),
+    "sigma_c": Parameter("MPa", "compressive strength of a strut (the cut-off, Eq 6)"),
+    "mu": Parameter("(-)", "friction coefficient (Eq 5)"),
+    "beta": Parameter("(-)", "shape of the compression cut-off (Eq 6; not printed, 1 assumed: a circle)"),
+    "kc_over_ec": Parameter(
+        "(-)", "compressive hardening modulus K_c over E_c (the slope K(omega) in compression)", lo_open=False
+    ),
+    "c0": Parameter("mm/s", "rate constant of Eq 10, a crack-opening rate"),
+    "c1": Parameter("(-)", "rate sensitivity of Eq 10", lo_open=False),
+    "long_strut_margin": Parameter(
+        "(-)",
+        "what a strut at least as long as its l_t or l_s gets: 0 refuses it, 0 < m < 1 reduces its strengths "
+        "(LDPM; not in the paper, docs/parameters.md)",
+        hi=1.0,
+        lo_open=False,
+        hi_open=True,
+        default=0.0,
+        static=True,
+    ),
 }
-_CSL_DEFAULTS = {"long_strut_margin": 0.0}
+"""The ``[csl]`` table, declared (paper §2-3, Eqs 1-10)."""
+_CSL_DEFAULTS = {k: p.default for k, p in CSL_PARAMETERS.items() if p.default is not None}
 """Optional [csl] fields and their defaults (a file written before they existed still loads)."""
 
 
 class CSLParameters(eqx.Module):
     """Meso-scale parameters of the CSL strut law (paper §2-3, Eqs 1-10).
 
-    Every field is a float; all but ``long_strut_margin`` are pytree leaves, so a law can be
-    ``vmap``-ped over them.
+    Every field is a float, declared with its unit, meaning and range in ``CSL_PARAMETERS``;
+    all but ``long_strut_margin`` are pytree leaves, so a law can be ``vmap``-ped over them.
 
-    - ``alpha``: shear-normal coupling, ratio of shear to normal stiffness (-), (0, 1].
-    - ``E_a``, ``E_c``: elastic moduli of aggregate and mortar (MPa); Eq 2.
-    - ``sigma_t``, ``sigma_s``, ``sigma_c``: tensile, shear, compressive strengths (MPa).
-    - ``G_t``, ``G_s``: tensile and shear fracture energies (N/mm).
-    - ``mu``: friction coefficient (-); ``beta``: compression cut-off shape (-).
-    - ``kc_over_ec``: compressive hardening modulus K_c as a fraction of E_c (-).
-    - ``c0`` (mm/s, a crack-opening rate) and ``c1`` (-): rate parameters of Eq 10.
     - ``long_strut_margin`` m (-), [0, 1), static (default 0, not in the paper): what to do
       with a strut at least as long as its characteristic length l_t or l_s, whose softening
       would snap back.  m = 0 refuses it (``ValueError`` naming the strut).  0 < m < 1
@@ -121,7 +143,7 @@ class CSLParameters(eqx.Module):
     long_strut_margin: float = eqx.field(default=0.0, static=True)
 
     def __check_init__(self):
-        for name, rng in _CSL_RANGES.items():
+        for name, rng in CSL_PARAMETERS.items():
             check_range(name, getattr(self, name), rng)
         if _concrete(self.sigma_c, self.sigma_t) and self.sigma_c <= self.sigma_t:
             raise ValueError(
@@ -147,32 +169,30 @@ class CSLParameters(eqx.Module):
         return self.kc_over_ec * self.E_c
 
 
-_MS_RANGES = {
-    "q1c": _Range(0.0, INF, "1/MPa"),
-    "q2": _Range(0.0, INF, "1/MPa", lo_open=False),
-    "q3": _Range(0.0, INF, "1/MPa", lo_open=False),
-    "q4": _Range(0.0, INF, "1/MPa", lo_open=False),
-    "n": _Range(0.0, 1.0, "(-)", hi_open=True),
-    "m": _Range(0.0, 1.0, "(-)", hi_open=True),
-    "lambda0_days": _Range(0.0, INF, "day"),
-    "k0": _Range(0.0, INF, "1/(MPa day)"),
-    "k1": _Range(0.0, INF, "MPa/K", lo_open=False),
-    "age_at_loading_days": _Range(0.0, INF, "day"),
+MS_PARAMETERS = {
+    "q1c": Parameter("1/MPa", "instantaneous compliance of the mortar, the paper's q1 (Eq 15)"),
+    "q2": Parameter(
+        "1/MPa", "aging viscoelastic compliance, the kernel q2 ln(1 + (tau/lambda0)^n) (Eqs 16-18)", lo_open=False
+    ),
+    "q3": Parameter(
+        "1/MPa", "non-aging viscoelastic compliance, in 1/v = q3/q2 + (lambda0/t)^m (Eqs 16-18)", lo_open=False
+    ),
+    "q4": Parameter("1/MPa", "flow compliance, 1/eta = k0 q4 S (Eqs 19-20)", lo_open=False),
+    "n": Parameter("(-)", "exponent of the viscoelastic kernel (Eqs 16-18)", hi=1.0, hi_open=True),
+    "m": Parameter("(-)", "aging exponent of 1/v (Eqs 16-18)", hi=1.0, hi_open=True),
+    "lambda0_days": Parameter("day", "time unit of Eqs 16-18"),
+    "k0": Parameter("1/(MPa day)", "microprestress relaxation constant; inert at constant T and h (assumed 1e-4)"),
+    "k1": Parameter(
+        "MPa/K", "microprestress source constant (Eq 20); inert at constant T and h (assumed 1e-3)", lo_open=False
+    ),
+    "age_at_loading_days": Parameter("day", "age t0 of the concrete when loading starts"),
 }
+"""The ``[ms]`` table, declared (paper §4, B3 basic creep of the mortar)."""
 
 
 class MSParameters(eqx.Module):
-    """Microprestress-Solidification (B3 basic creep) parameters of the mortar (paper §4).
-
-    - ``q1c``: instantaneous mortar compliance (1/MPa), the paper's q1;
-    - ``q2``, ``q3``, ``q4``: aging viscoelastic, non-aging viscoelastic and flow
-      compliances (1/MPa);
-    - ``n``, ``m``, ``lambda0_days``: exponents and time unit of Eqs 16-18;
-    - ``k0``: microprestress relaxation constant (1/(MPa day)); does not enter at
-      constant temperature and humidity;
-    - ``k1``: microprestress source constant (MPa/K), Eq 20; acts only when T or h change;
-    - ``age_at_loading_days``: the concrete age t0 at which loading starts (day).
-    """
+    """Microprestress-Solidification (B3 basic creep) parameters of the mortar (paper §4):
+    every field a float, declared with its unit, meaning and range in ``MS_PARAMETERS``."""
 
     q1c: float
     q2: float
@@ -186,7 +206,7 @@ class MSParameters(eqx.Module):
     age_at_loading_days: float
 
     def __check_init__(self):
-        for name, rng in _MS_RANGES.items():
+        for name, rng in MS_PARAMETERS.items():
             check_range(name, getattr(self, name), rng)
 
 
@@ -307,7 +327,7 @@ def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) 
     csl_table = dict(doc.get("csl", {}))
     ms_table = dict(doc.get("ms", {}))
     extra = {name: dict(doc[name]) for name in extra_names if name in doc}
-    fields = {"csl": set(_CSL_RANGES) | set(_CSL_DEFAULTS) | {"E_c_from_ms_duration_s"}, "ms": set(_MS_RANGES)}
+    fields = {"csl": set(CSL_PARAMETERS) | set(_CSL_DEFAULTS) | {"E_c_from_ms_duration_s"}, "ms": set(MS_PARAMETERS)}
     for key, value in overrides.items():
         section, _, name = key.rpartition(".")
         if not section:
@@ -333,8 +353,8 @@ def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) 
         if name not in doc and not table
     ]
     for name, table, ranges, defaults in (
-        ("csl", csl_table, _CSL_RANGES, {**_CSL_DEFAULTS, "E_c": 0.0}),
-        ("ms", ms_table, _MS_RANGES, {}),
+        ("csl", csl_table, CSL_PARAMETERS, {**_CSL_DEFAULTS, "E_c": 0.0}),
+        ("ms", ms_table, MS_PARAMETERS, {}),
     ):
         if name in doc or table:
             known = set(ranges) | ({"E_c_from_ms_duration_s"} if name == "csl" else set())
@@ -357,7 +377,7 @@ def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) 
     if problems:
         raise ValueError(f"params = {source!r}: " + "; ".join(problems))
     try:  # a value out of range: the message says where it came from
-        ms = _build(MSParameters, ms_table, "ms", _MS_RANGES)
+        ms = _build(MSParameters, ms_table, "ms", MS_PARAMETERS)
 
         duration = csl_table.pop("E_c_from_ms_duration_s", None)
         if "E_c" in csl_table and duration is not None:
@@ -365,14 +385,14 @@ def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) 
         if "E_c" not in csl_table:
             if duration is None:
                 raise ValueError("[csl] is missing E_c (or E_c_from_ms_duration_s)")
-            check_range("E_c_from_ms_duration_s", duration, _Range(0.0, INF, "s"))
+            check_range("E_c_from_ms_duration_s", duration, Parameter("s", "loading duration of the Maxwell E*_c"))
             from .compliance import maxwell_equivalent
 
             csl_table["E_c"], _ = maxwell_equivalent(float(duration), ms)
             e_c_source = f"Maxwell-equivalent E*_c of the MS compliance, t_load = {float(duration):g} s"
         else:
             e_c_source = "file"
-        csl = _build(CSLParameters, csl_table, "csl", _CSL_RANGES, _CSL_DEFAULTS)
+        csl = _build(CSLParameters, csl_table, "csl", CSL_PARAMETERS, _CSL_DEFAULTS)
     except ValueError as err:
         where = f"params = {source!r}" + (f" with overrides {sorted(overrides)}" if overrides else "")
         raise ValueError(f"{where}: {err}") from None

@@ -9,6 +9,7 @@ import importlib
 _LAZY = {
     "FREEABLE": "names",
     "check_free": "names",
+    "freeable": "names",
     "law_tangents": "free",
     "values": "free",
     "with_values": "free",

@@ -52,7 +52,9 @@ def _value(name, ps, free, lower, upper, least):
     if name in free:
         i = free.index(name)
         return math.exp(lower[i] if least else upper[i])
-    return float(getattr(ps.csl, name.split(".", 1)[1]))
+    from .free import values
+
+    return float(values(ps, [name])[0])
 
 
 def admissible_box(free, lower, upper, ps, lattices) -> tuple[np.ndarray, np.ndarray, list[AdmissibleBound]]:

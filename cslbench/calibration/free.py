@@ -10,25 +10,50 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from materials.parameters import CSLParameters, ParameterSet
+from materials.parameters import CSLParameters, MSParameters, ParameterSet
+
+
+def _split(name: str) -> tuple[str, str]:
+    section, _, field = name.partition(".")
+    return section, field
+
+
+def _value(ps: ParameterSet, name: str):
+    section, field = _split(name)
+    table = ps.section(section)
+    return table[field] if isinstance(table, dict) else getattr(table, field)
 
 
 def values(ps: ParameterSet, names) -> np.ndarray:
-    """The current values of the free parameters ``names`` in ``ps``."""
-    return np.array([float(getattr(ps.csl, n.split(".", 1)[1])) for n in names])
+    """The current values of the free parameters ``names`` (``section.field``) in ``ps``."""
+    return np.array([float(_value(ps, n)) for n in names])
+
+
+_MODULES = {"csl": CSLParameters, "ms": MSParameters}
+"""The tables held as validated parameter modules; any other is a plugin law's dict."""
 
 
 def with_values(ps: ParameterSet, names, new) -> ParameterSet:
     """``ps`` with the free parameters ``names`` set to ``new`` (floats, or JAX values inside a
-    transformation; the range checks of ``CSLParameters`` apply to concrete values)."""
-    fields = {n.split(".", 1)[1]: v for n, v in zip(names, new)}
-    concrete = all(not isinstance(v, jax.core.Tracer) for v in fields.values())
-    if concrete:
-        current = {f.name: getattr(ps.csl, f.name) for f in dataclasses.fields(CSLParameters)}
-        csl = CSLParameters(**{**current, **{k: float(v) for k, v in fields.items()}})
-    else:
-        csl = eqx.tree_at(lambda c: [getattr(c, k) for k in fields], ps.csl, list(fields.values()))
-    return dataclasses.replace(ps, csl=csl)
+    transformation; the range checks of ``CSLParameters`` and ``MSParameters`` apply to concrete
+    values, a plugin table's are its law's).  Any section: ``csl``, ``ms``, a plugin's table."""
+    by_section: dict[str, dict] = {}
+    for n, v in zip(names, new):
+        section, field = _split(n)
+        by_section.setdefault(section, {})[field] = v
+    replaced, extra = {}, dict(ps.extra)
+    for section, fields in by_section.items():
+        table = ps.section(section)
+        if section not in _MODULES:
+            extra[section] = {**table, **fields}
+            continue
+        concrete = all(not isinstance(v, jax.core.Tracer) for v in fields.values())
+        if concrete:
+            current = {f.name: getattr(table, f.name) for f in dataclasses.fields(_MODULES[section])}
+            replaced[section] = _MODULES[section](**{**current, **{k: float(v) for k, v in fields.items()}})
+        else:
+            replaced[section] = eqx.tree_at(lambda c: [getattr(c, k) for k in fields], table, list(fields.values()))
+    return dataclasses.replace(ps, **replaced, extra=extra)
 
 
 def law_tangents(build, ps: ParameterSet, names):

@@ -1,32 +1,61 @@
-"""The parameters a calibration may free, and the check of a user's list, without JAX (the
-command line checks ``--free`` before it loads anything heavy)."""
+"""The parameters a calibration may free, and the check of a user's list: every parameter a
+registered law declares (``materials.Parameter``, ``AbstractMaterial.parameter_declarations``)
+that is a value, not a code path (``static``), named ``section.field``: ``csl.*``, ``ms.*`` and
+a plugin law's own table alike."""
 
 from __future__ import annotations
 
-FREEABLE = tuple(
-    f"csl.{name}"
-    for name in (
-        "alpha", "E_a", "E_c", "sigma_t", "G_t", "sigma_s", "G_s", "sigma_c", "mu", "beta", "kc_over_ec", "c0", "c1"
-    )
-)  # fmt: skip
-"""``section.field`` names a calibration can free: every ``[csl]`` field that is a pytree leaf
-(``csl.long_strut_margin`` is static: it picks a code path, it is not a value to fit; a test
-checks this list against ``materials.CSLParameters``)."""
+
+def freeable(declared=None) -> tuple[str, ...]:
+    """The ``section.field`` names a calibration can free among ``declared`` ({name:
+    ``materials.Parameter``}; default: every loadable registered law's,
+    ``registry.declared_parameters``)."""
+    if declared is None:
+        from .. import registry
+
+        declared = registry.declared_parameters()
+    return tuple(n for n, p in declared.items() if not p.static)
 
 
-def check_free(names) -> tuple[str, ...]:
-    """``names`` (a sequence or a comma-separated string) as a tuple, each checked against
-    ``FREEABLE``; ``ValueError`` names the offending entry and the valid ones."""
+def check_free_syntax(names) -> tuple[str, ...]:
+    """``names`` (a sequence or a comma-separated string) as a tuple of ``section.field``
+    names, none twice (what the command line checks before JAX loads)."""
     given = names
     if isinstance(names, str):
         names = [n.strip() for n in names.split(",") if n.strip()]
     names = tuple(names)
     if not names:
-        raise ValueError(f"free = {given!r} names no parameter; choose from {list(FREEABLE)}")
-    for n in names:
-        if n not in FREEABLE:
-            hint = f" (did you mean 'csl.{n}'?)" if f"csl.{n}" in FREEABLE else ""
-            raise ValueError(f"free parameter {n!r} is not one a calibration can free{hint}; valid: {list(FREEABLE)}")
+        raise ValueError(f"free = {given!r} names no parameter; give section.field names, e.g. csl.G_s,ms.q2")
     if len(set(names)) != len(names):
         raise ValueError(f"free = {list(names)} names a parameter twice")
     return names
+
+
+def check_free(names, declared=None) -> tuple[str, ...]:
+    """``names`` checked against the declared parameters (``freeable``); ``ValueError`` names
+    the offending entry and the valid fields of its table (or the tables)."""
+    names = check_free_syntax(names)
+    valid = freeable(declared)
+    sections = sorted({v.partition(".")[0] for v in valid})
+    for n in names:
+        if n in valid:
+            continue
+        section, _, field = n.rpartition(".")
+        if not section:
+            close = [v for v in valid if v.endswith(f".{field}")]
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise ValueError(f"free = {n!r} is not one a calibration can free{hint}; name it section.field")
+        if section not in sections:
+            raise ValueError(f"free = {n!r}: no law declares a table [{section}]; the tables: {sections}")
+        own = [v for v in valid if v.startswith(f"{section}.")]
+        raise ValueError(
+            f"free = {n!r} is not one a calibration can free (undeclared, or static: it picks a code path); "
+            f"the free-able fields of [{section}]: {own}"
+        )
+    return names
+
+
+def __getattr__(name):
+    if name == "FREEABLE":  # every built-in and plugin law's, read from their declarations
+        return freeable()
+    raise AttributeError(name)

@@ -11,6 +11,7 @@ import materials
 
 from .. import registry
 from ..calibration.fit import Problem, fit, missed
+from ..calibration.free import values
 from ..calibration.report import write_figures, write_history, write_report
 from ..calibration.targets import load_targets
 from ..io.output import staged
@@ -108,7 +109,7 @@ def calibrate(
                 {"target": t.label, "unit": t.unit, "goal": t.value, "value": float(v), "met": bool(m)}
                 for t, v, m in zip(problem.targets, best.values, problem.met_each(best.values))
             ],
-            "fitted": {n: float(getattr(fitted.csl, n.split(".", 1)[1])) for n in problem.free},
+            "fitted": dict(zip(problem.free, values(fitted, problem.free).tolist())),
         }
         (d / "fit.json").write_text(json.dumps(summary, indent=1) + "\n")
     result = {

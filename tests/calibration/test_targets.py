@@ -1,5 +1,8 @@
 """A targets file: every problem refused with the file, the target and the field named."""
 
+import dataclasses
+
+import numpy as np
 import pytest
 
 from cslbench.calibration import check_free
@@ -94,8 +97,9 @@ def test_missing_file_is_named(tmp_path):
     "names, message",
     [
         ("G_s", r"'G_s' is not one a calibration can free \(did you mean 'csl.G_s'\?\)"),
-        ("csl.long_strut_margin", r"not one a calibration can free"),
-        ("ms.q1c", r"not one a calibration can free"),
+        ("csl.long_strut_margin", r"static: it picks a code path"),
+        ("ms.q9", r"the free-able fields of \[ms\]: \['ms.q1c', 'ms.q2'"),
+        ("steel.E", r"no law declares a table \[steel\]; the tables: \['csl', 'ms'\]"),
         ("csl.G_s,csl.G_s", r"names a parameter twice"),
         ("", r"names no parameter"),
     ],
@@ -105,12 +109,39 @@ def test_bad_free_names_are_refused(names, message):
         check_free(names)
 
 
-def test_freeable_names_are_the_csl_leaves():
-    """The JAX-free list of freeable names is every [csl] field but the static margin."""
+def test_freeable_names_are_every_declared_leaf():
+    """Every field of [csl] and [ms] is declared exactly once (no field without a declaration,
+    no declaration without a field), and every one that is a pytree leaf can be freed."""
     import dataclasses
 
     import materials
     from cslbench.calibration import FREEABLE
+    from materials.parameters import CSL_PARAMETERS, MS_PARAMETERS
 
-    fields = [f"csl.{f.name}" for f in dataclasses.fields(materials.CSLParameters) if f.name != "long_strut_margin"]
-    assert list(FREEABLE) == fields
+    for cls, declared, section in (
+        (materials.CSLParameters, CSL_PARAMETERS, "csl"),
+        (materials.MSParameters, MS_PARAMETERS, "ms"),
+    ):
+        fields = dataclasses.fields(cls)
+        assert [f.name for f in fields] == list(declared)
+        leaves = [f"{section}.{f.name}" for f in fields if not f.metadata.get("static", False)]
+        assert [n for n in FREEABLE if n.startswith(f"{section}.")] == leaves
+        assert all(p.unit and p.description for p in declared.values())
+    assert "csl.long_strut_margin" not in FREEABLE and CSL_PARAMETERS["long_strut_margin"].static
+
+
+def test_any_section_can_be_set_and_read_back():
+    import materials
+    from cslbench.calibration import values, with_values
+
+    ps = materials.load_parameters()
+    names = ["ms.q2", "csl.G_s", "ms.q4"]
+    new = with_values(ps, names, [3e-5, 0.3, 4e-6])
+    np.testing.assert_array_equal(values(new, names), [3e-5, 0.3, 4e-6])
+    assert new.ms.q3 == ps.ms.q3 and new.csl.sigma_t == ps.csl.sigma_t
+    with pytest.raises(ValueError, match=r"n = 1.5 is outside the valid range \(0, 1\)"):
+        with_values(ps, ["ms.n"], [1.5])
+    plugin = dataclasses.replace(ps, extra={"linear_softening": {"sigma_peak": 4.0, "eps_final": 2e-3}})
+    moved = with_values(plugin, ["linear_softening.sigma_peak"], [5.0])
+    assert moved.extra["linear_softening"] == {"sigma_peak": 5.0, "eps_final": 2e-3}
+    assert plugin.extra["linear_softening"]["sigma_peak"] == 4.0  # the set it came from is unchanged

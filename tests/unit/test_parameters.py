@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import materials
-from materials.parameters import _CSL_RANGES, _MS_RANGES, load_parameters
+from materials.parameters import CSL_PARAMETERS, MS_PARAMETERS, load_parameters
 
 PAPER_CSL = dict(
     alpha=0.25,
@@ -87,7 +87,7 @@ def test_roundtrip_file(paper, tmp_path):
     assert ps.csl == paper.csl and ps.E_c_source == "file"
 
 
-@pytest.mark.parametrize("field", sorted(_CSL_RANGES) + sorted(_MS_RANGES))
+@pytest.mark.parametrize("field", sorted(CSL_PARAMETERS) + sorted(MS_PARAMETERS))
 @pytest.mark.parametrize("bad", [-1.0, float("nan"), "six"])
 def test_bad_value_names_the_field(paper, tmp_path, field, bad):
     csl, ms = _tables(paper)

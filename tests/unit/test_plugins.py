@@ -200,6 +200,27 @@ def test_plugin_law_with_its_own_parameter_table(plugin, tmp_path):
     )
 
 
+def test_a_plugin_laws_declared_parameters_can_be_freed_and_are_listed(plugin, capsys):
+    """The documented law declares its table's fields: they are free-able by name, listed by
+    ``cslbench laws --parameters`` with their units, and in the docs' generated table."""
+    from cslbench.calibration import check_free, freeable
+
+    assert {"linear_softening.sigma_peak", "linear_softening.eps_final"} <= set(freeable())
+    assert check_free("linear_softening.sigma_peak,csl.E_a") == ("linear_softening.sigma_peak", "csl.E_a")
+    with pytest.raises(ValueError, match=r"the free-able fields of \[linear_softening\]"):
+        check_free("linear_softening.sigma_max")
+    assert main(["laws", "--parameters"]) == 0
+    line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("linear_softening.sigma_peak"))
+    assert "MPa" in line and "peak stress" in line
+    sys.path.insert(0, str(DOCS / "hooks"))
+    try:
+        import parameter_tables
+    finally:
+        sys.path.remove(str(DOCS / "hooks"))
+    table = parameter_tables.on_page_markdown(f"x\n{parameter_tables.MARKER}\n", None, None, None)
+    assert "| `linear_softening.eps_final` | (-) |" in table and "| `csl.long_strut_margin` |" in table
+
+
 def test_unregistered_law_is_a_clear_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["strut", "--law", "nope", "--direction", "tension", "--rate", "1e-3", "--out", str(tmp_path)])
