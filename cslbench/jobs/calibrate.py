@@ -12,6 +12,7 @@ import materials
 from .. import registry
 from ..calibration.fit import Problem, fit, missed
 from ..calibration.free import values
+from ..calibration.names import check_free
 from ..calibration.report import write_figures, write_history, write_report
 from ..calibration.targets import load_targets
 from ..io.output import staged
@@ -29,8 +30,8 @@ def calibrate(
     refine: int = 1,
     out,
 ) -> dict:
-    """Fit the parameters ``free`` (``"csl.G_s,csl.c0"`` or a sequence; see
-    ``cslbench.calibration.FREEABLE``) of the set ``params`` (file, shipped name or
+    """Fit the parameters ``free`` (``"csl.G_s,ms.q2"`` or a sequence; any declared parameter,
+    ``cslbench.calibration.freeable()``) of the set ``params`` (file, shipped name or
     ``ParameterSet``; default the paper's) so that the ``targets`` (a TOML file,
     ``cslbench.calibration.targets``) measured on the lattice at ``particles_scale`` and
     ``seed`` reach their goals.  ``method``: ``"gradient"`` (bounded least squares, scipy's
@@ -52,6 +53,7 @@ def calibrate(
         raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
     target_list, bounds = load_targets(targets)
     ps = materials.parameter_set(params, sections=registry.law_sections())
+    free = check_free(free)  # before the lattices are placed
     out = Path(out)
     # each target's lattice placed once before any evaluation: a scale too small for the mix
     # is refused here, naming particles_scale, not scored as failed evaluations; their struts

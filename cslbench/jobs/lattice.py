@@ -80,7 +80,7 @@ def lattice_run(*, out=None, keep_stopped=False, **options) -> Result:
     integrators: the paper's rate-jump tests).  ``platen`` "hinged" lets the rigid driven platen rotate
     about the specimen's thickness axis (the notched test as the paper loads it, §7), "fixed"
     (default) holds it parallel.  ``record_every`` steps per recorded row; None (default):
-    about 400 rows over the run.  ``differentiate`` names parameters (``cslbench.calibration.FREEABLE``,
+    about 400 rows over the run.  ``differentiate`` names parameters (``cslbench.calibration.freeable()``,
     e.g. ``("csl.G_s",)``) to differentiate with respect to: the run then also propagates the
     forward-mode derivatives of every observation with respect to their logarithms (every
     lattice integrator), returned as ``Result.tangents``.
