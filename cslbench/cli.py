@@ -182,6 +182,7 @@ def _parser() -> argparse.ArgumentParser:
         law_help=law_help(),
         # by name, without importing the classes; lattice_run refuses any other single-strut integrator
         lattice_integrators=[n for n in registry.integrators.names() if n != "strut-control"],
+        former_integrators=[old for old, _ in registry.integrators.aliases],
         specimens=registry.specimens.names(),
     )
 
@@ -481,10 +482,11 @@ def _lattice_run_command(lsub, names) -> None:
     rn.add_argument(
         "--integrator",
         default="explicit",
-        choices=names.lattice_integrators,
+        choices=names.lattice_integrators + names.former_integrators,
+        metavar="{" + ",".join(names.lattice_integrators) + "}",
         help="explicit (inertia) | quasistatic (no inertia, every row an equilibrium: load steps relaxed "
         "to equilibrium, the law at each step's rate, steps cut where the load bends, snap-backs crossed and "
-        "recorded) | equilibrium (the same) | dynamic-relaxation (damped pseudo-dynamics, the law at the "
+        "recorded; its former second name equilibrium is still accepted) | dynamic-relaxation (damped pseudo-dynamics, the law at the "
         "physical rate; its damping carries part of the post-peak load) | stepped-relaxation (load-stepped "
         "relaxation with a fixed grid and a looser acceptance) | newton (no inertia, Newton per load step; "
         "fails where the descending branch snaps back) (default: explicit)",
@@ -544,7 +546,7 @@ def _lattice_run_command(lsub, names) -> None:
         choices=["platen", "opening"],
         help="what grows at the rate: platen (the driven platen's displacement) | opening (notched only: the "
         "opening across the notches over the gauge grows at rate x height, as a laboratory test keeps the "
-        "post-peak stable; quasistatic = equilibrium, stepped-relaxation, newton) (default: platen)",
+        "post-peak stable; quasistatic, stepped-relaxation, newton) (default: platen)",
     )
     _refine_option(rn)
     _params_options(rn)

@@ -330,7 +330,7 @@ def check(args) -> None:
                     )
                 if args.integrator in ("explicit", "dynamic-relaxation"):
                     raise ValueError(
-                        f"--control opening needs a load-stepping integrator (quasistatic = equilibrium, stepped-relaxation, "
+                        f"--control opening needs a load-stepping integrator (quasistatic, stepped-relaxation, "
                         f"newton), not {args.integrator!r}: a dynamic run drives its platen at a set velocity"
                     )
     elif cmd == "calibrate":

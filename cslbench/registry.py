@@ -6,8 +6,9 @@ three entry-point groups (``importlib.metadata``), read when first asked for:
 - ``cslbench.laws``: ``NAME = "module:Class"``, a subclass of ``materials.AbstractMaterial``;
   built with ``Class.build(parameter_set, span, **options)``;
 - ``cslbench.integrators``: a subclass of ``integrators.AbstractIntegrator``;
-- ``cslbench.specimens``: a subclass of ``cslbench.specimens.AbstractLatticeShape``
-  (a lattice specimen: its geometry, gauge and loaded face).
+- ``cslbench.shapes``: a subclass of ``cslbench.specimens.AbstractLatticeShape``
+  (a lattice specimen: its geometry, gauge and loaded face); the group's former name,
+  ``cslbench.specimens``, is still read, with a deprecation warning.
 
 The built-in ones are registered the same way, in this distribution's ``pyproject.toml``,
 so a law from another package is used exactly like ``csl``.  Reading the names does not
@@ -43,16 +44,46 @@ class _Group:
     kind: str
     base: str
     """Dotted path of the class every entry must subclass."""
+    legacy: str | None = None
+    """The group's former name, still read (with a deprecation warning per entry point)."""
+    aliases: tuple = ()
+    """((former name, name), ...): a former second name of an entry, still accepted with a
+    deprecation warning (one name per entry; ``names()`` lists the names only)."""
+
+    def canonical(self, name: str) -> str:
+        """``name``, or the name a former name now stands for (said once on stderr)."""
+        for old, new in self.aliases:
+            if name == old:
+                warn_once(f"{self.kind} {old!r} is a former name of {new!r}, the same {self.kind}: use {new!r}")
+                return new
+        return name
 
     def _entry_points(self) -> dict:
-        return _entries(self.group)
+        if self.legacy is None:
+            return _entries(self.group)
+        eps = dict(_entries(self.group))
+        for name, ep in _entries(self.legacy).items():
+            if name in eps:
+                warn_once(
+                    f"entry point {name!r} ({ep.value}) of the old group {self.legacy} is ignored: {self.group} "
+                    f"registers {name!r} ({eps[name].value})"
+                )
+                continue
+            warn_once(
+                f"entry point {name!r} ({ep.value}) is registered in the group {self.legacy}, which is now "
+                f"{self.group}: it is read, but register it in {self.group}"
+            )
+            eps[name] = ep
+        return eps
 
     def names(self) -> list[str]:
         """Every registered name, sorted (no import)."""
         return sorted(self._entry_points())
 
     def check(self, name: str, option: str | None = None) -> str:
-        """``name`` if registered, else ``ValueError`` naming the option and the choices."""
+        """``name`` (its ``canonical`` form) if registered, else ``ValueError`` naming the option
+        and the choices."""
+        name = self.canonical(name)
         if name not in self._entry_points():
             label = option or self.kind
             raise ValueError(f"{label} = {name!r} is not a registered {self.kind}; choose one of {self.names()}")
@@ -60,7 +91,7 @@ class _Group:
 
     def get(self, name: str, option: str | None = None) -> type:
         """The class registered as ``name`` (imported now), checked against the base class."""
-        self.check(name, option)
+        name = self.check(name, option)
         ep = self._entry_points()[name]
         try:
             cls = ep.load()
@@ -110,8 +141,12 @@ def refresh() -> None:
 
 
 laws = _Group("cslbench.laws", "law", "materials.AbstractMaterial")
-integrators = _Group("cslbench.integrators", "integrator", "integrators.AbstractIntegrator")
-specimens = _Group("cslbench.specimens", "specimen", "cslbench.specimens.AbstractLatticeShape")
+integrators = _Group(
+    "cslbench.integrators", "integrator", "integrators.AbstractIntegrator", aliases=(("equilibrium", "quasistatic"),)
+)
+shapes = _Group("cslbench.shapes", "specimen", "cslbench.specimens.AbstractLatticeShape", legacy="cslbench.specimens")
+specimens = shapes
+"""The lattice shapes' group under its Python name of before (the group itself is ``cslbench.shapes``)."""
 
 
 def lattice_integrator_names() -> list[str]:

@@ -8,7 +8,7 @@ One integrator per module, each named after what it does:
   pseudo-dynamics through the whole protocol;
 - ``SteppedRelaxation`` (``stepped_relaxation``): a lattice without inertia, each load step
   relaxed to equilibrium with the elastic stiffness as mass, and its converged setting
-  ``Equilibrium`` (registered ``quasistatic``, the recommended one, and ``equilibrium``);
+  ``Equilibrium`` (registered ``quasistatic``, the recommended one);
 - ``Newton`` (``newton``): a lattice without inertia, Newton equilibrium per load step.
 """
 

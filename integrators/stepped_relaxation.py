@@ -215,7 +215,7 @@ class SteppedRelaxation(LoadStepping):
 
 class Equilibrium(SteppedRelaxation):
     """``SteppedRelaxation`` with the settings under which every row is an equilibrium
-    (``equilibrium`` on the command line): the step control on (``max_load_change`` 1 %, up to
+    (``quasistatic`` on the command line): the step control on (``max_load_change`` 1 %, up to
     6 halvings, snap-backs recorded as events), acceptance of a chattering step at a net
     imbalance of 0.1 % and a largest residual of 0.5 % of the largest load, and the Newton
     finish of a stalled step (8 iterations at most), relaxed again with a stiffened preconditioner

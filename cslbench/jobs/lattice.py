@@ -64,8 +64,8 @@ def lattice_run(*, out=None, keep_stopped=False, **options) -> Result:
 
     ``specimen``, ``law`` and ``integrator`` are registered names (``cslbench.registry``):
     specimens ``prism``, ``notched``; or ``geometry``, the prefix of a Chrono Workbench geometry's
-    files (``io.workbench``), loaded on its bounding box's z faces, the gauge half its height; integrators ``explicit`` (inertia), ``quasistatic`` =
-    ``equilibrium`` (``steps`` load steps, each relaxed to equilibrium, the steps cut where the
+    files (``io.workbench``), loaded on its bounding box's z faces, the gauge half its height; integrators ``explicit`` (inertia), ``quasistatic``
+    (``steps`` load steps, each relaxed to equilibrium, the steps cut where the
     load bends, snap-backs crossed and recorded; the recommended inertia-free one and the
     studies' default), ``dynamic-relaxation`` (damped pseudo-dynamics over ``periods``
     loading-mode periods), ``stepped-relaxation`` (load steps on a fixed grid, a looser

@@ -98,6 +98,7 @@ class LatticeTest(AbstractTest):
     def __post_init__(self):
         registry.specimens.get(self.specimen, "specimen")
         integrator_cls = registry.integrators.get(self.integrator, "integrator")
+        object.__setattr__(self, "integrator", registry.integrators.canonical(self.integrator))
         registry.laws.check(self.law, "law")
         for name in ("rate", "max_strain", "particles_scale"):
             _number(name, getattr(self, name))
@@ -124,7 +125,7 @@ class LatticeTest(AbstractTest):
                 raise ValueError(f"control = 'opening' needs the notched specimen, not {self.specimen!r}")
             if not issubclass(integrator_cls, LoadStepping):
                 raise ValueError(
-                    "control = 'opening' needs a load-stepping integrator (quasistatic = equilibrium, "
+                    "control = 'opening' needs a load-stepping integrator (quasistatic, "
                     f"stepped-relaxation, newton), not {self.integrator!r}: a dynamic run drives its platen at a "
                     "set velocity"
                 )

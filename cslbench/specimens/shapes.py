@@ -1,6 +1,6 @@
 """The lattice specimens a lattice run can name: each a shape, its default size, its gauge.
 
-A shape is registered by name in the entry-point group ``cslbench.specimens``
+A shape is registered by name in the entry-point group ``cslbench.shapes``
 (``cslbench.registry``); ``prism`` and ``notched`` are the paper's.
 """
 

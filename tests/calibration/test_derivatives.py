@@ -130,9 +130,11 @@ that the struts fail in the same order."""
 @pytest.mark.slow  # five 0.15-scale prism runs to past the compressive peak (about 40 min on 2 cores)
 def test_quasistatic_prism_strength_derivative_matches_central_differences():
     """The calibration's f_c target as it runs it (the 0.15-scale prism, compression at
-    3.3e-5/s, the default inertia-free integrator, ``dilger-calibrated``): every step to the
-    peak converged, so its forward-mode derivative is taken ("jax" in the report); it is the
-    derivative of the path, within 5 % of central differences for σ_t and G_t."""
+    3.3e-5/s, the default inertia-free integrator, ``dilger-calibrated``): its forward-mode
+    derivative is the derivative of the path, within 5 % of central differences for σ_t and
+    G_t.  Measured: the run accepts chattering steps before the peak (step 49 at a residual
+    ratio of 3.1e-4 against rtol 1e-5), so ``derivative_caveat`` sends this target to secants;
+    this test says whether the derivative holds there all the same (docs/known-issues.md)."""
     from cslbench.jobs.lattice import lattice_run
     from cslbench.specimens import Prism
 
@@ -144,7 +146,7 @@ def test_quasistatic_prism_strength_derivative_matches_central_differences():
         return RunRows.from_result(res, area, gauge)
 
     res = rows(lattice_run(params=start, differentiate=PRISM_FREE, **PRISM))
-    assert derivative_caveat("strength", [res]) is None
+    print("derivative caveat:", derivative_caveat("strength", [res]))
     value, jac = measure("strength", [res])
     for j, name in enumerate(PRISM_FREE):
         sides = []

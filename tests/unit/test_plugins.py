@@ -305,3 +305,30 @@ def test_a_broken_or_clashing_plugin_leaves_the_built_ins_working(bad_plugins, t
     assert len(lines) == 1 and "'broken'" in lines[0] and "broken_pkg:Law" in lines[0], lines
     assert _strut("not-a-law", tmp_path, "no2") == 2
     assert "must be a subclass" in capsys.readouterr().err
+
+
+def test_a_shape_in_the_old_group_is_still_read_with_a_warning(tmp_path, capsys):
+    """The lattice shapes' group is ``cslbench.shapes``; a plugin that still registers in
+    ``cslbench.specimens`` is read (a warning says where to move it), and one that takes a
+    built-in's name there is ignored."""
+    root = tmp_path / "site"
+    dist = root / "cslbench_old_shapes-0.1.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: cslbench-old-shapes\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text(
+        "[cslbench.specimens]\nsquat = cslbench.specimens.shapes:Prism\nprism = cslbench.specimens.shapes:Notched\n"
+    )
+    sys.path.insert(0, str(root))
+    registry.refresh()
+    registry._said.clear()
+    try:
+        from cslbench.specimens.shapes import Prism
+
+        assert {"squat", "prism", "notched"} <= set(registry.shapes.names())
+        assert registry.shapes.get("squat") is Prism and registry.shapes.get("prism") is Prism
+        err = capsys.readouterr().err
+        assert "'squat'" in err and "now cslbench.shapes" in err and "old group cslbench.specimens is ignored" in err
+    finally:
+        sys.path.remove(str(root))
+        registry.refresh()
+        registry._said.clear()

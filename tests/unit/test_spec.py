@@ -156,3 +156,15 @@ def test_a_differentiated_lattice_run_carries_its_tangents():
     d = res.tangents["sigma_A_MPa"]
     assert sigma[-1] > 0 and d.shape == (sigma.size, 2)
     np.testing.assert_allclose(d.sum(axis=1), sigma, rtol=1e-6, atol=1e-9 * sigma.max())
+
+
+def test_a_former_integrator_name_is_read_as_its_name(capsys):
+    """One name per integrator: ``equilibrium``, once a second name of ``quasistatic``, is
+    accepted with a warning and recorded as ``quasistatic`` (the spec, the cache keys)."""
+    from cslbench import registry
+
+    registry._said.clear()
+    assert "equilibrium" not in registry.integrators.names()
+    test = LatticeTest.create(integrator="equilibrium", mode="tension", rate=1e-3)
+    assert test.integrator == "quasistatic" and 'integrator = "quasistatic"' in spec_text(test)
+    assert "former name of 'quasistatic'" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""The inertia-free integrator ``equilibrium`` (``integrators.Equilibrium``) answers with
+"""The inertia-free integrator ``quasistatic`` (``integrators.Equilibrium``) answers with
 equilibria: on a chain of struts in series its softening curve is the law's own, its
 dissipation the law's fracture energy, and a snap-back is one recorded event whose released
 energy is the area the equilibrium path curls back over."""
