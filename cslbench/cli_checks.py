@@ -274,6 +274,9 @@ def check(args) -> None:
             )
     if cmd == "run":
         existing_file("SPEC", args.spec)
+        if Path(args.spec).resolve().parent == Path(args.out).resolve():
+            # --overwrite would clear the spec before it is read, and the run writes its own spec.toml
+            raise ValueError(f"--out {args.out} is the folder of SPEC {args.spec}: give another folder for the run")
     elif cmd == "strut":
         strut_test(args)
     elif cmd == "compare":

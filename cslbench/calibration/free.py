@@ -25,7 +25,9 @@ def _value(ps: ParameterSet, name: str):
 
 
 def values(ps: ParameterSet, names) -> np.ndarray:
-    """The current values of the free parameters ``names`` (``section.field``) in ``ps``."""
+    """The current values of the free parameters ``names`` (``section.field``, a sequence) in ``ps``."""
+    if isinstance(names, str):
+        raise TypeError(f"names = {names!r} must be a sequence of section.field names, not a string")
     return np.array([float(_value(ps, n)) for n in names])
 
 
@@ -37,6 +39,9 @@ def with_values(ps: ParameterSet, names, new) -> ParameterSet:
     """``ps`` with the free parameters ``names`` set to ``new`` (floats, or JAX values inside a
     transformation; the range checks of ``CSLParameters`` and ``MSParameters`` apply to concrete
     values, a plugin table's are its law's).  Any section: ``csl``, ``ms``, a plugin's table."""
+    names, new = list(names), list(new)
+    if len(names) != len(new) or len(set(names)) != len(names):
+        raise ValueError(f"with_values: {len(new)} value(s) for the names {names}: one value per name, each name once")
     by_section: dict[str, dict] = {}
     for n, v in zip(names, new):
         section, field = _split(n)

@@ -54,6 +54,11 @@ def calibrate(
     target_list, bounds = load_targets(targets)
     ps = materials.parameter_set(params, sections=registry.law_sections())
     free = check_free(free)  # before the lattices are placed
+    laws = sorted({t.law for t in target_list})
+    read = {n for law in laws for n in registry.laws.get(law, "law").parameter_names()}
+    unread = [n for n in free if n not in read]
+    if unread:  # its column of the Jacobian would be zero: a fit that cannot move it
+        raise ValueError(f"free = {unread[0]!r} is read by none of the targets' laws {laws}: freeing it moves nothing")
     out = Path(out)
     # each target's lattice placed once before any evaluation: a scale too small for the mix
     # is refused here, naming particles_scale, not scored as failed evaluations; their struts

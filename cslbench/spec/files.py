@@ -43,6 +43,12 @@ def load_spec(path, *, option: str = "spec"):
     unknown = sorted(set(doc) - {"test", "parameters"})
     if unknown or "test" not in doc or "parameters" not in doc:
         raise ValueError(f"{where} must hold the tables [test] and [parameters] only (found {sorted(doc)})")
+    for name in ("test", "parameters"):
+        if not isinstance(doc[name], dict):
+            raise ValueError(f"{where}: {name} = {doc[name]!r} must be the table [{name}]")
+    for name, table in doc["parameters"].items():
+        if name != "source" and not isinstance(table, dict):
+            raise ValueError(f"{where}: [parameters] {name} = {table!r} must be the table [parameters.{name}]")
     fields = dict(doc["test"])
     kind = fields.pop("kind", None)
     if kind not in KINDS:
@@ -62,5 +68,5 @@ def load_spec(path, *, option: str = "spec"):
             if isinstance(fields.get(key), list):
                 fields[key] = tuple(fields[key])
         return cls(parameters=ps, **fields)
-    except (ValueError, TypeError) as err:
+    except (ValueError, TypeError, IndexError) as err:
         raise ValueError(f"{where}: {err}") from None

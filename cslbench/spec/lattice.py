@@ -22,6 +22,8 @@ MODES = {"compression": -1.0, "tension": 1.0}
 DEFAULT_MAX_STRAIN = {"compression": 5e-3, "tension": 1e-3}
 """Nominal end strain when none is given: past the compressive peak (about 2e-3 at the paper's
 strengths) and well past the tensile one (about 2e-4)."""
+CHOICES = {"end": ("free", "bonded"), "platen": ("fixed", "hinged"), "control": ("platen", "opening")}
+"""The boundary's named choices (``protocols.lattice.uniaxial``)."""
 SETTINGS = ("steps", "rtol", "periods", "record_every")
 """The integrator settings a test may give (None: the integrator's own default)."""
 
@@ -96,6 +98,9 @@ class LatticeTest(AbstractTest):
         return cls(rate=float(rate), max_strain=float(max_strain), geometry=geometry, parameters=ps, **options)
 
     def __post_init__(self):
+        for name in ("specimen", "law", "integrator"):
+            if not isinstance(getattr(self, name), str):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be a name (a string)")
         registry.specimens.get(self.specimen, "specimen")
         integrator_cls = registry.integrators.get(self.integrator, "integrator")
         object.__setattr__(self, "integrator", registry.integrators.canonical(self.integrator))
@@ -108,6 +113,8 @@ class LatticeTest(AbstractTest):
             raise ValueError(f"max_strain = {self.max_strain!r} must be > 0")
         if not (np.isfinite(self.particles_scale) and 1e-3 <= self.particles_scale <= 1e3):
             raise ValueError(f"particles_scale = {self.particles_scale!r} must lie in [1e-3, 1e3]")
+        _number("ramp_fraction", self.ramp_fraction)
+        _number("stop_fraction", self.stop_fraction)
         if not 0 <= self.ramp_fraction <= 1:
             raise ValueError(f"ramp_fraction = {self.ramp_fraction!r} must lie in [0, 1]")
         if isinstance(self.snapshots, bool) or not isinstance(self.snapshots, int) or self.snapshots < 0:
@@ -115,6 +122,20 @@ class LatticeTest(AbstractTest):
         if self.stop_fraction is not None and not 0 < self.stop_fraction < 1:
             raise ValueError(f"stop_fraction = {self.stop_fraction!r} must lie in (0, 1)")
         check_count("refine", self.refine)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed = {self.seed!r} must be an integer >= 0")
+        for name, choices in CHOICES.items():
+            if getattr(self, name) not in choices:
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be one of {list(choices)}")
+        if self.jump is not None:
+            ok = isinstance(self.jump, tuple) and len(self.jump) == 2
+            ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in self.jump)
+            if not ok or not (0 < self.jump[0] < 1 and self.jump[1] > 0 and np.isfinite(self.jump[1])):
+                raise ValueError(
+                    f"jump = {self.jump!r} must be (fraction, factor): the rate times factor > 0 once the "
+                    "load has fallen to fraction in (0, 1) of its peak"
+                )
+
         if self.geometry is not None and (self.specimen != "prism" or self.particles_scale != 1.0 or self.seed != 0):
             raise ValueError(
                 f"geometry = {self.geometry!r} is the lattice: specimen, seed and particles_scale do not apply "

@@ -62,12 +62,19 @@ class StrutTest(AbstractTest):
             put("parameters", materials.parameter_set(None, sections=registry.law_sections()))
         if not isinstance(self.parameters, materials.ParameterSet):
             raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (StrutTest.create makes one)")
-        rates = () if self.rate is None else (self.rate,) if isinstance(self.rate, (int, float)) else self.rate
-        put("rate", tuple(float(r) if isinstance(r, int) and not isinstance(r, bool) else r for r in rates))
-        put("diameters", tuple(self.diameters))
+        rates = () if self.rate is None else (self.rate,) if isinstance(self.rate, (int, float, str)) else self.rate
+        if not isinstance(rates, (tuple, list)) or any(isinstance(r, (bool, str)) for r in rates):
+            raise ValueError(f"rate = {self.rate!r} must be a number or a list of numbers (1/s)")
+        put("rate", tuple(float(r) if isinstance(r, int) else r for r in rates))
+        d = self.diameters
+        if not isinstance(d, (tuple, list)) or any(isinstance(x, (bool, str)) for x in d):
+            raise ValueError(f"diameters = {d!r} must be two particle diameters D1, D2 (mm)")
+        put("diameters", tuple(d))
         if len(self.diameters) != 2:
             raise ValueError(f"diameters = {list(self.diameters)!r} must be two particle diameters D1, D2 (mm)")
         if self.history is not None:
+            if not isinstance(self.history, str):
+                raise ValueError(f"history = {self.history!r} must be the path of a CSV file")
             put("history", str(Path(self.history).expanduser().resolve()))
         if self.solver not in SOLVERS:
             raise ValueError(f"solver = {self.solver!r} must be one of {list(SOLVERS)}")

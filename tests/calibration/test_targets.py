@@ -145,3 +145,16 @@ def test_any_section_can_be_set_and_read_back():
     moved = with_values(plugin, ["linear_softening.sigma_peak"], [5.0])
     assert moved.extra["linear_softening"] == {"sigma_peak": 5.0, "eps_final": 2e-3}
     assert plugin.extra["linear_softening"]["sigma_peak"] == 4.0  # the set it came from is unchanged
+
+
+def test_with_values_takes_one_value_per_name():
+    import materials
+    from cslbench.calibration import values, with_values
+
+    ps = materials.load_parameters()
+    with pytest.raises(ValueError, match="one value per name, each name once"):
+        with_values(ps, ["csl.G_s", "csl.c0"], [1.0])
+    with pytest.raises(ValueError, match="one value per name, each name once"):
+        with_values(ps, ["csl.G_s", "csl.G_s"], [1.0, 2.0])
+    with pytest.raises(TypeError, match="not a string"):
+        values(ps, "csl.G_s,ms.q1c")

@@ -134,6 +134,8 @@ CASES = [
     ([*CAL, "--free", " , "], 2, "--free"),
     ([*CAL, "--free", "csl.G_s", "--max-iter", "0"], 2, "--max-iter"),
     ([*CAL, "--free", "csl.G_s", "--particles-scale", "0"], 2, "--particles-scale"),
+    ([*CAL, "--free", "ms.q1c"], 2, "--free 'ms.q1c' is read by none of the targets' laws"),
+    ([*CAL, "--free", "ms.q9"], 2, "the free-able fields of [ms]"),
     ([*CAL, "--free", "csl.G_s", "--method", "newton"], 2, "--method"),
     ([*CAL, "--free", "csl.nope"], 2, "csl.nope"),
     ([*CAL, "--free", "G_s"], 2, "did you mean 'csl.G_s'"),

@@ -118,7 +118,7 @@ def test_overwrite_replaces_only_what_earlier_jobs_wrote(tmp_path):
     assert main([*S, "--max-strain", "1e-4", "--no-figure", "--overwrite", "--out", str(out)]) == 0
     assert not (out / "summary.csv").exists() and not (out / "comparison.png").exists()
     assert (out / "vtk" / "my_mesh.vtu").read_text() == "mine"
-    assert sorted(read_manifest(out)["files"]) == ["meta.json", "results.csv"]
+    assert sorted(read_manifest(out)["files"]) == ["meta.json", "results.csv", "spec.toml"]
 
 
 def test_a_study_folder_is_not_a_strut_folder(tmp_path, capsys):
@@ -245,6 +245,7 @@ def test_a_study_lists_the_files_it_wrote(tmp_path, monkeypatch):
     """The files a study writes into its folder (its cache aside) go into the manifest, also
     when it is interrupted, and a file that was there before it started does not."""
     import cslbench.cli as cli
+    import cslbench.cli.study as study_command
     from cslbench.io.output import read_manifest
 
     def study(args, interrupt):
@@ -254,10 +255,10 @@ def test_a_study_lists_the_files_it_wrote(tmp_path, monkeypatch):
         return 0
 
     out = tmp_path / "s"
-    monkeypatch.setattr(cli, "_run_study", lambda args: study(args, False))
+    monkeypatch.setattr(study_command, "_run_study", lambda args: study(args, False))
     assert cli.main(["study", "dif", "--mode", "tension", "--out", str(out)]) == 0
     assert read_manifest(out)["files"] == ["dif.csv"]
     other = tmp_path / "t"
-    monkeypatch.setattr(cli, "_run_study", lambda args: study(args, True))
+    monkeypatch.setattr(study_command, "_run_study", lambda args: study(args, True))
     assert cli.main(["study", "dif", "--mode", "tension", "--out", str(other)]) == 130
     assert read_manifest(other)["files"] == ["dif.csv"]

@@ -2,6 +2,7 @@
 ``results.csv`` byte for byte; an edited spec runs as edited; a bad spec is refused naming the
 file and the field."""
 
+import re
 import tomllib
 
 import numpy as np
@@ -168,3 +169,45 @@ def test_a_former_integrator_name_is_read_as_its_name(capsys):
     test = LatticeTest.create(integrator="equilibrium", mode="tension", rate=1e-3)
     assert test.integrator == "quasistatic" and 'integrator = "quasistatic"' in spec_text(test)
     assert "former name of 'quasistatic'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "options, names",
+    [
+        (dict(seed=-1), "seed = -1 must be an integer >= 0"),
+        (dict(end="glued"), "end = 'glued' must be one of"),
+        (dict(platen="floppy"), "platen = 'floppy' must be one of"),
+        (dict(control="force"), "control = 'force' must be one of"),
+        (dict(jump=(1, 2, 3, 4)), "jump = (1, 2, 3, 4) must be (fraction, factor)"),
+        (dict(jump=(0.9, -2.0)), "jump = (0.9, -2.0) must be"),
+        (dict(ramp_fraction="x"), "ramp_fraction = 'x' must be a number"),
+        (dict(specimen=["prism"]), "specimen = ['prism'] must be a name"),
+    ],
+    ids=["seed", "end", "platen", "control", "jump length", "jump factor", "ramp", "specimen"],
+)
+def test_a_bad_lattice_test_names_its_field_before_the_build(options, names):
+    with pytest.raises(ValueError) as err:
+        LatticeTest.create(mode="tension", rate=1e-3, **options)
+    assert names in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "text, names",
+    [
+        ("test = 5\n[parameters]\n", "test = 5 must be the table [test]"),
+        ("[test]\n[parameters]\ncsl = 5\n", "[parameters] csl = 5"),
+    ],
+    ids=["test", "parameters.csl"],
+)
+def test_a_spec_whose_tables_are_not_tables_is_refused(tmp_path, text, names):
+    with pytest.raises(ValueError, match=re.escape(names)):
+        load_spec(_spec(tmp_path, text))
+
+
+def test_the_spec_folder_is_refused_as_the_runs_folder(tmp_path, capsys):
+    """--overwrite into the spec's own folder would clear the spec before it is read."""
+    assert main(["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3", "--max-strain", "2e-5",
+                 "--no-figure", "--out", str(tmp_path / "a")]) == 0  # fmt: skip
+    spec = tmp_path / "a" / "spec.toml"
+    assert main(["run", str(spec), "--out", str(tmp_path / "a"), "--overwrite"]) == 2
+    assert "is the folder of SPEC" in capsys.readouterr().err and spec.is_file()

@@ -1,0 +1,5 @@
+"""``python -m cslbench.cli``."""
+
+from . import main
+
+raise SystemExit(main())

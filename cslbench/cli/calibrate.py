@@ -1,0 +1,92 @@
+"""The ``calibrate`` command: a fit of free parameters to targets measured on lattice runs."""
+
+from __future__ import annotations
+
+import sys
+
+from ..constants import EXIT_INTERRUPTED, EXIT_PHYSICS
+from .options import _out_option, _parameter_set, _params_options, _refine_option
+
+
+def _calibrate_command(sub, names) -> None:
+    """calibrate."""
+    cal = sub.add_parser(
+        "calibrate",
+        help="fit free parameters so that lattice runs hit targets (inverse analysis, JAX derivatives)",
+        description="Reads [[target]] tables (quantity, value, tolerance, weight, run settings; optional "
+        "[bounds]) from --targets, fits the --free parameters of --params by bounded least squares in "
+        "log-parameters (derivatives: forward-mode JAX through the runs for the elastic-branch targets and for "
+        "peak targets whose load steps all converged, 5 % secants elsewhere) or by Nelder-Mead, and "
+        "writes DIR/params.toml (a complete set for --params), DIR/report.md, DIR/history.csv, "
+        "DIR/convergence.png and DIR/curves.png; evaluations cached under DIR/cache (the same command resumes).",
+    )
+    cal.add_argument("--targets", required=True, metavar="FILE", help="targets TOML ([[target]] tables)")
+    cal.add_argument(
+        "--free",
+        required=True,
+        metavar="NAMES",
+        help="comma-separated parameters to fit, section.field: any declared parameter of any registered law "
+        "(csl.*, ms.*, a plugin's table; cslbench laws lists them), e.g. csl.G_s,csl.c0",
+    )
+    cal.add_argument(
+        "--particles-scale",
+        type=float,
+        default=0.15,
+        metavar="X",
+        help="lattice size: about X times the paper specimen's particles (default: 0.15)",
+    )
+    cal.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
+    cal.add_argument(
+        "--method",
+        default="gradient",
+        choices=["gradient", "nelder-mead"],
+        help="gradient (bounded least squares on the targets' derivatives) | nelder-mead (derivative-free) "
+        "(default: gradient)",
+    )
+    cal.add_argument(
+        "--max-iter",
+        type=int,
+        default=20,
+        metavar="K",
+        help="at most K evaluations of the targets' values; the gradient method adds one derivative "
+        "evaluation per step, counted apart in history.csv (default: 20)",
+    )
+    _refine_option(cal)
+    _params_options(cal)
+    _out_option(cal)
+
+
+def _calibrate(args) -> int:
+    print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
+    from ..calibration.free import values
+    from ..jobs.calibrate import calibrate
+
+    res = calibrate(
+        targets=args.targets,
+        free=args.free,
+        particles_scale=args.particles_scale,
+        seed=args.seed,
+        params=_parameter_set(args),
+        method=args.method,
+        max_iter=args.max_iter,
+        refine=args.refine,
+        out=args.out,
+    )
+    problem = res["problem"]
+    for t, v in zip(problem.targets, res["best"].values):
+        print(f"{t.label}: {v:.4g} {t.unit} (goal {t.value:g} ± {t.tolerance:.0%})")
+    fitted = values(res["parameters"], problem.free)
+    print("fitted: " + ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, fitted)))
+    print(f"stop: {res['reason']}")
+    print(f"wrote {args.out}/: " + ", ".join(res["files"]) + f" ({len(res['evaluations'])} evaluations)")
+    if res["reason"].startswith("interrupted"):
+        print(
+            f"cslbench calibrate: {res['reason']}; the best point so far is in {args.out}, a rerun resumes",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    if res["missed"]:  # an honest stop: a fit that did not meet its targets is not a success
+        for line in res["missed"]:
+            print(f"cslbench calibrate: not met: {line}", file=sys.stderr)
+        return EXIT_PHYSICS
+    return 0

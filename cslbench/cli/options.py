@@ -1,0 +1,179 @@
+"""What the commands share: the parameter-set, output-folder, strut and ``--refine`` options,
+the help texts they reuse, and the success line every command ends with."""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+from pathlib import Path
+
+from .. import cli_checks
+from ..constants import EXIT_BAD_INPUT, EXIT_INTERRUPTED
+
+DIRECTION_HELP = (
+    "loading direction: tension, shear, tension-shear, compression-shear, compression, or the "
+    "coupling angle omega in DEGREES from -90 (compression) through 0 (shear) to 90 (tension); "
+    "tan(omega) = eps_N / (sqrt(alpha) eps_T)"
+)
+
+
+BUILT_IN_LAWS = {
+    "elastic": "elastic",
+    "csl": "rate-independent",
+    "csl-rate": "rate-dependent cohesion, Eqs 9-10",
+    "maxwell": "Maxwell creep simplification, E*_c and eta*_c from the loading duration, Eq 21",
+    "ms": "full Microprestress-Solidification creep, Eqs 11-20",
+}
+"""One-line descriptions of the built-in laws for the help texts (plugins are listed by name)."""
+
+
+def law_names() -> list[str]:
+    """Every registered law (``cslbench.registry.laws``)."""
+    from .. import registry
+
+    return registry.laws.names()
+
+
+def law_help() -> str:
+    parts = [f"{n} ({BUILT_IN_LAWS[n]})" if n in BUILT_IN_LAWS else n for n in law_names()]
+    return " | ".join(parts) + "; `cslbench laws` lists them with their parameters"
+
+
+SET_HELP = (
+    "override one parameter of the set, e.g. csl.long_strut_margin=0.99 (a value in [0, 1) reduces "
+    "the strengths of struts longer than l_t or l_s instead of refusing them); repeatable"
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser that reads every negative number as a value, scientific notation
+    included (``--rate -1e-3``), where argparse's own pattern knows only ``-1`` and ``-0.5``."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+
+    def error(self, message):
+        """One line, naming the option (argparse's message does), exit 2; ``--help`` has the usage."""
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _set_option(s):
+    s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
+
+
+def _params_options(s):
+    """--params FILE and --set KEY=VALUE: the parameter set a command runs with."""
+    s.add_argument(
+        "--params",
+        default=None,
+        metavar="FILE|NAME",
+        help="parameter TOML file, or a shipped set: cusatis2011 (the paper's, as printed; the default) | "
+        "cusatis2011-si (E_a = 30 000 MPa and c0 = 1e-2 mm/s: the misprint hypothesis) | dilger-calibrated "
+        "(fitted by cslbench calibrate to the paper's results)",
+    )
+    _set_option(s)
+
+
+def _parameter_set(args, **extra):
+    """The ``ParameterSet`` of ``--params`` with the ``--set`` overrides (and ``extra``) applied."""
+    import materials
+
+    from .. import registry
+
+    return materials.parameter_set(
+        args.params, sections=registry.law_sections(), **{**cli_checks.overrides(args.overrides), **extra}
+    )
+
+
+def _strut_options(s, defaults):
+    """Strut geometry and output options shared by strut and compare."""
+    s.add_argument(
+        "--strut-length",
+        type=float,
+        default=defaults.DEFAULT_LENGTH_MM,
+        metavar="MM",
+        help=f"centre distance l, mm (default: {defaults.DEFAULT_LENGTH_MM:g})",
+    )
+    s.add_argument(
+        "--diameters",
+        type=float,
+        nargs=2,
+        default=(defaults.DEFAULT_DIAMETER_MM, defaults.DEFAULT_DIAMETER_MM),
+        metavar=("D1", "D2"),
+        help=f"particle diameters, mm (default: {defaults.DEFAULT_DIAMETER_MM:g} "
+        f"{defaults.DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2",
+    )
+    _output_options(s)
+
+
+OVERWRITE_HELP = (
+    "write into a folder that holds something: the files earlier cslbench jobs wrote there are removed "
+    "first, the user's own are kept"
+)
+
+
+RESUME_HELP = "output directory; the same study's (fit's) folder is reused to resume from its cache"
+
+
+def _size_option(s, small, paper):
+    """--size small|paper of a study, each size described."""
+    s.add_argument(
+        "--size", default="small", choices=["small", "paper"], help=f"small: {small}; paper: {paper} (default: small)"
+    )
+
+
+def _out_option(s, required=True, default=None):
+    """--out DIR and --overwrite."""
+    s.add_argument(
+        "--out",
+        required=required,
+        default=default,
+        metavar="DIR",
+        help="output directory" + ("" if required else f" (default: {default})"),
+    )
+    s.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
+
+
+def _geometry_option(s):
+    s.add_argument(
+        "--geometry",
+        default=None,
+        metavar="PREFIX",
+        help="a Chrono Workbench geometry (the prefix of its PREFIX-data-*.dat files) instead of --specimen; "
+        "loaded along z, its bounding box's faces the platens",
+    )
+
+
+REFINE_HELP = (
+    "divide the integrator's numerical resolution by K: K x the load steps (and rtol / K), K x the "
+    "relaxation's drive, dt / K of the explicit and strut steps; a converged answer does not move (default: 1)"
+)
+
+
+def _refine_option(s):
+    """--refine K: every command that runs an integrator takes it (``AbstractIntegrator.refine``)."""
+    s.add_argument("--refine", type=int, default=1, metavar="K", help=REFINE_HELP)
+
+
+def _output_options(s):
+    """Parameter file and overrides, output directory and figure switch, common to the run commands."""
+    _params_options(s)
+    _out_option(s)
+    s.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+
+
+def _finish(args, written, interrupted, detail: str = "") -> int:
+    """The success line, naming every file written; for an interrupted run the note on stderr
+    and exit code 130."""
+    out = Path(args.out)
+    print(f"wrote {out}/: " + ", ".join(written) + (f" ({detail})" if detail else ""))
+    if interrupted:
+        print(
+            f"cslbench {args.command}: interrupted ({interrupted}): the rows computed so far are in {out} "
+            '(meta.json: "interrupted": true)',
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    return 0

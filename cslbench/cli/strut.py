@@ -1,0 +1,338 @@
+"""The single-strut commands: ``laws``, ``demo``, ``strut``, ``compare``, ``creep``, and ``run SPEC``
+(a saved test spec run again)."""
+
+from __future__ import annotations
+
+import sys
+
+from .. import cli_checks
+from .lattice import _lattice_finish
+from .options import (
+    DIRECTION_HELP,
+    _finish,
+    _out_option,
+    _output_options,
+    _parameter_set,
+    _params_options,
+    _refine_option,
+    _strut_options,
+)
+
+
+def _spec_command(sub, names) -> None:
+    """run SPEC: a test spec file run again."""
+    sp = sub.add_parser(
+        "run",
+        help="run a test spec again (the spec.toml every run writes beside its results.csv)",
+        description="Runs the test that SPEC describes (a spec.toml that a run wrote, edited or not) and "
+        "writes what that run writes into DIR, spec.toml included: an unedited spec gives the same results.csv "
+        "byte for byte. docs/cli.md shows a spec.",
+    )
+    sp.add_argument("spec", metavar="SPEC", help="the test spec file (TOML: [test] and [parameters])")
+    _out_option(sp)
+
+
+def _strut_commands(sub, names) -> None:
+    """laws, demo and strut."""
+    from .. import constants as protocols
+    from .. import constants as strut_defaults
+
+    lw = sub.add_parser(
+        "laws",
+        help="list every registered law (built-in and plugin) with its parameters",
+        description="One line per law registered in the entry-point group cslbench.laws: name, class, "
+        "the parameter table it reads and its parameters. With --parameters: one line per declared "
+        "parameter instead (section.field, unit, valid range, meaning; static ones cannot be freed).",
+    )
+    lw.add_argument("--parameters", action="store_true", help="list the declared parameters of every law")
+    d = sub.add_parser(
+        "demo",
+        help="run the main job: single-strut law comparison (table + figure)",
+        description="Elastic, rate-independent CSL and rate-dependent CSL at 3.3e-5, 3.3e-3 and 0.2 1/s in "
+        "pure tension, pure shear, tension-shear and compression, on the default strut. Writes results.csv "
+        "(every curve, tidy), summary.csv (peaks and work per case), meta.json and comparison.png.",
+    )
+    _out_option(d, required=False, default="demo_out")
+    _params_options(d)
+    _refine_option(d)
+    d.add_argument("--no-figure", action="store_true", help="skip the PNG figure")
+
+    s = sub.add_parser(
+        "strut",
+        help="load one strut with one law",
+        description="Monotonic loading of a single strut at a constant effective strain rate along a "
+        "direction, or any piecewise-linear history from a CSV file. Writes DIR/results.csv (tidy; one "
+        "block per rate, column rate_per_s), DIR/meta.json and DIR/curves.png.",
+    )
+    s.add_argument("--law", required=True, choices=names.laws, help=names.law_help)
+    s.add_argument(
+        "--solver",
+        default="exponential",
+        choices=["exponential", "diffrax"],
+        help="creep ODE solver of the ms law (default: exponential)",
+    )
+    s.add_argument("--direction", default=None, help=DIRECTION_HELP + " (required unless --history)")
+    s.add_argument(
+        "--rate",
+        type=float,
+        nargs="+",
+        default=None,
+        metavar="PER_S",
+        help="effective strain rate(s), 1/s; several give one run each (required unless --history)",
+    )
+    s.add_argument(
+        "--history",
+        default=None,
+        metavar="FILE",
+        help="CSV with time_s and, per component X in N, M, L, either strain_X (strain-controlled) "
+        "or stress_X_MPa (stress-controlled); the first row must be zero",
+    )
+    s.add_argument(
+        "--steps-per-segment", type=int, default=100, help="steps between consecutive rows of --history (default: 100)"
+    )
+    s.add_argument(
+        "--control",
+        default="strain,strain,strain",
+        metavar="N,M,L",
+        help="with --direction: 'strain' or 'stress' per component N,M,L; stress-controlled "
+        "components are held at zero stress, e.g. strain,stress,stress = tension with free "
+        "shear (default: strain,strain,strain)",
+    )
+    s.add_argument(
+        "--max-strain",
+        type=float,
+        default=protocols.DEFAULT_MAX_STRAIN,
+        metavar="X",
+        help=f"end effective strain, - (default: {protocols.DEFAULT_MAX_STRAIN:g})",
+    )
+    s.add_argument(
+        "--strain-step",
+        type=float,
+        default=protocols.DEFAULT_STRAIN_STEP,
+        metavar="X",
+        help=f"effective strain per step, - (default: {protocols.DEFAULT_STRAIN_STEP:g})",
+    )
+    _strut_options(s, strut_defaults)
+    _refine_option(s)
+    s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
+
+
+def _compare_and_creep_commands(sub, names) -> None:
+    """compare and creep: one strut under several laws or a held stress."""
+    from .. import constants as strut_defaults
+
+    c = sub.add_parser(
+        "compare",
+        help="one strut protocol with several laws: one table, one overlay figure",
+        description="Monotonic loading of the default strut along a direction at a constant effective strain "
+        "rate, run with each law. Maxwell takes E*_c, eta*_c from the loading duration (max strain / rate); ms "
+        "builds its Kelvin chain for the protocol's time range. Writes DIR/results.csv (long format, column "
+        "law, the strut columns of `cslbench strut`), DIR/summary.csv, DIR/meta.json, DIR/comparison.png.",
+    )
+    c.add_argument(
+        "--laws",
+        default="csl-rate,maxwell,ms",
+        help="comma-separated law names (default: csl-rate,maxwell,ms); " + names.law_help,
+    )
+    c.add_argument("--direction", default="compression", help=DIRECTION_HELP + " (default: compression)")
+    c.add_argument(
+        "--rate",
+        type=float,
+        default=3.3e-5,
+        metavar="PER_S",
+        help="effective strain rate, 1/s (default: 3.3e-5, Dilger's slowest)",
+    )
+    c.add_argument("--max-strain", type=float, default=2e-3, metavar="X", help="end effective strain (default: 2e-3)")
+    c.add_argument(
+        "--strain-step", type=float, default=1e-5, metavar="X", help="effective strain per step (default: 1e-5)"
+    )
+    c.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"], help="ms creep solver")
+    _strut_options(c, strut_defaults)
+    _refine_option(c)
+
+    k = sub.add_parser(
+        "creep",
+        help="hold a normal stress on one strut; compliance vs B3",
+        description="A normal stress held on one strut from a given age, log-spaced output from 1e-6 days "
+        "after loading. Writes DIR/results.csv (time_after_loading_d, strain_N, compliance_per_MPa, "
+        "b3_compliance_per_MPa, ...), DIR/meta.json and DIR/compliance.png (against the strut-level B3 curve).",
+    )
+    k.add_argument("--law", default="ms", choices=names.laws, help="creep law (default: ms): " + names.law_help)
+    k.add_argument(
+        "--solver",
+        default="exponential",
+        choices=["exponential", "diffrax"],
+        help="ms creep solver (default: exponential)",
+    )
+    k.add_argument("--age-days", type=float, default=28.0, metavar="T0", help="age at loading, days (default: 28)")
+    k.add_argument(
+        "--stress-MPa",
+        type=float,
+        default=2.0,
+        metavar="S",
+        help="held normal stress, MPa; negative = compression (default: 2, elastic range)",
+    )
+    k.add_argument("--duration-days", type=float, default=1e4, metavar="D", help="days after loading (default: 1e4)")
+    k.add_argument("--per-decade", type=int, default=20, help="steps per decade of time (default: 20)")
+    k.add_argument("--l-a", type=float, default=6.0, metavar="MM", help="aggregate length l_a, mm (default: 6)")
+    k.add_argument("--l-c", type=float, default=4.0, metavar="MM", help="mortar length l_c, mm (default: 4)")
+    _output_options(k)
+    _refine_option(k)
+
+
+def _strut(args) -> int:
+    from ..jobs.strut import run_strut_test
+    from ..spec import StrutTest
+
+    test = StrutTest(
+        law=args.law,
+        parameters=_parameter_set(args),
+        strut_length=args.strut_length,
+        diameters=tuple(args.diameters),
+        direction=args.direction,
+        rate=tuple(args.rate or ()),
+        control=args.control,
+        max_strain=args.max_strain,
+        strain_step=args.strain_step,
+        history=args.history,
+        steps_per_segment=args.steps_per_segment,
+        solver=args.solver,
+        refine=args.refine,
+    )
+    data, _, written, interrupted = run_strut_test(
+        test, args.out, progress=False if args.no_progress else None, figure=not args.no_figure
+    )
+    return _finish(args, written, interrupted, f"{len(data)} rows")
+
+
+def _demo(args) -> int:
+    from ..io.output import staged
+    from ..jobs.compare import demo
+
+    ps = _parameter_set(args)
+    with staged(args.out) as out:
+        res = demo(out, parameter_set=ps, figure=not args.no_figure, refine=args.refine)
+        written = sorted(p.name for p in out.iterdir())
+    summary = res["summary"]
+    cols = ["label", "direction", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]
+    print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    return _finish(args, written, res["interrupted"])
+
+
+def _compare(args) -> int:
+    from integrators import StrutControl
+
+    from .. import protocols, registry
+    from ..io.output import staged
+    from ..jobs.compare import Case, comparison_figure, run_cases, write_comparison
+    from ..jobs.strut import direction_of, warn_coarse_step
+    from ..specimens import SingleStrut
+
+    ps = _parameter_set(args)
+    names = [n.strip() for n in args.laws.split(",") if n.strip()]
+    for n in names:
+        registry.laws.check(n, "--laws entry")
+    direction = direction_of(args.direction)
+    pr = protocols.monotonic(
+        direction, args.rate, max_strain=args.max_strain, alpha=ps.csl.alpha, strain_step=args.strain_step
+    )
+    label = args.direction
+    cases = [
+        Case(n, registry.build_law(n, ps, pr, option="--laws entry", solver=args.solver), label, args.rate, pr)
+        for n in names
+    ]
+    specimen = SingleStrut(args.strut_length, *args.diameters)
+    warn_coarse_step(args.strain_step, ps, cases[0].material, specimen)
+    curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=args.refine))
+    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
+    meta = {
+        "command": "compare",
+        "laws": names,
+        "parameters": ps.to_dict(),
+        "runs": metas,
+        "interrupted": bool(interrupted),
+        "interrupted_reason": interrupted,
+    }
+    with staged(args.out) as out:
+        write_comparison(out, curves, summary, meta)
+        if not args.no_figure:
+            comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), out / "comparison.png")
+        written = sorted(p.name for p in out.iterdir())
+    print(
+        summary[["label", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]].to_string(
+            index=False, float_format=lambda v: f"{v:.4g}"
+        )
+    )
+    return _finish(args, written, interrupted)
+
+
+def _creep(args) -> int:
+    from ..io.output import staged
+    from ..jobs.strut_creep import creep_test
+
+    overrides = cli_checks.overrides(args.overrides)
+    if overrides and args.params is not None:
+        # the age at loading is applied on top of the file, which a built set no longer allows
+        raise ValueError("--set cannot be combined with --params FILE for creep: put the overrides in the file")
+    res = creep_test(
+        args.law,
+        stress_MPa=args.stress_MPa,
+        age_days=args.age_days,
+        duration_days=args.duration_days,
+        l_a=args.l_a,
+        l_c=args.l_c,
+        solver=args.solver,
+        per_decade=args.per_decade,
+        params=overrides or args.params,
+        refine=args.refine,
+    )
+    with staged(args.out) as out:
+        res.save(out)
+        if not args.no_figure:
+            from ..jobs.strut_creep import compliance_figure
+
+            compliance_figure([res], out / "compliance.png")
+        written = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    d = res.data
+    print(
+        f"compliance at {d['time_after_loading_d'].iloc[-1]:.4g} days: {d['compliance_per_MPa'].iloc[-1]:.5g} /MPa "
+        f"(B3 {d['b3_compliance_per_MPa'].iloc[-1]:.5g})"
+    )
+    return _finish(args, written, res.meta["interrupted_reason"])
+
+
+def _run_spec(args) -> int:
+    print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
+    from ..jobs.lattice import run_lattice_test
+    from ..jobs.strut import run_strut_test
+    from ..spec import LatticeTest, load_spec
+
+    test = load_spec(args.spec, option="SPEC")
+    if isinstance(test, LatticeTest):
+        return _lattice_finish(args, run_lattice_test(test, out=args.out))
+    data, _, written, interrupted = run_strut_test(test, args.out)
+    return _finish(args, written, interrupted, f"{len(data)} rows")
+
+
+def _laws(args) -> int:
+    from .. import registry
+
+    if args.parameters:
+        declared = registry.declared_parameters()
+        width = max(map(len, declared), default=0)
+        for name, p in declared.items():
+            print(f"{name:<{width}}  {p.describe():<24}  {p.description}" + ("  (static)" if p.static else ""))
+        return 0
+    sources = registry.laws.sources()
+    width = max(map(len, sources), default=0)
+    source_width = max(map(len, sources.values()), default=0)
+    loadable = registry.loadable_laws()
+    for name, source in sources.items():
+        cls = loadable.get(name)
+        what = (
+            "(cannot be loaded: see the warning)"
+            if cls is None
+            else f"[{cls.parameter_section}] " + ", ".join(cls.parameter_names())
+        )
+        print(f"{name:<{width}}  {source:<{source_width}}  {what}")
+    return 0
