@@ -128,13 +128,19 @@ that the struts fail in the same order."""
 
 
 @pytest.mark.slow  # five 0.15-scale prism runs to past the compressive peak (about 40 min on 2 cores)
+@pytest.mark.xfail(
+    strict=True,
+    reason="measured: forward mode gives d f_c/d log sigma_t = -13 275 MPa (secants: about +29) through the "
+    "75 chattering steps accepted above rtol before the peak (docs/known-issues.md)",
+)
 def test_quasistatic_prism_strength_derivative_matches_central_differences():
     """The calibration's f_c target as it runs it (the 0.15-scale prism, compression at
     3.3e-5/s, the default inertia-free integrator, ``dilger-calibrated``): its forward-mode
     derivative is the derivative of the path, within 5 % of central differences for σ_t and
     G_t.  Measured: the run accepts chattering steps before the peak (step 49 at a residual
-    ratio of 3.1e-4 against rtol 1e-5), so ``derivative_caveat`` sends this target to secants;
-    this test says whether the derivative holds there all the same (docs/known-issues.md)."""
+    ratio of 3.1e-4 against rtol 1e-5), so ``derivative_caveat`` sends this target to secants,
+    and the forward-mode derivative through them is orders of magnitude off: xfail until the
+    chatter is settled (docs/known-issues.md)."""
     from cslbench.jobs.lattice import lattice_run
     from cslbench.specimens import Prism
 
