@@ -267,7 +267,6 @@ def _compare(args) -> int:
 
 
 def _creep(args) -> int:
-    from ..io.output import staged
     from ..jobs.strut_creep import creep_test
 
     overrides = cli_checks.overrides(args.overrides)
@@ -286,9 +285,16 @@ def _creep(args) -> int:
         params=overrides or args.params,
         refine=args.refine,
     )
+    return _creep_finish(args, res, figure=not args.no_figure)
+
+
+def _creep_finish(args, res, figure: bool) -> int:
+    """A creep test's files (the result, its spec and the compliance figure) and its lines."""
+    from ..io.output import staged
+
     with staged(args.out) as out:
         res.save(out)
-        if not args.no_figure:
+        if figure:
             from ..jobs.strut_creep import compliance_figure
 
             compliance_figure([res], out / "compliance.png")
@@ -305,11 +311,15 @@ def _run_spec(args) -> int:
     print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
     from ..jobs.lattice import run_lattice_test
     from ..jobs.strut import run_strut_test
-    from ..spec import LatticeTest, load_spec
+    from ..spec import CreepTest, LatticeTest, load_spec
 
     test = load_spec(args.spec, option="SPEC")
     if isinstance(test, LatticeTest):
         return _lattice_finish(args, run_lattice_test(test, out=args.out))
+    if isinstance(test, CreepTest):
+        from ..jobs.strut_creep import run_creep_test
+
+        return _creep_finish(args, run_creep_test(test), figure=True)
     data, _, written, interrupted = run_strut_test(test, args.out)
     return _finish(args, written, interrupted, f"{len(data)} rows")
 

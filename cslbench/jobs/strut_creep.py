@@ -6,10 +6,8 @@ import numpy as np
 
 import materials
 from integrators import StrutControl
-from integrators.base import check_count
 
 from .. import protocols, registry
-from ..constants import CREEP_FIRST_HELD_DAYS, MAX_PER_DECADE
 from ..driver import run
 from ..errors import PhysicsRefused
 from ..io.results import Result
@@ -28,39 +26,25 @@ def creep_parameters(params, age_days: float) -> materials.ParameterSet:
     )
 
 
-def creep_test(
-    law="ms",
-    *,
-    stress_MPa=2.0,
-    age_days=28.0,
-    duration_days=1e4,
-    l_a=6.0,
-    l_c=4.0,
-    solver="exponential",
-    per_decade=20,
-    params=None,
-    refine=1,
-) -> Result:
+def creep_test(law="ms", **options) -> Result:
     """Hold ``stress_MPa`` (normal) on a strut with aggregate length ``l_a`` and mortar
     length ``l_c`` (mm; l = l_a + l_c, equal particles d = l_a) from age ``age_days``
-    for ``duration_days``.  The result's table adds ``time_after_loading_d``,
+    for ``duration_days`` (the options of ``spec.CreepTest``: also ``solver``, ``per_decade``,
+    ``params``, ``refine``).  The result's table adds ``time_after_loading_d``,
     ``compliance_per_MPa`` = strain_N/stress and the strut-level B3 curve
     ``b3_compliance_per_MPa`` (docs/equations.md §5); ``refine`` K: K substeps per time step
     (``StrutControl.refine``)."""
-    for name, v in (("stress_MPa", stress_MPa), ("age_days", age_days), ("duration_days", duration_days)):
-        if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v) and v != 0):
-            raise ValueError(f"{name} = {v!r} must be a finite non-zero number")
-    for name, v in (("age_days", age_days), ("l_a", l_a), ("l_c", l_c)):
-        if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} = {v!r} must be a finite number > 0")
-    if not duration_days > CREEP_FIRST_HELD_DAYS:
-        raise ValueError(
-            f"duration_days = {duration_days:g} must be > {CREEP_FIRST_HELD_DAYS:g} days, the run's first held time"
-        )
-    check_count("per_decade", per_decade)
-    if per_decade > MAX_PER_DECADE:
-        raise ValueError(f"per_decade = {per_decade} must be at most {MAX_PER_DECADE:,} (a bound on the run's size)")
-    ps = creep_parameters(params, age_days)
+    from ..spec.creep import CreepTest
+
+    return run_creep_test(CreepTest.create(law=law, **options))
+
+
+def run_creep_test(test) -> Result:
+    """The creep test ``test`` (``spec.CreepTest``) run; its result carries the test (its
+    ``save`` writes ``spec.toml``)."""
+    law, stress_MPa, age_days, l_a, l_c = test.law, test.stress_MPa, test.age_days, test.l_a, test.l_c
+    solver, per_decade, duration_days = test.solver, test.per_decade, test.duration_days
+    ps = test.parameters
     if stress_MPa < 0 and -stress_MPa >= ps.csl.sigma_c:
         # under compression the boundary hardens (K_c > 0), so the run would go on, to tens of per cent
         # of strain, instead of failing as a tensile over-strength load does
@@ -83,7 +67,7 @@ def creep_test(
                 f"sigma_t = {ps.csl.sigma_t:g} MPa, {ceiling:.3g} MPa even at the loading ramp's rate "
                 f"({ramp_rate:.3g} 1/s): a creep test holds a stress below it"
             )
-    res = run(strut, material, StrutControl(refine=refine), pr, law_name=law)
+    res = run(strut, material, StrutControl(refine=test.refine), pr, law_name=law)
     d = res.data.iloc[2:].reset_index(drop=True)  # drop the virgin row and the loading ramp
     t = d["time_s"].to_numpy() / DAY
     d.insert(0, "time_after_loading_d", d["time_s"] / DAY)
@@ -96,7 +80,7 @@ def creep_test(
         "l_c_mm": l_c,
         "solver": solver if law == "ms" else None,
     }
-    return Result(d, res.meta)
+    return Result(d, res.meta, spec=test)
 
 
 def compliance_figure(results, path=None):

@@ -5,27 +5,29 @@ a parameter file that may change later."""
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 
 import materials
 from materials.files import read_text, toml_table, toml_value
 
 from .. import registry
+from .creep import CreepTest
 from .lattice import LatticeTest
 from .strut import StrutTest
 
-KINDS = {"lattice": LatticeTest, "strut": StrutTest}
+KINDS = {"lattice": LatticeTest, "strut": StrutTest, "creep": CreepTest}
 """``[test] kind`` → the spec class it names."""
 HEADER = "# A cslbench test spec: `cslbench run THIS_FILE --out DIR` runs it again.\n"
 
 
 def spec_text(test) -> str:
-    """The TOML text of ``test`` (a ``LatticeTest`` or ``StrutTest``): ``[test]`` with its kind and fields
+    """The TOML text of ``test`` (a ``LatticeTest``, ``StrutTest`` or ``CreepTest``): ``[test]`` with its kind and fields
     (None left out), then ``[parameters]`` with the set's label and its tables."""
     kind = next(k for k, cls in KINDS.items() if isinstance(test, cls))
     ps = test.parameters
     lines = [HEADER.rstrip(), *toml_table("test", {"kind": kind, **test.fields()})]
-    lines += ["", "[parameters]", f"source = {toml_value(ps.source)}"]
+    lines += ["", "[parameters]", f"source = {toml_value(ps.source)}", f"E_c_source = {toml_value(ps.E_c_source)}"]
     for name, table in materials.parameter_tables(ps).items():
         lines += ["", *toml_table(f"parameters.{name}", table)]
     return "\n".join(lines) + "\n"
@@ -47,7 +49,7 @@ def load_spec(path, *, option: str = "spec"):
         if not isinstance(doc[name], dict):
             raise ValueError(f"{where}: {name} = {doc[name]!r} must be the table [{name}]")
     for name, table in doc["parameters"].items():
-        if name != "source" and not isinstance(table, dict):
+        if name not in ("source", "E_c_source") and not isinstance(table, dict):
             raise ValueError(f"{where}: [parameters] {name} = {table!r} must be the table [parameters.{name}]")
     fields = dict(doc["test"])
     kind = fields.pop("kind", None)
@@ -55,11 +57,14 @@ def load_spec(path, *, option: str = "spec"):
         raise ValueError(f"{where}: [test] kind = {kind!r} must be one of {sorted(KINDS)}")
     cls = KINDS[kind]
     tables = dict(doc["parameters"])
-    source = tables.pop("source", "spec")
-    if not isinstance(source, str):
-        raise ValueError(f"{where}: [parameters] source = {source!r} must be a string")
+    # the set's own labels, kept: a replay's meta.json names the set as the run did
+    labels = {key: tables.pop(key, default) for key, default in (("source", str(path)), ("E_c_source", "file"))}
+    for key, label in labels.items():
+        if not isinstance(label, str):
+            raise ValueError(f"{where}: [parameters] {key} = {label!r} must be a string")
     try:
-        ps = materials.parameters_from_tables(tables, f"{path} (from {source})", sections=registry.law_sections())
+        ps = materials.parameters_from_tables(tables, labels["source"], sections=registry.law_sections())
+        ps = dataclasses.replace(ps, E_c_source=labels["E_c_source"])
         known = {f for f in cls.__dataclass_fields__ if f != "parameters"}
         extra = sorted(set(fields) - known)
         if extra:

@@ -123,6 +123,7 @@ def test_a_failed_run_is_reported_and_the_sweep_goes_on(tmp_path):
     assert recs[0]["status"] == "failed" and "rate" in recs[0]["error"] and recs[0]["inputs"] == bad
     assert recs[1]["status"] == "done"
     assert json.loads((tmp_path / "cache" / recs[1]["key"] / "inputs.json").read_text())["inputs"] == good
+    assert (tmp_path / "cache" / recs[1]["key"] / "spec.toml").is_file()  # each cached run's spec beside it
     assert not (tmp_path / "cache" / recs[0]["key"]).exists()  # nothing cached for a failure
 
 

@@ -39,7 +39,7 @@ def test_a_spec_reads_back_to_the_same_test(tmp_path):
     assert back.fields() == test.fields()
     # every parameter bit for bit (repr of a float round-trips), E_c as the number it was
     assert materials.parameter_tables(back.parameters) == materials.parameter_tables(test.parameters)
-    assert spec_text(back).split("[parameters]")[1].splitlines()[2:] == text.split("[parameters]")[1].splitlines()[2:]
+    assert spec_text(back) == text
 
 
 def test_compression_is_the_default_sign_and_end_strain():
@@ -53,9 +53,12 @@ def test_a_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):
     assert tomllib.loads(spec.read_text())["test"]["steps"] == 3
     assert main(["run", str(spec), "--out", str(tmp_path / "b")]) == 0
     assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
-    assert (tmp_path / "b" / "spec.toml").read_text().split("[parameters]")[0] == spec.read_text().split(
-        "[parameters]"
-    )[0]
+    # the replay's spec is the spec, and its meta.json names the set as the run did
+    assert (tmp_path / "b" / "spec.toml").read_text() == spec.read_text()
+    import json
+
+    meta = [json.loads((tmp_path / n / "meta.json").read_text())["parameters"] for n in "ab"]
+    assert meta[0] == meta[1] and meta[0]["E_c_source"].startswith("Maxwell-equivalent")
     # an edited spec runs as edited: twice the end strain, the same three steps
     edited = tmp_path / "edited.toml"
     edited.write_text(spec.read_text().replace("max_strain = 0.0001", "max_strain = 0.0002"))
@@ -211,3 +214,40 @@ def test_the_spec_folder_is_refused_as_the_runs_folder(tmp_path, capsys):
     spec = tmp_path / "a" / "spec.toml"
     assert main(["run", str(spec), "--out", str(tmp_path / "a"), "--overwrite"]) == 2
     assert "is the folder of SPEC" in capsys.readouterr().err and spec.is_file()
+
+
+def test_a_creep_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):
+    argv = [
+        "creep",
+        "--law",
+        "ms",
+        "--stress-MPa",
+        "2",
+        "--age-days",
+        "90",
+        "--duration-days",
+        "10",
+        "--per-decade",
+        "4",
+    ]
+    assert main([*argv, "--no-figure", "--out", str(tmp_path / "a")]) == 0
+    spec = tmp_path / "a" / "spec.toml"
+    doc = tomllib.loads(spec.read_text())
+    assert doc["test"]["kind"] == "creep" and doc["test"]["age_days"] == 90.0
+    assert doc["parameters"]["ms"]["age_at_loading_days"] == 90.0  # the set as run: its age is the test's
+    assert main(["run", str(spec), "--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "a" / "results.csv").read_bytes() == (tmp_path / "b" / "results.csv").read_bytes()
+
+
+def test_a_bad_creep_test_names_its_field():
+    from cslbench.spec import CreepTest
+
+    for options, names in (
+        (dict(duration_days=1e-7), "duration_days = 1e-07 must be >"),
+        (dict(per_decade=0), "per_decade = 0"),
+        (dict(l_a=-1.0), "l_a = -1.0 must be a finite number > 0"),
+        (dict(solver="euler"), "solver = 'euler'"),
+    ):
+        with pytest.raises(ValueError) as err:
+            CreepTest.create(**options)
+        assert names in str(err.value)
