@@ -30,6 +30,10 @@ RUN = [
 ]
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _interrupt(tmp_path, extra, sig, settle_s):
     out = tmp_path / "run"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
@@ -39,6 +43,9 @@ def _interrupt(tmp_path, extra, sig, settle_s):
         stdout=subprocess.PIPE,
         text=True,
         env=env,
+        # SIGINT as a terminal gives it: a suite started in the background of a shell without job
+        # control runs its children with SIGINT ignored, and the run would then go to its end
+        preexec_fn=_default_sigint,
     )
     start = time.monotonic()
     lines = []
@@ -141,6 +148,7 @@ def test_a_run_of_long_rows_can_be_stopped(tmp_path, extra):
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        preexec_fn=_default_sigint,
     )
     for line in proc.stderr:  # the first progress line: the loop is running
         if " steps (" in line:
