@@ -30,22 +30,28 @@ RUN = [
 ]
 
 
-def _default_sigint():
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+def _cslbench(*args) -> list[str]:
+    """The command that runs ``cslbench *args`` with SIGINT raising KeyboardInterrupt, as a
+    terminal gives it: a suite started in the background of a shell without job control runs
+    its children with SIGINT ignored, and a run would then go on to its end.  (Set in the
+    child's own Python, not in a function run between fork and exec: forking the multithreaded
+    JAX test process to run Python code before exec can deadlock.)"""
+    code = (
+        "import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        f"sys.argv = ['cslbench', *{list(args)!r}]; runpy.run_module('cslbench', run_name='__main__')"
+    )
+    return [sys.executable, "-c", code]
 
 
 def _interrupt(tmp_path, extra, sig, settle_s):
     out = tmp_path / "run"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cslbench", *RUN, *extra, "--out", str(out)],
+        _cslbench(*RUN, *extra, "--out", str(out)),
         stderr=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
         env=env,
-        # SIGINT as a terminal gives it: a suite started in the background of a shell without job
-        # control runs its children with SIGINT ignored, and the run would then go to its end
-        preexec_fn=_default_sigint,
     )
     start = time.monotonic()
     lines = []
@@ -144,11 +150,10 @@ def test_a_run_of_long_rows_can_be_stopped(tmp_path, extra):
     test_explicit.py::test_the_step_loop_returns_to_python_in_bounded_chunks."""
     out = tmp_path / "run"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "cslbench", *RUN, *extra, "--out", str(out)],
+        _cslbench(*RUN, *extra, "--out", str(out)),
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
-        preexec_fn=_default_sigint,
     )
     for line in proc.stderr:  # the first progress line: the loop is running
         if " steps (" in line:
