@@ -184,21 +184,8 @@ def _strut(args) -> int:
     from ..jobs.strut import run_strut_test
     from ..spec import StrutTest
 
-    test = StrutTest(
-        law=args.law,
-        parameters=_parameter_set(args),
-        strut_length=args.strut_length,
-        diameters=tuple(args.diameters),
-        direction=args.direction,
-        rate=tuple(args.rate or ()),
-        control=args.control,
-        max_strain=args.max_strain,
-        strain_step=args.strain_step,
-        history=args.history,
-        steps_per_segment=args.steps_per_segment,
-        solver=args.solver,
-        refine=args.refine,
-    )
+    # the test's fields are the command's options of the same names
+    test = StrutTest(parameters=_parameter_set(args), **{n: getattr(args, n) for n in StrutTest.option_names()})
     data, _, written, interrupted = run_strut_test(
         test, args.out, progress=False if args.no_progress else None, figure=not args.no_figure
     )

@@ -13,12 +13,17 @@ class AbstractTest:
     @classmethod
     def _unknown_options(cls, options: dict, accepted=()) -> None:
         """``TypeError`` naming any option that is not a field (nor one of ``accepted``)."""
-        own = {f.name for f in dataclasses.fields(cls)} - {"parameters"}
+        own = set(cls.option_names())
         unknown = sorted(set(options) - own)
         if unknown:
             raise TypeError(f"unknown option(s) {unknown}; the options: {sorted(own | set(accepted))}")
 
+    @classmethod
+    def option_names(cls) -> tuple[str, ...]:
+        """The test's fields but its parameter set: the command's options of the same names."""
+        return tuple(f.name for f in dataclasses.fields(cls) if f.name != "parameters")
+
     def fields(self) -> dict:
         """The test's own fields (not the parameter set), as ``spec.toml``'s ``[test]`` holds them."""
-        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "parameters"}
+        out = {name: getattr(self, name) for name in self.option_names()}
         return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}

@@ -69,9 +69,6 @@ def load_spec(path, *, option: str = "spec"):
         extra = sorted(set(fields) - known)
         if extra:
             raise ValueError(f"[test] has unknown field(s) {extra}; the {kind} test's fields: {sorted(known)}")
-        for key in ("jump", "differentiate", "rate", "diameters"):
-            if isinstance(fields.get(key), list):
-                fields[key] = tuple(fields[key])
         return cls(parameters=ps, **fields)
     except (ValueError, TypeError, IndexError) as err:
         raise ValueError(f"{where}: {err}") from None

@@ -92,12 +92,12 @@ class LatticeTest(AbstractTest):
         if geometry is not None:
             geometry = str(Path(geometry).expanduser().resolve())
         ps = materials.parameter_set(params, sections=registry.law_sections())
-        for key in ("jump", "differentiate"):
-            if options.get(key) is not None:
-                options[key] = tuple(options[key])
         return cls(rate=float(rate), max_strain=float(max_strain), geometry=geometry, parameters=ps, **options)
 
     def __post_init__(self):
+        for name in ("jump", "differentiate"):  # a list (a TOML array, a caller's) is held as a tuple
+            if isinstance(getattr(self, name), list):
+                object.__setattr__(self, name, tuple(getattr(self, name)))
         for name in ("specimen", "law", "integrator"):
             if not isinstance(getattr(self, name), str):
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be a name (a string)")
@@ -135,7 +135,6 @@ class LatticeTest(AbstractTest):
                     f"jump = {self.jump!r} must be (fraction, factor): the rate times factor > 0 once the "
                     "load has fallen to fraction in (0, 1) of its peak"
                 )
-
         if self.geometry is not None and (self.specimen != "prism" or self.particles_scale != 1.0 or self.seed != 0):
             raise ValueError(
                 f"geometry = {self.geometry!r} is the lattice: specimen, seed and particles_scale do not apply "

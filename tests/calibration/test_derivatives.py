@@ -160,5 +160,8 @@ def test_quasistatic_prism_strength_derivative_matches_central_differences():
             ps = with_values(start, [name], values(start, [name]) * np.exp(sign * PRISM_STEP))
             sides.append(measure("strength", [rows(lattice_run(params=ps, **PRISM))])[0])
         fd = (sides[0] - sides[1]) / (2 * PRISM_STEP)
-        print(f"{name}: f_c {value:.4f} MPa, jax {jac[j]:.4f}, central {fd:.4f} MPa per log p")
+        print(
+            f"{name}: f_c {value:.4f} MPa, at ±1 % {sides[0]:.4f} / {sides[1]:.4f} MPa; "
+            f"jax {jac[j]:.4f}, central {fd:.4f} MPa per log p"
+        )
         assert abs(jac[j] - fd) <= 0.05 * abs(fd), (name, jac[j], fd)
