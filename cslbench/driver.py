@@ -19,6 +19,7 @@ import materials
 from integrators import AbstractIntegrator, IntegrationError
 from integrators.base import check_inputs
 from integrators.interfaces import AbstractProtocol, AbstractSpecimen
+from integrators.rows import Rows
 from materials.base import check_type
 
 from .io.results import Result
@@ -77,8 +78,8 @@ def equilibrium_summary(rows) -> dict:
     }
 
 
-def _result(specimen, material, integrator, protocol, raw: dict, wall: float, law_name) -> Result:
-    data = pd.DataFrame(specimen.table(raw, material))
+def _result(specimen, material, integrator, protocol, rows: Rows, wall: float, law_name) -> Result:
+    data = pd.DataFrame(specimen.table(rows, material))
     meta = {
         "law": describe_material(material, law_name),
         "specimen": specimen.describe(),
@@ -86,26 +87,29 @@ def _result(specimen, material, integrator, protocol, raw: dict, wall: float, la
         "integrator": integrator.describe(),
         "versions": versions(),
         "wall_time_s": wall,
-        "interrupted": bool(raw.get("interrupted")),
-        "interrupted_reason": raw.get("interrupted") or None,
+        "interrupted": bool(rows.interrupted),
+        "interrupted_reason": rows.interrupted or None,
     }
     for key in ("dt_s", "time_scale", "damping_per_s"):
-        if key in raw:
-            meta[key] = raw[key]
-    if "residual_ratio" in raw:
-        meta["equilibrium"] = equilibrium_summary(raw)
+        if key in rows.info:
+            meta[key] = rows.info[key]
+    if "residual_ratio" in rows:
+        meta["equilibrium"] = equilibrium_summary(rows)
     snapshots = []
-    if raw.get("snapshots"):
+    if rows.snapshots:
         # per-strut fields at the snapshot times: the crack openings (docs/equations.md, Rate-independent CSL) and the
         # fields the integrator measured itself (a load stepper's dissipation per strut)
         k = np.asarray(material.elastic_stiffness(specimen.struts))
         length = np.asarray(specimen.struts.l)
         snapshots = [
-            (float(t), {"crack_opening_mm": np.asarray(materials.crack_opening(e, s, k, length)), **dict(*own)})
-            for t, e, s, *own in raw["snapshots"]
+            (
+                float(s.time_s),
+                {"crack_opening_mm": np.asarray(materials.crack_opening(s.strain, s.stress, k, length)), **s.fields},
+            )
+            for s in rows.snapshots
         ]
     lattice = specimen.data if isinstance(specimen, LatticeSpecimen) else None
-    return Result(data, meta, snapshots=snapshots, lattice=lattice, tangents=raw.get("tangents"))
+    return Result(data, meta, snapshots=snapshots, lattice=lattice, tangents=rows.tangents)
 
 
 def run(specimen, material, integrator, protocol, *, progress=None, law_name: str | None = None) -> Result:
@@ -132,11 +136,10 @@ def run(specimen, material, integrator, protocol, *, progress=None, law_name: st
     try:
         raw = integrator.integrate(specimen, material, protocol, progress=progress)
     except IntegrationError as err:
-        partial = err.partial or {}
-        if len(partial.get("time_s", ())) >= 2:
+        if err.partial is not None and len(err.partial) >= 2:
             try:
                 err.result = _result(
-                    specimen, material, integrator, protocol, partial, time.perf_counter() - start, law_name
+                    specimen, material, integrator, protocol, err.partial, time.perf_counter() - start, law_name
                 )
                 err.result.meta["stopped"] = str(err)
             except (KeyError, ValueError, TypeError):  # rows too incomplete for a table

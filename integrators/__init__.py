@@ -10,6 +10,9 @@ One integrator per module, each named after what it does:
   relaxed to equilibrium with the elastic stiffness as mass, and its converged setting
   ``Equilibrium`` (registered ``quasistatic``, the recommended one);
 - ``Newton`` (``newton``): a lattice without inertia, Newton equilibrium per load step.
+
+Each returns ``Rows`` (``rows``); the stepping ones are ``AbstractStepper``s, run by the one
+loop of ``loop``.
 """
 
 import materials  # noqa: F401  (enables float64 before any array is made)
@@ -24,7 +27,11 @@ from .errors import RunTooLong as RunTooLong
 from .explicit import ExplicitDynamics as ExplicitDynamics
 from .explicit import stable_time_step as stable_time_step
 from .load_stepping import LoadStepping as LoadStepping
+from .loop import AbstractStepper as AbstractStepper
 from .newton import Newton as Newton
+from .rows import Final as Final
+from .rows import Rows as Rows
+from .rows import Snapshot as Snapshot
 from .stepped_relaxation import Equilibrium as Equilibrium
 from .stepped_relaxation import SteppedRelaxation as SteppedRelaxation
 from .strut_control import StrutControl as StrutControl

@@ -30,36 +30,6 @@ def interruption_reason(exc: KeyboardInterrupt) -> str:
     return str(exc) or "SIGINT"
 
 
-def trim_rows(rows: dict) -> dict:
-    """Recorded rows cut to the last one that every column has: an interrupt may land between
-    two appends of the same step."""
-    lists = [v for v in rows.values() if isinstance(v, list)]
-    n = min((len(v) for v in lists), default=0)
-    return {k: (v[:n] if isinstance(v, list) else v) for k, v in rows.items()}
-
-
-def recorded(rows: dict, interrupted: str | None) -> dict:
-    """The recorded rows as arrays, cut to the complete ones, with ``"interrupted"`` (the
-    signal) when the run was."""
-    import numpy as np
-
-    out = {k: np.asarray(v) for k, v in trim_rows(rows).items()}
-    if interrupted:
-        out["interrupted"] = interrupted
-    return out
-
-
-def with_tangents(out: dict, d_rows: dict | None) -> dict:
-    """``out`` (recorded rows) with ``"tangents"``: {observation: (rows, p)}, the derivative rows
-    cut to the rows ``out`` kept; ``out`` as it is when no derivatives were propagated."""
-    import numpy as np
-
-    if d_rows is not None:
-        n = len(out["time_s"])
-        out["tangents"] = {k: np.stack(v[:n]) for k, v in d_rows.items()}
-    return out
-
-
 def zero_tangents(tree, n_p: int):
     """Derivatives, all zero, of a pytree's inexact leaves with respect to ``n_p`` parameters:
     the same pytree with a leading axis ``n_p`` (None on the other leaves)."""
@@ -83,11 +53,11 @@ def tangent_count(tangents) -> int:
 class AbstractIntegrator(eqx.Module):
     """Advances a specimen with a material along a loading protocol.
 
-    Contract: ``integrate(specimen, material, protocol)`` returns a dict of NumPy
-    arrays, one row per protocol time (``time_s`` (N+1,) first), at least
-    ``strain`` and ``stress`` of the observed struts or specimen quantities, and
-    raises an ``IntegrationError`` subclass, carrying the rows computed so far,
-    when a step does not converge or the state turns non-finite.  Integrators know
+    Contract: ``integrate(specimen, material, protocol)`` returns ``rows.Rows``: one row
+    per recorded time (``time_s`` first), the observed strut or specimen quantities, and
+    raises an ``IntegrationError`` subclass, carrying the rows computed so far (``Rows``),
+    when a step does not converge or the state turns non-finite.  A stepping integrator
+    (``loop.AbstractStepper``) writes no loop of its own: it starts and steps a state.  Integrators know
     the ``AbstractMaterial`` interface only, never which law they drive, and read the
     specimen and protocol through their documented attributes.
     """
@@ -110,7 +80,7 @@ class AbstractIntegrator(eqx.Module):
         return cls(**{k: v for k, v in options.items() if k in own})
 
     @abc.abstractmethod
-    def integrate(self, specimen, material, protocol, *, progress: bool | None = None) -> dict:
+    def integrate(self, specimen, material, protocol, *, progress: bool | None = None):
         """Run the protocol; ``progress`` True/False forces the progress bar on/off
         (None: shown for long runs on a terminal)."""
 

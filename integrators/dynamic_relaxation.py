@@ -3,6 +3,7 @@ time, the law still seeing the physical time and strain rate."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import ClassVar
 
@@ -13,6 +14,7 @@ from .base import AbstractIntegrator, check_count
 from .errors import RunTooLong
 from .explicit import ExplicitDynamics
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
+from .rows import Rows
 
 
 def loading_frequency(specimen, material, protocol) -> float:
@@ -112,7 +114,7 @@ class DynamicRelaxation(AbstractIntegrator):
             min_rows=self.min_rows,
         )
 
-    def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
+    def integrate(self, specimen, material, protocol, *, progress=None) -> Rows:
         explicit = self.settings(specimen, material, protocol)
         try:
             out = explicit.integrate(specimen, material, protocol, progress=progress)
@@ -121,6 +123,6 @@ class DynamicRelaxation(AbstractIntegrator):
                 f"periods = {self.periods:g} (with refine = {self.refine}) would take {err.steps:.3g} relaxation "
                 f"steps of dt = {err.dt:.3g} s, more than {err.bound:.3g}: lower periods or refine"
             ) from None
-        out["time_scale"] = explicit.time_scale
-        out["damping_per_s"] = explicit.damping
-        return out
+        return dataclasses.replace(
+            out, info={**out.info, "time_scale": explicit.time_scale, "damping_per_s": explicit.damping}
+        )

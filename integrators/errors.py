@@ -2,11 +2,11 @@
 
 
 class IntegrationError(RuntimeError):
-    """Base class. ``partial`` holds the observations up to the last good step (a dict);
-    ``result`` the ``cslbench.Result`` of those rows once ``cslbench.run`` has made one
-    (None before, or when the rows are too few for a table)."""
+    """Base class. ``partial`` holds the rows up to the last good step (``rows.Rows``; the
+    loop attaches them); ``result`` the ``cslbench.Result`` of those rows once
+    ``cslbench.run`` has made one (None before, or when the rows are too few for a table)."""
 
-    def __init__(self, message: str, partial: dict | None = None):
+    def __init__(self, message: str, partial=None):
         super().__init__(message)
         self.partial = partial
         self.result = None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from typing import ClassVar
 
@@ -10,22 +12,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .base import (
-    AbstractIntegrator,
-    check_count,
-    check_inputs,
-    interruption_reason,
-    recorded,
-    tangent_count,
-    with_tangents,
-    zero_tangents,
-)
+from .base import check_count, tangent_count, zero_tangents
 from .blocks import block_bounds, block_count, merge_struts, split_struts
 from .equilibrium import load as load_of
 from .equilibrium import ratios
 from .errors import RunTooLong
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
-from .progress import Progress
+from .loop import AbstractStepper, Start, Step
+from .rows import Final, Rows, Snapshot
 from .strut_control import _all_finite, as_traced
 
 CHUNK_STRUT_STEPS = 5_000_000
@@ -248,12 +242,66 @@ inertia they are the inertia and drag forces; in ``DynamicRelaxation`` they are 
 relaxation's drag carries of the load, i.e. how far a row is from a static equilibrium."""
 
 
-class ExplicitDynamics(AbstractIntegrator):
+def _stacked(observations, names, k_idx, k_w):
+    """The observations' (index, weight) entries ``k_idx``, ``k_w`` stacked and zero-padded
+    to one width: ((n, width, 2) ints, (n, width) weights)."""
+    width = max(len(observations[k][k_idx]) for k in names) if names else 1
+    idx = np.zeros((len(names), width, 2), int)
+    w = np.zeros((len(names), width))
+    for r, name in enumerate(names):
+        i, wt = observations[name][k_idx], observations[name][k_w]
+        idx[r, : len(i)] = i
+        w[r, : len(i)] = wt
+    return jnp.asarray(idx), jnp.asarray(w)
+
+
+class _ExplicitSetup(eqx.Module):
+    """What an explicit run holds fixed: the time step, its chunking into jitted calls and
+    rows, the masses, the prescribed motion and the observations' stacked entries."""
+
+    specimen: object
+    material: object
+    traced: object
+    blocks: tuple
+    bounds: object
+    dt: float
+    dt_stable: float
+    n_total: int
+    per_chunk: int
+    per_record: int
+    n_chunks: int
+    names: tuple
+    mass: object
+    presc: object
+    v_p: object
+    args: tuple
+    pdof: np.ndarray
+    free: np.ndarray
+    first: tuple
+
+
+class ExplicitState(eqx.Module):
+    """An explicit run after its last recorded row: the scan's carry (and its derivatives),
+    the jitted calls and steps done, the largest load so far (N), the row's physical time, and
+    the time schedule ((first chunk, time scale, time offset), ...): the law's time is
+    t·scale + offset from each entry's chunk on."""
+
+    run: _ExplicitSetup
+    carry: tuple
+    d_carry: object
+    schedule: tuple
+    chunk: int = 0
+    done: int = 0
+    peak: float = 0.0
+    time: float = 0.0
+
+
+class ExplicitDynamics(AbstractStepper):
     """Central-difference time stepping with lumped masses (translational mass and the
     diagonal of each particle's rotational inertia), prescribed velocities on the driven
     DOFs (zero on the held ones), optional mass-proportional damping.
 
-    The loop is one jit-compiled ``lax.scan`` per chunk of ``record_every`` steps; the
+    A row is one jit-compiled ``lax.scan`` per chunk of ``record_every`` steps; the
     observations (linear functionals of internal forces and displacements) and the
     energies are recorded once per chunk, and the state is checked for non-finite values.
     When it is not, the failing chunk is replayed to find the first strut that broke, its
@@ -275,13 +323,13 @@ class ExplicitDynamics(AbstractIntegrator):
             ``time_s`` is physical time.
         failure_dir: where a failure reproducer is written (default: a new temporary dir).
         retime: how a protocol's rate jump (``protocol.jump(rows) -> factor | None``, checked
-            after every chunk, fires once) is applied: False (default) refuses jumps — with
+            after every recorded row, fires once) is applied: False (default) refuses jumps — with
             inertia the driven end would need a velocity step; True divides ``time_scale`` by
             the factor, so the same drive maps to a factor-times faster physical loading (the
             quasi-static ``DynamicRelaxation``).
         snapshot_times: physical times (s) at which the strut strains and stresses are kept
             (at the first recorded row at or after each), returned with the final ones as
-            ``snapshots`` [(time_s, strain, stress)].
+            ``Rows.snapshots``.
         blocks: number of strut blocks the step is split into (``integrators.blocks``: XLA's
             CPU backend then runs the blocks on its threads side by side; results equal to
             rounding); None (default): ``blocks.block_count`` of the struts, 1 on a GPU.  A
@@ -379,23 +427,22 @@ class ExplicitDynamics(AbstractIntegrator):
         bounds = block_bounds(n, k)
         return (specimen.split(bounds) if k > 1 else (specimen,)), bounds
 
-    def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
+    def progress_label(self) -> str:
+        return "dynamic relaxation" if self.retime else "explicit"  # retime: the relaxation's steps
+
+    def init(self, specimen, material, protocol) -> Start:
         """``protocol`` provides: ``mass`` (p, 6); ``prescribed`` (k, 2) (particle, dof) pairs
         and ``prescribed_velocity`` (k,) in mm/s (rad/s); ``duration`` (s); ``ramp`` (s);
         ``observations``: name -> (force_idx (j, 2), force_w (j,), disp_idx (j, 2), disp_w (j,));
-        optionally ``stop(rows) -> bool``, checked after every recorded chunk."""
-        check_inputs(specimen, material, protocol, self.specimen_type, self.protocol_type)
+        optionally ``stop(rows) -> bool``, checked after every recorded row."""
         mass = np.asarray(specimen.mass, dtype=float)
         s = float(self.time_scale)
-        jump = protocol.jump
-        if jump is not None and not self.retime:
+        if protocol.jump is not None and not self.retime:
             raise ValueError(
                 "a rate jump needs an inertia-free integrator (quasistatic, dynamic-relaxation): with inertia the "
                 "driven end would need a velocity step"
             )
-        # (first chunk, time scale, time offset): the law's time is t·scale + offset
-        schedule = [(0, s, 0.0)]
-        state = material.init_state(specimen.struts)
+        law = material.init_state(specimen.struts)
         dt_stable = stable_time_step(specimen, material, mass)
         dt = (self.safety * dt_stable if self.dt is None else float(self.dt)) / self.refine
         if dt > dt_stable:
@@ -408,158 +455,127 @@ class ExplicitDynamics(AbstractIntegrator):
         chunk_max = self.chunk_steps or max(1, CHUNK_STRUT_STEPS // max(specimen.struts.n, 1))
         per_record = math.ceil(record_steps / chunk_max)  # jitted calls per recorded row
         per_chunk = math.ceil(record_steps / per_record)
-        n_chunks = math.ceil(n_total / per_chunk)
-        names = list(protocol.observations)
-        pad = max(len(protocol.observations[k][0]) for k in names) if names else 1
-        padq = max(len(protocol.observations[k][2]) for k in names) if names else 1
-
-        def stack(k_idx, k_w, width):
-            idx = np.zeros((len(names), width, 2), int)
-            w = np.zeros((len(names), width))
-            for r, name in enumerate(names):
-                i, wt = protocol.observations[name][k_idx], protocol.observations[name][k_w]
-                idx[r, : len(i)] = i
-                w[r, : len(i)] = wt
-            return jnp.asarray(idx), jnp.asarray(w)
-
-        f_idx, f_w = stack(0, 1, pad)
-        q_idx, q_w = stack(2, 3, padq)
+        names = tuple(protocol.observations)
         traced = as_traced(material)
         p = mass.shape[0]
         blocks, bounds = self.strut_blocks(specimen)
         q0 = jnp.zeros((p, 6))
-        f0, state, _, _ = block_forces(blocks, traced, split_struts(state, bounds), q0, 0.0, 0.0)
+        f0, law, _, _ = block_forces(blocks, traced, split_struts(law, bounds), q0, 0.0, 0.0)
         zero = jnp.asarray(0.0)
         # (time, q, v, law states, internal forces, external work, internal work per DOF,
         #  damping work per DOF, strains, stresses, hinge rotation rate); per-strut entries are
         #  tuples over the blocks
         carry = (
-            zero,
-            q0,
-            jnp.zeros((p, 6)),
-            state,
-            f0,
-            zero,
-            jnp.zeros((p, 6)),
-            jnp.zeros((p, 6)),
-            *(tuple(jnp.zeros((b.struts.n, 3)) for b in blocks) for _ in range(2)),
-            zero,
-        )
-        k_el = split_struts(material.elastic_stiffness(specimen.struts), bounds)
-        rows = {
-            "time_s": [0.0],
-            **{k: [0.0] for k in names},
-            **{k: [0.0] for k in ENERGIES},
-            **{k: [0.0] for k in BALANCE},
-        }
-        presc = jnp.asarray(protocol.prescribed)
-        pdof = 6 * np.asarray(protocol.prescribed)[:, 0] + np.asarray(protocol.prescribed)[:, 1]
-        free = np.setdiff1d(np.arange(6 * p), pdof)
-        peak = 0.0  # the largest load of the recorded rows, N
-        mass_j = jnp.asarray(mass)
+            zero, q0, jnp.zeros((p, 6)), law, f0, zero, jnp.zeros((p, 6)), jnp.zeros((p, 6)),
+            *(tuple(jnp.zeros((b.struts.n, 3)) for b in blocks) for _ in range(2)), zero,
+        )  # fmt: skip
+        presc = np.asarray(protocol.prescribed)
+        pdof = 6 * presc[:, 0] + presc[:, 1]
         # the supports move through the protocol's displacements in 1/s of the time
         v_p = np.zeros((p, 6))
-        v_p[tuple(np.asarray(protocol.prescribed).T)] = np.asarray(protocol.prescribed_velocity, dtype=float) * s
-        v_p = jnp.asarray(v_p)
+        v_p[tuple(presc.T)] = np.asarray(protocol.prescribed_velocity, dtype=float) * s
         lever = np.zeros((p, 6))
         if protocol.hinge is not None:
-            lever[tuple(np.asarray(protocol.prescribed).T)] = np.asarray(protocol.hinge, dtype=float)
+            lever[tuple(presc.T)] = np.asarray(protocol.hinge, dtype=float)
+        k_el = split_struts(material.elastic_stiffness(specimen.struts), bounds)
+        f_idx, f_w = _stacked(protocol.observations, names, 0, 1)
+        q_idx, q_w = _stacked(protocol.observations, names, 2, 3)
         args = (jnp.asarray(lever), jnp.asarray(float(protocol.ramp) / s), f_idx, f_w, q_idx, q_w, k_el)
-
-        def segment(index):
-            # (time scale, time offset) of the schedule entry chunk ``index`` runs under
-            return [e for e in schedule if e[0] <= index][-1][1:]
-
-        def run_chunk(index, c, steps, watch=None):
-            scale, off = segment(index)
-            return _chunk(
-                dt, self.damping, scale, jnp.asarray(off), traced, blocks, c, mass_j, presc, v_p, *args, steps, watch
-            )
-
-        d_material, d_carry, d_rows = self.material_tangents, None, None
-        if d_material is not None:
-            n_p = tangent_count(d_material)
+        run = _ExplicitSetup(
+            specimen=specimen, material=material, traced=traced, blocks=blocks, bounds=bounds, dt=dt,
+            dt_stable=dt_stable, n_total=n_total, per_chunk=per_chunk, per_record=per_record,
+            n_chunks=math.ceil(n_total / per_chunk), names=names, mass=jnp.asarray(mass), presc=jnp.asarray(presc),
+            v_p=jnp.asarray(v_p), args=args, pdof=pdof, free=np.setdiff1d(np.arange(6 * p), pdof), first=carry,
+        )  # fmt: skip
+        d_carry, d_first = None, None
+        if self.material_tangents is not None:
+            n_p = tangent_count(self.material_tangents)
             # the start is the virgin, unloaded lattice whatever the parameters: zero derivative
             d_carry = zero_tangents(carry, n_p)
-            d_rows = {k: [np.zeros(n_p)] for k in names}
+            d_first = {k: np.zeros(n_p) for k in names}
+        state = ExplicitState(run=run, carry=carry, d_carry=d_carry, schedule=((0, s, 0.0),))
+        first = {"time_s": 0.0, **dict.fromkeys(names + ENERGIES + BALANCE, 0.0)}
+        # a bar (or log lines) unasked for runs of more than 10 jitted calls
+        return Start(state, first, d_first, total=n_total, long=10 * per_chunk)
 
-        def advance(index, c, steps):
-            nonlocal d_carry
-            if d_material is None:
-                return run_chunk(index, c, steps)
-            scale, off = segment(index)
-            c1, obs, en, finite, d_carry, d_obs = _chunk_tangents(
-                dt, self.damping, scale, jnp.asarray(off), traced, d_material, blocks, c, d_carry,
-                mass_j, presc, v_p, *args, steps,
-            )  # fmt: skip
-            for r, k in enumerate(names):
-                d_rows[k].append(np.asarray(d_obs[:, r]))
-            return c1, obs, en, finite
+    def done(self, state) -> bool:
+        return state.chunk >= state.run.n_chunks
 
-        # a bar (or log lines) for runs of more than 10 recorded chunks
-        label = "dynamic relaxation" if self.retime else "explicit"  # retime: the relaxation's steps
-        bar = Progress(n_total, label, progress if progress is not None else n_chunks > 10, long=0)
-        done = 0
-        first = carry
-        snapshots = []
-        interrupted = None
-        try:
-            for c in range(n_chunks):
-                steps = min(per_chunk, n_total - done)
-                prev = carry
-                carry, obs, en, finite = advance(c, carry, steps)
-                if not bool(finite):
-                    from .failure import locate_failure
+    def _run_chunk(self, run, schedule, index, carry, steps, watch=None):
+        """``steps`` steps from ``carry`` as chunk ``index`` (under its schedule entry: the
+        law's time is t·scale + offset)."""
+        scale, off = [e for e in schedule if e[0] <= index][-1][1:]
+        return _chunk(
+            run.dt, self.damping, scale, jnp.asarray(off), run.traced, run.blocks, carry, run.mass, run.presc,
+            run.v_p, *run.args, steps, watch,
+        )  # fmt: skip
 
-                    raise locate_failure(
-                        run_chunk,
-                        first,
-                        prev,
-                        c,
-                        per_chunk,
-                        done,
-                        steps,
-                        specimen,
-                        material,
-                        {k: np.asarray(v) for k, v in rows.items()},
-                        self.failure_dir,
-                    )
-                done += steps
-                bar.update(steps)
-                if (c + 1) % per_record and c + 1 < n_chunks:
-                    continue  # a row every per_record calls
-                _, scale, off = schedule[-1]
-                rows["time_s"].append(float(carry[0]) * scale + off)
-                for r, k in enumerate(names):
-                    rows[k].append(float(obs[r]))
-                for k, e in zip(ENERGIES, np.asarray(en)):
-                    rows[k].append(float(e))
-                f_now = np.asarray(carry[4]).ravel()
-                peak = max(peak, load_of(f_now, pdof))
-                for k, v in zip(BALANCE, ratios(f_now, free, pdof, peak)):
-                    rows[k].append(v)
-                if (
-                    len(snapshots) < len(self.snapshot_times)
-                    and rows["time_s"][-1] >= self.snapshot_times[len(snapshots)]
-                ):
-                    snapshots.append((rows["time_s"][-1], *(np.asarray(merge_struts(a, bounds)) for a in carry[8:10])))
-                factor = jump(rows) if jump is not None and len(schedule) == 1 else None
-                if factor is not None:
-                    t_p = float(carry[0])
-                    schedule.append((c + 1, scale / factor, t_p * scale + off - t_p * scale / factor))
-                if protocol.stop is not None and protocol.stop(rows):
-                    break
-        except KeyboardInterrupt as exc:  # stop here and keep every complete row
-            interrupted = interruption_reason(exc)
-        finally:
-            bar.close()
-        out = with_tangents(recorded(rows, interrupted), d_rows)
-        out["dt_s"] = dt
-        out["dt_stable_s"] = dt_stable
-        out["steps"] = done
-        out["time_scales"] = [(e[1], e[2]) for e in schedule]
-        out["final_q"] = np.asarray(carry[1])
-        out["final_state"] = merge_struts(carry[3], bounds)
-        out["final_strain"], out["final_stress"] = (np.asarray(merge_struts(a, bounds)) for a in carry[8:10])
-        out["snapshots"] = snapshots + [(out["time_s"][-1], out["final_strain"], out["final_stress"])]
-        return out
+    def _advance(self, state, index, carry, d_carry, steps):
+        """One jitted call, with the derivatives where they are propagated: (carry, observations,
+        energies, finite, d_carry, d_observations)."""
+        run = state.run
+        if self.material_tangents is None:
+            return (*self._run_chunk(run, state.schedule, index, carry, steps), None, None)
+        scale, off = [e for e in state.schedule if e[0] <= index][-1][1:]
+        return _chunk_tangents(
+            run.dt, self.damping, scale, jnp.asarray(off), run.traced, self.material_tangents, run.blocks, carry,
+            d_carry, run.mass, run.presc, run.v_p, *run.args, steps,
+        )  # fmt: skip
+
+    def step(self, state):
+        """The jitted calls up to the next recorded row; a non-finite state is replayed to its
+        first broken strut (``failure.locate_failure``)."""
+        run = state.run
+        index, carry, d_carry, done = state.chunk, state.carry, state.d_carry, state.done
+        while True:
+            steps = min(run.per_chunk, run.n_total - done)
+            prev = carry
+            carry, obs, en, finite, d_carry, d_obs = self._advance(state, index, carry, d_carry, steps)
+            if not bool(finite):
+                from .failure import locate_failure
+
+                replay = functools.partial(self._run_chunk, run, state.schedule)
+                raise locate_failure(
+                    replay, run.first, prev, index, run.per_chunk, done, steps, run.specimen, run.material, None,
+                    self.failure_dir,
+                )  # fmt: skip
+            done, index = done + steps, index + 1
+            if index % run.per_record == 0 or index >= run.n_chunks:
+                break  # a row every per_record calls
+        _, scale, off = state.schedule[-1]
+        time = float(carry[0]) * scale + off
+        f_now = np.asarray(carry[4]).ravel()
+        peak = max(state.peak, load_of(f_now, run.pdof))
+        row = {
+            "time_s": time,
+            **{k: float(obs[r]) for r, k in enumerate(run.names)},
+            **{k: float(e) for k, e in zip(ENERGIES, np.asarray(en))},
+            **dict(zip(BALANCE, ratios(f_now, run.free, run.pdof, peak))),
+        }
+        tangents = None if d_obs is None else {k: np.asarray(d_obs[:, r]) for r, k in enumerate(run.names)}
+        new = dataclasses.replace(state, carry=carry, d_carry=d_carry, chunk=index, done=done, peak=peak, time=time)
+        return new, Step(row, tangents, progress=done - state.done)
+
+    def jump(self, state, factor: float):
+        """The rest of the drive ``factor`` times faster in physical time: a new time scale from
+        the next chunk, the physical time continuous (``retime``)."""
+        _, scale, off = state.schedule[-1]
+        t_p = float(state.carry[0])
+        entry = (state.chunk, scale / factor, t_p * scale + off - t_p * scale / factor)
+        return dataclasses.replace(state, schedule=(*state.schedule, entry))
+
+    def snapshot(self, state) -> Snapshot:
+        strain, stress = (np.asarray(merge_struts(a, state.run.bounds)) for a in state.carry[8:10])
+        return Snapshot(state.time, strain, stress)
+
+    def finish(self, state, rows: Rows) -> Rows:
+        run, carry = state.run, state.carry
+        strain, stress = (np.asarray(merge_struts(a, run.bounds)) for a in carry[8:10])
+        info = {
+            "dt_s": run.dt,
+            "dt_stable_s": run.dt_stable,
+            "steps": state.done,
+            "time_scales": [(e[1], e[2]) for e in state.schedule],
+        }
+        final = Final(np.asarray(carry[1]), merge_struts(carry[3], run.bounds), strain, stress)
+        return dataclasses.replace(rows, info={**rows.info, **info}, final=final)

@@ -33,7 +33,7 @@ class AbstractSpecimen(eqx.Module):
     - ``strain(u, theta)`` returns the (n, 3) strut strains in the local (N, M, L)
       frames; ``forces(stress)`` its exact transpose: (p, 3) forces (N) and (p, 3)
       moments (N·mm) from (n, 3) strut stresses (MPa).
-    - ``table(raw, material)``: the integrator's recorded rows as the tidy columns of a
+    - ``table(rows, material)``: the integrator's ``Rows`` as the tidy columns of a
       result (units in the names), in order.
     - ``describe()`` is a JSON-ready dict for result metadata.
     """
@@ -51,8 +51,8 @@ class AbstractSpecimen(eqx.Module):
         """Particle forces and moments from strut stresses."""
 
     @abc.abstractmethod
-    def table(self, raw: dict, material) -> dict[str, np.ndarray]:
-        """Columns (name with unit -> (rows,) array) of the tidy table of a run's rows."""
+    def table(self, rows, material) -> dict[str, np.ndarray]:
+        """Columns (name with unit -> (rows,) array) of the tidy table of a run's ``Rows``."""
 
     @abc.abstractmethod
     def describe(self) -> dict:
@@ -141,7 +141,8 @@ class AbstractLatticeProtocol(AbstractProtocol):
     - ``duration``: loading time, s; ``ramp``: half-cosine start, s (0: sudden);
     - ``observations``: name -> (force (j, 2), weights (j,), displacement (j, 2), weights (j,)):
       each recorded value is Σ w f_int + Σ w q;
-    - ``stop``: None or a callable on the recorded rows (dict of lists) that ends the run;
+    - ``stop``: None or a callable on the recorded rows (``rows[name]``: the column's values
+      so far) that ends the run;
     - ``jump``: None or a callable on the recorded rows returning a rate factor once;
     - ``times``: None or the step times (s) of the load-stepping integrators;
     - ``control``: None or a load control ``(observation name, target(t))``;

@@ -4,33 +4,26 @@
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
-import warnings
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import scipy.sparse.linalg as spla
 
-from .base import (
-    AbstractIntegrator,
-    check_count,
-    check_inputs,
-    interruption_reason,
-    recorded,
-    tangent_count,
-    with_tangents,
-    zero_tangents,
-)
+from .base import check_count, tangent_count, zero_tangents
 from .equilibrium import load as load_of
 from .equilibrium import net_free_force
 from .errors import ConvergenceError, IntegrationError, NonFiniteStateError
 from .explicit import ENERGIES, MAX_ROWS, elastic_energy, internal_forces
 from .interfaces import AbstractLatticeProtocol, AbstractLatticeSpecimen
-from .progress import Progress, beat
+from .loop import AbstractStepper, Start, Step
+from .progress import beat
+from .rows import Final, Rows, Snapshot
 from .strut_control import _all_finite, as_traced
+from .tangent import factorised, step_sensitivity
 from .unknowns import Opening, Unknowns
 
 
@@ -43,52 +36,6 @@ def _residual(material, specimen, state, q, t, dt):
 _stored_energy = eqx.filter_jit(elastic_energy)
 """``elastic_energy`` compiled: of an accepted iterate's strut stresses, kept on the device
 with its state (no second law evaluation)."""
-
-
-@eqx.filter_jit
-def _strut_tangent(material, specimen, state, q, t, dt):
-    """(n, 3, 3) consistent tangent dσ/dε of every strut (three forward-mode passes)."""
-    strain = specimen.strain(q[:, :3], q[:, 3:])
-
-    def stress_of(e):
-        return material.update(state, e, t, dt, specimen.struts)[0]
-
-    cols = [jax.jvp(stress_of, (strain,), (jnp.zeros_like(strain).at[:, k].set(1.0),))[1] for k in range(3)]
-    return jnp.stack(cols, axis=2)
-
-
-@eqx.filter_jit
-def _force_tangents(material, d_material, specimen, state, d_state, q, dq, t, dt):
-    """Forward-mode derivatives of one force evaluation (``internal_forces`` from ``state`` at
-    ``q``) along p parameter directions: the law's ``d_material``, the start state's
-    ``d_state`` and the DOFs' ``dq`` (leading axis p each).  Returns (df (p, P, 6), the new
-    state's derivative)."""
-
-    def one(dm, ds, dqq):
-        f = lambda m, st, qq: internal_forces(specimen, m, st, qq, t, dt)[:2]
-        return eqx.filter_jvp(f, (material, state, q), (dm, ds, dqq))[1]
-
-    return jax.vmap(one)(d_material, d_state, dq)
-
-
-def _step_sensitivity(traced, d_material, specimen, state, d_state, q, t1, dt, K, unknowns, p):
-    """Direct differentiation of one converged load step: with the prescribed motion fixed,
-    equilibrium r(q, state, law) = Bᵀ f = 0 (B the ``Unknowns`` basis) gives Bᵀ Kt B dx =
-    −Bᵀ(∂f/∂state · d_state + ∂f/∂law · d_law), dq = B dx, Kt the consistent tangent at the
-    step's end (the derivative of the same force evaluation).  Returns (dq (p, 6P), df (p,
-    6P), the new state's derivative)."""
-    n_p = tangent_count(d_material)
-    qj = jnp.asarray(q.reshape(p, 6))
-    zero = jnp.zeros((n_p, p, 6))
-    df0, _ = _force_tangents(traced, d_material, specimen, state, d_state, qj, zero, t1, dt)
-    kt = np.asarray(_strut_tangent(traced, specimen, state, qj, t1, dt))
-    # the regularisation Newton uses: struts at the peak of their boundary have zero tangent
-    Kt = unknowns.matrix(specimen.stiffness_matrix(kt) + 1e-9 * K).tocsc()
-    rhs = -np.stack([unknowns.reduce(d) for d in np.asarray(df0).reshape(n_p, -1)], axis=1)
-    dx = spla.splu(Kt).solve(rhs).T
-    dq = jnp.asarray(np.stack([unknowns.expand(d) for d in dx]).reshape(n_p, p, 6))
-    df, d_new = _force_tangents(traced, d_material, specimen, state, d_state, qj, dq, t1, dt)
-    return np.asarray(dq).reshape(n_p, -1), np.asarray(df).reshape(n_p, -1), d_new
 
 
 @eqx.filter_jit
@@ -119,7 +66,89 @@ so far; ``snap_back`` 1 on a row that crossed a snap-back; ``released_energy_Nmm
 released at the snap-backs so far (N·mm)."""
 
 
-class LoadStepping(AbstractIntegrator):
+class _Setup(eqx.Module):
+    """What a load-stepped run holds fixed: the lattice, its factorised elastic stiffness of
+    the unknowns, the prescribed DOFs and their velocities, the step times (drive time)."""
+
+    specimen: object
+    protocol: object
+    traced: object
+    k_el: object
+    K: object
+    solve: object
+    unknowns: Unknowns
+    p: int
+    pdof: np.ndarray
+    v_p: np.ndarray
+    names: tuple
+    grid: np.ndarray
+    steps: int
+    max_change: float | None
+    d_material: object
+    opening: Opening | None
+
+    def observe(self, name, f, q) -> float:
+        """The observation ``name`` of forces ``f`` and DOFs ``q`` (6p,)."""
+        return _observe(self.protocol.observations[name], f.reshape(self.p, 6), q.reshape(self.p, 6))
+
+    def drive(self, tau) -> float:
+        """The drive at drive time ``tau``: the displacement factor, or the control's target."""
+        control = self.protocol.control
+        return LoadStepping.displacement_factor(tau, self.protocol.ramp) if control is None else control[1](tau)
+
+    def measure(self, res) -> float:
+        """The controlled observation of an equilibrium result."""
+        return self.observe(self.protocol.control[0], res[2], res[1])
+
+
+class LoadStepState(eqx.Module):
+    """A load-stepped run after its last accepted step: the DOFs ``q`` (6p,), the law's state,
+    the end forces ``f`` (6p,), the struts' stresses and strains; the physical time ``t`` the
+    law sees and the drive time ``tau`` (they part at a rate jump: dt = dτ / ``rate``); the
+    energies so far (N·mm); the step control's secant and next try; the index ``j`` of the
+    next grid time."""
+
+    run: _Setup
+    q: np.ndarray
+    law: object
+    d_law: object
+    f: np.ndarray
+    stress: object
+    strain: object
+    slope: float | None
+    load_slope: float
+    dissipated_each: np.ndarray
+    t: float = 0.0
+    tau: float = 0.0
+    rate: float = 1.0
+    u: float = 0.0
+    e_el: float = 0.0
+    w_ext: float = 0.0
+    w_int: float = 0.0
+    released: float = 0.0
+    dissipated: float = 0.0
+    try_dtau: float | None = None
+    peak_scale: float = 0.0
+    k_step: int = 0
+    j: int = 1
+
+
+class _Attempt(NamedTuple):
+    """One step as ``_attempt`` settled it: the solve's result, its drive-time length, its end
+    times and drive, the control's secant, whether it snapped back, its energies."""
+
+    result: tuple
+    dtau: float
+    tau1: float
+    t1: float
+    dt: float
+    u1: float
+    slope: float | None
+    snap: bool
+    energies: tuple | None
+
+
+class LoadStepping(AbstractStepper):
     """Displacement- (or load-) controlled equilibrium at every load step, no inertia: the
     load-step loop shared by ``Newton`` (Newton) and ``SteppedRelaxation``, which
     differ only in how they reach the equilibrium of one step (``_solve``).  The law sees
@@ -163,7 +192,7 @@ class LoadStepping(AbstractIntegrator):
 
     ``material_tangents`` (a law tangent as for ``ExplicitDynamics``; displacement control
     only) adds ``tangents``: {observation: (rows, p)}, the observations' derivatives by direct
-    differentiation of each accepted step's equilibrium (``_step_sensitivity``: one sparse
+    differentiation of each accepted step's equilibrium (``tangent.step_sensitivity``: one sparse
     solve with the consistent tangent per step, the law's partial derivatives by forward-mode
     JAX).  Exact for converged steps; for a step accepted above ``rtol`` (``SteppedRelaxation``
     where struts chatter) it is the derivative of the nearby equilibrium.
@@ -237,9 +266,8 @@ class LoadStepping(AbstractIntegrator):
         scale = max(np.abs(f[unknowns.pdof]).max(), 1e-300)
         return f, (new_state, stress), r, scale, r <= self.tolerance * scale + 1e-9
 
-    def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
-        check_inputs(specimen, material, protocol, self.specimen_type, self.protocol_type)
-        state = material.init_state(specimen.struts)
+    def init(self, specimen, material, protocol) -> Start:
+        law = material.init_state(specimen.struts)
         traced = as_traced(material)
         K = specimen.stiffness_matrix(np.asarray(material.elastic_stiffness(specimen.struts))).tocsc()
         p = specimen.positions.shape[0]
@@ -248,248 +276,248 @@ class LoadStepping(AbstractIntegrator):
         unknowns = Unknowns(6 * p, pdof, protocol.hinge)
         solve = factorised(unknowns.matrix(K))
         v_p = np.asarray(protocol.prescribed_velocity, dtype=float)
-        names = list(protocol.observations)
+        names = tuple(protocol.observations)
         control = protocol.control
         if control is not None and control[0] not in protocol.observations:
-            raise ValueError(f"control observation {control[0]!r} must be one of {names}")
-        d_material, d_state, d_rows = self.material_tangents, None, None
+            raise ValueError(f"control observation {control[0]!r} must be one of {list(names)}")
+        d_material, d_state, d_first = self.material_tangents, None, None
         if d_material is not None:
             if control is not None:
                 raise ValueError(
                     "derivatives (material_tangents) need displacement control; the protocol is load-controlled"
                 )
-            d_state = zero_tangents(state, tangent_count(d_material))
-            d_rows = {k: [np.zeros(tangent_count(d_material))] for k in names}
-        rows = {
-            "time_s": [0.0],
-            **{k: [0.0] for k in names},
-            **{k: [0.0] for k in LOAD_STEP_ROWS},
-            **{k: [0.0] for k in ENERGIES},
-        }
-        q = np.zeros(6 * p)
-        k_el = material.elastic_stiffness(specimen.struts)
-        zero = jnp.zeros((p, 6))
-        f_old, _, stress_old, _ = _residual(traced, specimen, state, zero, jnp.asarray(0.0), jnp.asarray(0.0))
-        f_old = np.asarray(f_old).ravel()
-        strain_old = specimen.strain(zero[:, :3], zero[:, 3:])
-        w_ext = w_int = released = dissipated = e_el_old = 0.0
-        dissipated_each = np.zeros(specimen.struts.l.shape[0])  # per strut, with the step control
-        snapshots = []  # (time_s, strut strains, strut stresses, {field: (s,)})
-        # drive time τ (the protocol's time axis, which sets the prescribed motion) and the
-        # physical time t the law sees; they part at a rate jump, after which dt = dτ / rate
-        tau, t, rate = 0.0, 0.0, 1.0
-        T = float(protocol.duration)
-        grid = protocol.times
+            d_state = zero_tangents(law, tangent_count(d_material))
+            d_first = {k: np.zeros(tangent_count(d_material)) for k in names}
         steps = self.steps * self.refine
-        grid = np.linspace(0.0, T, steps + 1) if grid is None else np.asarray(grid, dtype=float)
-        n_steps = grid.size - 1
-        # long=0: a few load steps can each take minutes; off a terminal they say they move
-        bar = Progress(n_steps, type(self).__name__, progress, long=0)
-        k_step, j = 0, 1  # accepted steps; index of the next grid time
-        peak_scale = 0.0  # the largest load of the accepted steps, N
-        u, slope = 0.0, None  # load control: displacement factor of the driven DOFs and dR/du
-        observe = lambda name, f, qq: _observe(protocol.observations[name], f.reshape(p, 6), qq.reshape(p, 6))
-        measure = None if control is None else (lambda res: observe(control[0], res[2], res[1]))
+        grid = protocol.times
+        grid = np.linspace(0.0, float(protocol.duration), steps + 1) if grid is None else np.asarray(grid, dtype=float)
         # the response to a unit drive, elastic: the first secant slopes of the load control
         # and of the step control
         qe = np.zeros(6 * p)
         qe[pdof] = v_p
         qe += unknowns.expand(-solve(unknowns.reduce(K @ qe)))
         fe = K @ qe
-        opening = None
+        run = _Setup(
+            specimen=specimen, protocol=protocol, traced=traced, k_el=material.elastic_stiffness(specimen.struts),
+            K=K, solve=solve, unknowns=unknowns, p=p, pdof=pdof, v_p=v_p, names=names, grid=grid, steps=steps,
+            max_change=None if self.max_load_change is None else self.max_load_change / self.refine,
+            d_material=d_material, opening=None,
+        )  # fmt: skip
+        slope = None  # load control: dR/du of the driven DOFs' displacement factor u
         if control is not None:
-            slope = observe(control[0], fe, qe)
+            slope = run.observe(control[0], fe, qe)
             drive_dofs = np.zeros(6 * p)
             drive_dofs[pdof] = v_p
             opening = Opening.from_observation(protocol.observations[control[0]], drive_dofs, qe, unknowns)
-        drive = (lambda s: self.displacement_factor(s, protocol.ramp)) if control is None else control[1]
-        # the step control's secant: load per unit of drive
-        load_slope = load_of(fe, pdof) / (1.0 if control is None else slope)
-        max_change = None if self.max_load_change is None else self.max_load_change / self.refine
-        try_dtau = None  # the next step's length in drive time (None: to the next grid time)
+            run = dataclasses.replace(run, opening=opening)
+        zero = jnp.zeros((p, 6))
+        f0, _, stress0, _ = _residual(traced, specimen, law, zero, jnp.asarray(0.0), jnp.asarray(0.0))
+        state = LoadStepState(
+            run=run, q=np.zeros(6 * p), law=law, d_law=d_state, f=np.asarray(f0).ravel(), stress=stress0,
+            strain=specimen.strain(zero[:, :3], zero[:, 3:]), slope=slope,
+            # the step control's secant: load per unit of drive
+            load_slope=load_of(fe, pdof) / (1.0 if control is None else slope),
+            dissipated_each=np.zeros(specimen.struts.l.shape[0]),
+        )  # fmt: skip
+        first = {"time_s": 0.0, **dict.fromkeys(names, 0.0), **dict.fromkeys(LOAD_STEP_ROWS + ENERGIES, 0.0)}
+        # long=0: a few load steps can each take minutes; off a terminal they say they move
+        return Start(state, first, d_first, total=grid.size - 1, long=0)
 
-        def step_energies(trial, f, stress, dt):
-            """(internal work of the step by the trapezoid of its end forces, the elastic energy
-            at its end, the trapezoid's departure from the struts' own work along the step, the
-            struts' dissipation along it; N·mm, ``_path_dissipation`` from the step's start) and
-            the struts' strains at its end."""
-            w_step = float((0.5 * (f_old + f) * (trial - q)).sum())
-            e_el = float(_stored_energy(specimen, stress, k_el))
-            strain = specimen.strain(*np.split(jnp.asarray(trial.reshape(p, 6)), 2, axis=1))
-            d_each = np.asarray(
-                _path_dissipation(
-                    traced, specimen, state, strain_old, stress_old, strain, jnp.asarray(t), jnp.asarray(dt),
-                    k_el, PATH_SUBSTEPS,
-                )
+    def done(self, state) -> bool:
+        return state.j > state.run.grid.size - 1
+
+    def jump(self, state, factor: float):
+        return dataclasses.replace(state, rate=factor)
+
+    def snapshot(self, state) -> Snapshot:
+        """The struts' strains and stresses at the state's step, and their dissipation so far
+        where the step control measures it per strut."""
+        run = state.run
+        strain = run.specimen.strain(*np.split(jnp.asarray(state.q.reshape(run.p, 6)), 2, axis=1))
+        fields = {} if run.max_change is None else {"dissipated_energy_Nmm": state.dissipated_each.copy()}
+        return Snapshot(state.t, np.asarray(strain), np.asarray(state.stress), fields)
+
+    def finish(self, state, rows: Rows) -> Rows:
+        return dataclasses.replace(rows, final=Final(state.q.reshape(state.run.p, 6), state.law))
+
+    def step(self, state):
+        run = state.run
+        attempt = self._attempt(state)
+        status, trial, f, committed, it, r, scale = attempt.result
+        if status != "ok":
+            raise self._failure(state, attempt)
+        work = 0.5 * (state.f + f) * (trial - state.q)
+        w_ext, w_int = state.w_ext + work[run.pdof].sum(), state.w_int + work.sum()
+        law, stress = committed
+        dissipated, released, each, strain = state.dissipated, state.released, state.dissipated_each, state.strain
+        if run.max_change is None:  # the trapezoid of the step's work less the elastic energy's change
+            e_el = float(_stored_energy(run.specimen, stress, run.k_el))
+            dissipated += work.sum() - (e_el - state.e_el)
+        else:
+            w_step, e_el, _, d_struts, strain, d_each = attempt.energies
+            dissipated += d_struts
+            each = each + d_each
+            if attempt.snap:  # the struts' own dissipation between the two equilibria; the rest is released
+                released += w_step - (e_el - state.e_el) - d_struts
+        d_law, tangents = state.d_law, None
+        if run.d_material is not None:
+            dq, df, d_law = step_sensitivity(
+                run.traced, run.d_material, run.specimen, state.law, state.d_law, trial, jnp.asarray(attempt.t1),
+                jnp.asarray(attempt.dt), run.K, run.unknowns, run.p,
             )  # fmt: skip
-            d_struts = float(d_each.sum())
-            return w_step, e_el, abs(w_step - (e_el - e_el_old) - d_struts), d_struts, strain, d_each
+            tangents = {name: np.array([run.observe(name, df[i], dq[i]) for i in range(len(dq))]) for name in run.names}
+        load_slope, try_dtau = state.load_slope, state.try_dtau
+        if run.max_change is not None:
+            d_drive = run.drive(attempt.tau1) - run.drive(state.tau)
+            # the secant of this step; after a snap-back no secant holds, a flat tail is guessed
+            load0, load1 = load_of(state.f, run.pdof), load_of(f, run.pdof)
+            load_slope = 0.0 if attempt.snap or d_drive == 0 else (load1 - load0) / d_drive
+            try_dtau = 2.0 * attempt.dtau
+        peak_scale = max(state.peak_scale, load_of(f, run.pdof))
+        tau, j = attempt.tau1, state.j
+        reached = tau >= run.grid[j] * (1 - 1e-12)
+        if reached:
+            tau, j = run.grid[j], j + 1
+        new = dataclasses.replace(
+            state, q=trial, law=law, d_law=d_law, f=f, stress=stress, strain=strain, t=attempt.t1, tau=tau,
+            u=attempt.u1, slope=state.slope if run.protocol.control is None else attempt.slope, e_el=e_el,
+            w_ext=w_ext, w_int=w_int, released=released, dissipated=dissipated, dissipated_each=each,
+            load_slope=load_slope, try_dtau=try_dtau, peak_scale=peak_scale, k_step=state.k_step + 1, j=j,
+        )  # fmt: skip
+        row = {
+            "time_s": attempt.t1,
+            "iterations": it,
+            "residual_ratio": r / max(peak_scale, scale),
+            "imbalance_ratio": net_free_force(f, run.unknowns.free) / max(peak_scale, 1e-300),
+            "snap_back": float(attempt.snap),
+            "released_energy_Nmm": released,
+            **dict(zip(ENERGIES, (w_ext, e_el, 0.0, dissipated, 0.0))),
+            **{name: run.observe(name, f, trial) for name in run.names},
+        }
+        return new, Step(row, tangents, progress=int(reached))
 
-        def equilibrium(u1, t1, dt):
-            # times as arrays: filter_jit treats Python floats as static (a recompile per step)
-            t1, dt = jnp.asarray(t1, dtype=float), jnp.asarray(dt, dtype=float)
-            trial = q.copy()
-            if control is not None and u != 0.0:
-                # under load control the free DOFs scale with the platen (exactly so in a
-                # linear viscoelastic lattice): the best first guess for creep steps
-                trial[unknowns.free] *= u1 / u
-            trial[pdof] += v_p * (u1 - u)
-            # start from the previous increment's shape (elastic predictor on the unknowns)
-            f, *_ = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
-            trial += unknowns.expand(-solve(unknowns.reduce(np.asarray(f).ravel())))
-            return self._solve(traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale)
+    def _attempt(self, state) -> _Attempt:
+        """The next step, from the next grid time's length (or the step control's try) down by
+        halves while it fails or, with the step control, bends the load too far."""
+        run = state.run
+        control = run.protocol.control
+        grid, j = run.grid, state.j
+        dtau = grid[j] - state.tau if state.try_dtau is None else min(grid[j] - state.tau, state.try_dtau)
+        smallest = (grid[j] - grid[j - 1]) / 2**self.max_cuts * (1 + 1e-9)
+        snap, last_miss, energies, slope1 = False, math.inf, None, state.slope
+        while True:
+            tau1, dt = state.tau + dtau, dtau / state.rate
+            t1 = state.t + dt
+            if control is None:
+                u1 = self.displacement_factor(tau1, run.protocol.ramp)
+                res = self._equilibrium(state, u1, t1, dt)
+            elif run.opening is not None:
+                res, u1, slope1 = self._opened(state, t1, dt, control[1](tau1))
+            else:
+                res, u1, slope1 = self._load_step(
+                    lambda v: self._equilibrium(state, v, t1, dt), run.measure, control[1](tau1), state.u, state.slope
+                )
+            status, trial, f, committed, it, r, scale = res
+            cut = dtau > smallest
+            if status == "ok" and run.max_change is not None:
+                # how far the load departs from the last step's secant, against the peak so far
+                load0, load1 = load_of(state.f, run.pdof), load_of(f, run.pdof)
+                miss = abs(load1 - load0 - state.load_slope * (run.drive(tau1) - run.drive(state.tau)))
+                limit = run.max_change * max(state.peak_scale, load1)
+                # a jump: the load drops by as much at half the step (a corner of the
+                # response, e.g. a strut's peak, drops by half as much)
+                snap = miss > limit and load1 < load0 and miss > SNAP_RATIO * last_miss
+                last_miss = miss
+                energies = self._step_energies(state, trial, f, committed[1], dt)
+                # the trapezoid's error on the step's work, against the step's work plus
+                # its share of the work so far (a floor for the steps where struts chatter)
+                budget = run.max_change * (abs(energies[0]) + abs(state.w_ext) / run.steps)
+                if cut and (miss > limit or (not snap and energies[2] > budget)):
+                    status = "too large"
+            if status == "ok" or not cut:
+                return _Attempt(res, dtau, tau1, t1, dt, u1, slope1, snap, energies)
+            dtau *= 0.5
 
-        def opened(t1, dt, target):
-            """The step under opening control: the drive an unknown of the solve (``Opening``);
-            returns (the result, its drive, the control's secant slope per unit drive)."""
-            t1, dt = jnp.asarray(t1, dtype=float), jnp.asarray(dt, dtype=float)
-            trial = q.copy()
-            opening.start(trial, target, slope)
-            f, *_ = _residual(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt)
-            trial += unknowns.expand(-solve(unknowns.reduce(np.asarray(f).ravel())))
-            opening.project(trial)
-            res = self._solve(traced, specimen, state, trial, t1, dt, K, solve, unknowns, p, peak_scale, opening)
-            u1 = opening.drive_of(res[1])
-            moved = opening.g @ res[1] - opening.g @ q
-            return res, u1, (moved / (u1 - u) if u1 != u else slope)
+    def _failure(self, state, attempt) -> IntegrationError:
+        """The error of a step that failed at its smallest length."""
+        run, (status, *_, r, scale) = state.run, attempt.result
+        control, k, t1 = run.protocol.control, state.k_step + 1, attempt.t1
+        if status == "nonfinite":
+            return NonFiniteStateError(
+                f"non-finite lattice state at t = {t1:.6g} s (step {k}) after {self.max_cuts} cut-backs"
+            )
+        last = load_of(state.f, run.pdof)
+        if control is None:
+            what = ""
+        elif run.opening is not None:  # the drive is free: no equilibrium at this opening
+            what = (
+                f" (opening control: no equilibrium found at {control[0]} = {control[1](attempt.tau1):.6g}; "
+                f"the load {last:.4g} N at the last converged step, {last / max(state.peak_scale, 1e-300):.0%} of the peak)"
+            )
+        else:
+            what = (
+                f" (load control: {control[0]} = {control[1](attempt.tau1):.6g} not reached; beyond the "
+                "specimen's strength or a creep rupture)"
+            )
+        return ConvergenceError(
+            f"quasi-static step {k} did not converge at t = {t1:.6g} s after {self.max_cuts} "
+            f"cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}"
+        )
 
-        def snapshot():
-            """The struts' strains and stresses at the last accepted step, and their dissipation
-            so far where the step control measures it per strut."""
-            strain = specimen.strain(*np.split(jnp.asarray(q.reshape(p, 6)), 2, axis=1))
-            fields = {} if max_change is None else {"dissipated_energy_Nmm": dissipated_each.copy()}
-            return t, np.asarray(strain), np.asarray(stress_old), fields
+    def _step_energies(self, state, trial, f, stress, dt):
+        """(internal work of the step by the trapezoid of its end forces, the elastic energy
+        at its end, the trapezoid's departure from the struts' own work along the step, the
+        struts' dissipation along it; N·mm, ``_path_dissipation`` from the step's start), the
+        struts' strains at its end and their dissipation each (s,)."""
+        run = state.run
+        w_step = float((0.5 * (state.f + f) * (trial - state.q)).sum())
+        e_el = float(_stored_energy(run.specimen, stress, run.k_el))
+        strain = run.specimen.strain(*np.split(jnp.asarray(trial.reshape(run.p, 6)), 2, axis=1))
+        d_each = np.asarray(
+            _path_dissipation(
+                run.traced, run.specimen, state.law, state.strain, state.stress, strain, jnp.asarray(state.t),
+                jnp.asarray(dt), run.k_el, PATH_SUBSTEPS,
+            )
+        )  # fmt: skip
+        d_struts = float(d_each.sum())
+        return w_step, e_el, abs(w_step - (e_el - state.e_el) - d_struts), d_struts, strain, d_each
 
-        interrupted = None
-        try:
-            while j <= n_steps:
-                remaining = grid[j] - tau
-                dtau = remaining if try_dtau is None else min(remaining, try_dtau)
-                smallest = (grid[j] - grid[j - 1]) / 2**self.max_cuts * (1 + 1e-9)
-                snap, last_miss = False, math.inf
-                while True:
-                    tau1, dt = tau + dtau, dtau / rate
-                    t1 = t + dt
-                    if control is None:
-                        u1 = self.displacement_factor(tau1, protocol.ramp)
-                        res = equilibrium(u1, t1, dt)
-                    elif opening is not None:
-                        res, u1, slope1 = opened(t1, dt, control[1](tau1))
-                    else:
-                        res, u1, slope1 = self._load_step(
-                            lambda v: equilibrium(v, t1, dt), measure, control[1](tau1), u, slope
-                        )
-                    status, trial, f, committed, it, r, scale = res
-                    cut = dtau > smallest
-                    if status == "ok" and max_change is not None:
-                        # how far the load departs from the last step's secant, against the peak so far
-                        load0, load1 = load_of(f_old, pdof), load_of(f, pdof)
-                        miss = abs(load1 - load0 - load_slope * (drive(tau1) - drive(tau)))
-                        limit = max_change * max(peak_scale, load1)
-                        # a jump: the load drops by as much at half the step (a corner of the
-                        # response, e.g. a strut's peak, drops by half as much)
-                        snap = miss > limit and load1 < load0 and miss > SNAP_RATIO * last_miss
-                        last_miss = miss
-                        energies = step_energies(trial, f, committed[1], dt)
-                        # the trapezoid's error on the step's work, against the step's work plus
-                        # its share of the work so far (a floor for the steps where struts chatter)
-                        budget = max_change * (abs(energies[0]) + abs(w_ext) / steps)
-                        if cut and (miss > limit or (not snap and energies[2] > budget)):
-                            status = "too large"
-                    if status == "ok" or not cut:
-                        break
-                    dtau *= 0.5
-                if status != "ok":
-                    partial = {k: np.asarray(v) for k, v in rows.items()}
-                    if status == "nonfinite":
-                        raise NonFiniteStateError(
-                            f"non-finite lattice state at t = {t1:.6g} s (step {k_step + 1}) "
-                            f"after {self.max_cuts} cut-backs",
-                            partial,
-                        )
-                    if control is None:
-                        what = ""
-                    elif opening is not None:  # the drive is free: no equilibrium at this opening
-                        what = (
-                            f" (opening control: no equilibrium found at {control[0]} = {control[1](tau1):.6g}; "
-                            f"the load {load_of(f_old, pdof):.4g} N at the last converged step, "
-                            f"{load_of(f_old, pdof) / max(peak_scale, 1e-300):.0%} of the peak)"
-                        )
-                    else:
-                        what = (
-                            f" (load control: {control[0]} = {control[1](tau1):.6g} not reached; beyond the "
-                            "specimen's strength or a creep rupture)"
-                        )
-                    raise ConvergenceError(
-                        f"quasi-static step {k_step + 1} did not converge at t = {t1:.6g} s after {self.max_cuts} "
-                        f"cut-backs: residual {r:.3e} N vs reaction {scale:.3e} N{what}",
-                        partial,
-                    )
-                work = 0.5 * (f_old + f) * (trial - q)
-                w_ext, w_int = w_ext + work[pdof].sum(), w_int + work.sum()
-                new_state, stress = committed
-                if max_change is None:  # the trapezoid of the step's work less the elastic energy's change
-                    e_el = float(_stored_energy(specimen, stress, k_el))
-                    dissipated += work.sum() - (e_el - e_el_old)
-                else:
-                    w_step, e_el, _, d_struts, strain_old, d_each = energies
-                    dissipated += d_struts
-                    dissipated_each += d_each
-                    if snap:  # the struts' own dissipation between the two equilibria; the rest is released
-                        released += w_step - (e_el - e_el_old) - d_struts
-                if d_material is not None:
-                    dq, df, d_state = _step_sensitivity(
-                        traced, d_material, specimen, state, d_state, trial, jnp.asarray(t1), jnp.asarray(dt),
-                        K, unknowns, p,
-                    )  # fmt: skip
-                    for name in names:
-                        d_rows[name].append(np.array([observe(name, df[i], dq[i]) for i in range(len(dq))]))
-                if max_change is not None:
-                    d_drive = drive(tau1) - drive(tau)
-                    # the secant of this step; after a snap-back no secant holds, a flat tail is guessed
-                    load_slope = 0.0 if snap or d_drive == 0 else (load_of(f, pdof) - load_of(f_old, pdof)) / d_drive
-                    try_dtau = 2.0 * dtau
-                q, state, t, tau, u, f_old = trial, new_state, t1, tau1, u1, f
-                stress_old, e_el_old = stress, e_el
-                peak_scale = max(peak_scale, load_of(f, pdof))
-                if control is not None:
-                    slope = slope1
-                k_step += 1
-                if tau >= grid[j] * (1 - 1e-12):
-                    tau, j = grid[j], j + 1
-                    bar.update(1)
-                net = net_free_force(f, unknowns.free)
-                rows["time_s"].append(t)
-                rows["iterations"].append(it)
-                rows["residual_ratio"].append(r / max(peak_scale, scale))
-                rows["imbalance_ratio"].append(net / max(peak_scale, 1e-300))
-                rows["snap_back"].append(float(snap))
-                rows["released_energy_Nmm"].append(released)
-                for name, e in zip(ENERGIES, (w_ext, e_el, 0.0, dissipated, 0.0)):
-                    rows[name].append(e)
-                for name in names:
-                    rows[name].append(observe(name, f, q))
-                while len(snapshots) < len(self.snapshot_times) and t >= self.snapshot_times[len(snapshots)]:
-                    snapshots.append(snapshot())
-                if protocol.jump is not None and rate == 1.0:
-                    factor = protocol.jump(rows)
-                    if factor is not None:
-                        rate = float(factor)
-                if protocol.stop is not None and protocol.stop(rows):
-                    break
-        except KeyboardInterrupt as exc:  # stop here and keep every complete row
-            interrupted = interruption_reason(exc)
-        except IntegrationError as err:  # the derivatives of the rows it carries go with them
-            if d_rows is not None and err.partial:
-                with_tangents(err.partial, d_rows)
-            raise
-        finally:
-            bar.close()
-        out = with_tangents(recorded(rows, interrupted), d_rows)
-        out["snapshots"] = snapshots + [snapshot()]
-        out["final_q"] = q.reshape(p, 6)
-        out["final_state"] = state
-        return out
+    def _equilibrium(self, state, u1, t1, dt):
+        """The step to the drive ``u1`` at t1 (over dt): its ``_solve`` from the elastic
+        predictor."""
+        run = state.run
+        # times as arrays: filter_jit treats Python floats as static (a recompile per step)
+        t1, dt = jnp.asarray(t1, dtype=float), jnp.asarray(dt, dtype=float)
+        trial = state.q.copy()
+        if run.protocol.control is not None and state.u != 0.0:
+            # under load control the free DOFs scale with the platen (exactly so in a
+            # linear viscoelastic lattice): the best first guess for creep steps
+            trial[run.unknowns.free] *= u1 / state.u
+        trial[run.pdof] += run.v_p * (u1 - state.u)
+        # start from the previous increment's shape (elastic predictor on the unknowns)
+        f, *_ = _residual(run.traced, run.specimen, state.law, jnp.asarray(trial.reshape(run.p, 6)), t1, dt)
+        trial += run.unknowns.expand(-run.solve(run.unknowns.reduce(np.asarray(f).ravel())))
+        return self._solve(
+            run.traced, run.specimen, state.law, trial, t1, dt, run.K, run.solve, run.unknowns, run.p, state.peak_scale
+        )
+
+    def _opened(self, state, t1, dt, target):
+        """The step under opening control: the drive an unknown of the solve (``Opening``);
+        returns (the result, its drive, the control's secant slope per unit drive)."""
+        run, opening = state.run, state.run.opening
+        t1, dt = jnp.asarray(t1, dtype=float), jnp.asarray(dt, dtype=float)
+        trial = state.q.copy()
+        opening.start(trial, target, state.slope)
+        f, *_ = _residual(run.traced, run.specimen, state.law, jnp.asarray(trial.reshape(run.p, 6)), t1, dt)
+        trial += run.unknowns.expand(-run.solve(run.unknowns.reduce(np.asarray(f).ravel())))
+        opening.project(trial)
+        res = self._solve(
+            run.traced, run.specimen, state.law, trial, t1, dt, run.K, run.solve, run.unknowns, run.p,
+            state.peak_scale, opening,
+        )  # fmt: skip
+        u1 = opening.drive_of(res[1])
+        moved = opening.g @ res[1] - opening.g @ state.q
+        return res, u1, (moved / (u1 - state.u) if u1 != state.u else state.slope)
 
     def _load_step(self, equilibrium, measure, target, u, slope):
         """Load control: the displacement factor u1 of the driven DOFs whose equilibrium
@@ -541,61 +569,3 @@ def _observe(obs, f, q) -> float:
     return (
         float(np.sum(f[fi[:, 0], fi[:, 1]] * fw) + np.sum(q[qi[:, 0], qi[:, 1]] * qw)) if (len(fi) or len(qi)) else 0.0
     )
-
-
-def factorised(A):
-    """The solve of a sparse symmetric positive-definite ``A`` (a stiffness of the unknowns) by
-    its LU factors.  A symmetric fill-reducing ordering without pivoting leaves 30 % fewer
-    nonzeros in L + U than the default COLAMD, and stepped relaxation's iterations are mostly
-    this solve (docs/notes/performance-decisions.md)."""
-    return spla.splu(
-        A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
-    ).solve
-
-
-def newton_correction(traced, specimen, state, trial, f, t1, dt, K, solve, unknowns, p, iterative=True, opening=None):
-    """The Newton correction of the unknowns at ``trial`` (forces ``f``): −(Bᵀ Kt B)⁻¹ Bᵀ f with
-    Kt assembled from the law's forward-mode tangent, regularised by 1e-9 K (struts at the peak
-    of their boundary have zero tangent); the elastic (modified Newton) correction where Kt is
-    singular beyond repair.  ``iterative``: try GMRES preconditioned by the elastic ``solve``
-    first (``_tangent_solve``); else a direct sparse solve, the cheaper one where Kt is far
-    from K (many softened struts).  With an ``Opening`` the drive is an unknown too: the
-    bordered system [Bᵀ Kt B, Bᵀ Kt e; gᵀ B, gᵀ e] by elimination (two solves with Bᵀ Kt B)."""
-    r_x = unknowns.reduce(f)
-    kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(trial.reshape(p, 6)), t1, dt))
-    Kt_full = specimen.stiffness_matrix(kt) + 1e-9 * K
-    Kt = unknowns.matrix(Kt_full).tocsr()
-    if opening is not None:
-        rhs = np.stack([r_x, unknowns.reduce(Kt_full @ opening.drive)], axis=1)
-        ab = _direct_solve(Kt, rhs)
-        if not np.all(np.isfinite(ab)):
-            moved = trial - unknowns.expand(solve(r_x))  # the elastic correction, then the control
-            opening.project(moved)
-            return moved - trial
-        dq_a, dq_b = -unknowns.expand(ab[:, 0]), opening.drive - unknowns.expand(ab[:, 1])
-        du = (opening.target - opening.g @ (trial + dq_a)) / (opening.g @ dq_b)
-        return dq_a + du * dq_b
-    dx = _tangent_solve(Kt, r_x, solve) if iterative else _direct_solve(Kt, r_x)
-    return -unknowns.expand(dx if np.all(np.isfinite(dx)) else solve(r_x))
-
-
-def _tangent_solve(Kt, rhs, elastic_solve):
-    """Kt⁻¹ rhs: GMRES preconditioned by the factorised elastic stiffness, which takes a few
-    iterations while Kt stays close to K (creep, little damage) and saves a fresh sparse LU per
-    solve; else a direct solve; NaN where Kt is singular beyond repair."""
-    n = rhs.size
-    M = spla.LinearOperator((n, n), matvec=elastic_solve, dtype=float)
-    dx, info = spla.gmres(Kt, rhs, M=M, rtol=1e-10, atol=0.0, restart=40, maxiter=3)
-    if info == 0 and np.all(np.isfinite(dx)):
-        return dx
-    return _direct_solve(Kt, rhs)
-
-
-def _direct_solve(Kt, rhs):
-    """Kt⁻¹ rhs by a sparse LU; NaN where Kt is singular beyond repair."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", spla.MatrixRankWarning)
-            return spla.spsolve(Kt.tocsc(), rhs)
-    except RuntimeError:  # SuperLU: singular beyond repair
-        return np.full(rhs.shape, np.nan)

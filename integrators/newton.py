@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from .base import check_count
-from .load_stepping import LoadStepping, newton_correction
+from .load_stepping import LoadStepping
+from .tangent import newton_correction
 
 
 class Newton(LoadStepping):

@@ -10,7 +10,8 @@ import numpy as np
 from .base import check_count
 from .equilibrium import load as load_of
 from .equilibrium import net_free_force
-from .load_stepping import LoadStepping, _strut_tangent, factorised, newton_correction
+from .load_stepping import LoadStepping
+from .tangent import factorised, newton_correction, strut_tangent
 
 
 class SteppedRelaxation(LoadStepping):
@@ -132,7 +133,7 @@ class SteppedRelaxation(LoadStepping):
     def _stiffened(traced, specimen, state, q, t1, dt, unknowns, p):
         """The solve of the unknowns' stiffness with each strut's max(k_el, |diagonal of its
         consistent tangent at ``q``|), or None where no strut is stiffer than elastic."""
-        kt = np.asarray(_strut_tangent(traced, specimen, state, jnp.asarray(q.reshape(p, 6)), t1, dt))
+        kt = np.asarray(strut_tangent(traced, specimen, state, jnp.asarray(q.reshape(p, 6)), t1, dt))
         k_el = np.asarray(traced.elastic_stiffness(specimen.struts))
         k = np.maximum(k_el, np.abs(np.diagonal(kt, axis1=1, axis2=2)))
         if not np.any(k > k_el):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import ClassVar
 
@@ -11,10 +12,11 @@ import jax.numpy as jnp
 import jax.tree_util as jtu
 import numpy as np
 
-from .base import AbstractIntegrator, check_count, check_inputs, interruption_reason
+from .base import check_count
 from .errors import ConvergenceError, NonFiniteStateError
 from .interfaces import AbstractSpecimen, AbstractStrutProtocol
-from .progress import Progress
+from .loop import AbstractStepper, Start, Step
+from .rows import Rows
 
 
 def as_traced(tree):
@@ -89,7 +91,33 @@ def _run_chunk(settings, stress_mask, material, struts, carry, inputs):
     return jax.lax.scan(step, carry, inputs)
 
 
-class StrutControl(AbstractIntegrator):
+class _StrutSetup(eqx.Module):
+    """What a strut run holds fixed: the control mask, the law, the strut, the step times and
+    targets padded to whole chunks (``active`` False on the padding)."""
+
+    mask: tuple
+    traced: object
+    struts: object
+    times: np.ndarray
+    t_end: np.ndarray
+    dt: np.ndarray
+    target: np.ndarray
+    active: np.ndarray
+    n: int
+    n_chunks: int
+
+
+class StrutState(eqx.Module):
+    """A strut run after its last chunk: the scan's carry (law state, strain, stress), the
+    chunks and steps done."""
+
+    run: _StrutSetup
+    carry: tuple
+    chunk: int = 0
+    done: int = 0
+
+
+class StrutControl(AbstractStepper):
     """Steps one strut through a ``Protocol``; each of (N, M, L) is strain- or
     stress-controlled.  Stress-controlled components are found by Newton on the
     law's own tangent (``jax.jacfwd``), starting from an elastic predictor, with the
@@ -107,6 +135,7 @@ class StrutControl(AbstractIntegrator):
 
     specimen_type: ClassVar[type] = AbstractSpecimen
     protocol_type: ClassVar[type] = AbstractStrutProtocol
+    block_rows: ClassVar[bool] = True  # a chunk's rows at a time
 
     rtol: float = 1e-10
     atol: float = 1e-9
@@ -132,18 +161,16 @@ class StrutControl(AbstractIntegrator):
             "refine": self.refine,
         }
 
-    def integrate(self, specimen, material, protocol, *, progress=None) -> dict:
-        check_inputs(specimen, material, protocol, self.specimen_type, self.protocol_type)
+    def init(self, specimen, material, protocol) -> Start:
         struts = specimen.struts
         if struts.n != 1:
             raise ValueError(f"StrutControl drives one strut; the specimen has {struts.n}")
         state = material.init_state(struts)  # geometry checks raise here, before tracing
         material.check_times(protocol.time)
-        mask = tuple(bool(b) for b in protocol.stress_controlled)
         times = np.asarray(protocol.time, dtype=float)
         values = np.asarray(protocol.value, dtype=float)
         K = self.refine
-        if K > 1:  # K substeps per protocol step, every K-th row kept (``partial``)
+        if K > 1:  # K substeps per protocol step, every K-th row kept (``finish``)
             at = np.arange((len(times) - 1) * K + 1) / K
             grid = np.arange(len(times))
             values = np.stack([np.interp(at, grid, values[:, c]) for c in range(values.shape[1])], axis=1)
@@ -151,65 +178,68 @@ class StrutControl(AbstractIntegrator):
         n = len(times) - 1
         n_chunks = max(1, math.ceil(n / self.chunk))
         pad = n_chunks * self.chunk - n
-        t_end = np.concatenate([times[1:], np.full(pad, times[-1])])
-        dt = np.concatenate([np.diff(times), np.zeros(pad)])
-        target = np.concatenate([values[1:], np.repeat(values[-1:], pad, axis=0)])
-        active = np.concatenate([np.ones(n, bool), np.zeros(pad, bool)])
-
-        traced_material = as_traced(material)
-        carry = (state, jnp.zeros(3), jnp.zeros(3))
-        settings = (self.rtol, self.atol, self.max_iter)
-        rows = {
-            "strain": [np.zeros((1, 3))],
-            "stress": [np.zeros((1, 3))],
-            "newton_iterations": [np.zeros(1, int)],
-            "residual_MPa": [np.zeros(1)],
+        run = _StrutSetup(
+            mask=tuple(bool(b) for b in protocol.stress_controlled),
+            traced=as_traced(material),
+            struts=struts,
+            times=times,
+            t_end=np.concatenate([times[1:], np.full(pad, times[-1])]),
+            dt=np.concatenate([np.diff(times), np.zeros(pad)]),
+            target=np.concatenate([values[1:], np.repeat(values[-1:], pad, axis=0)]),
+            active=np.concatenate([np.ones(n, bool), np.zeros(pad, bool)]),
+            n=n,
+            n_chunks=n_chunks,
+        )
+        first = {
+            "time_s": times[:1],
+            "strain": np.zeros((1, 3)),
+            "stress": np.zeros((1, 3)),
+            "newton_iterations": np.zeros(1, int),
+            "residual_MPa": np.zeros(1),
         }
-        done = 0
-        bar = Progress(n, "strut", progress, long=4 * self.chunk)
+        start = StrutState(run=run, carry=(state, jnp.zeros(3), jnp.zeros(3)))
+        return Start(start, first, None, total=n, long=4 * self.chunk)
 
-        def partial():
-            out = {k: np.concatenate(v) for k, v in rows.items()}
-            n = min(len(v) for v in out.values())  # an interrupt may land between two appends
-            out = {k: v[:n] for k, v in out.items()}
-            out["time_s"] = times[:n]
-            return {k: v[::K] for k, v in out.items()}
+    def done(self, state) -> bool:
+        return state.chunk >= state.run.n_chunks
 
-        try:
-            for c in range(n_chunks):
-                sl = slice(c * self.chunk, (c + 1) * self.chunk)
-                inputs = tuple(jnp.asarray(a[sl]) for a in (t_end, dt, target, active))
-                carry, out = _run_chunk(settings, mask, traced_material, struts, carry, inputs)
-                x, s, it, rn, ok, finite = (np.asarray(o) for o in out)
-                m = int(active[sl].sum())
-                bad_finite = ~finite[:m]
-                bad_conv = ~ok[:m]
-                first_bad = min([int(np.argmax(b)) for b in (bad_finite, bad_conv) if b.any()], default=m)
-                rows["strain"].append(x[:first_bad])
-                rows["stress"].append(s[:first_bad])
-                rows["newton_iterations"].append(it[:first_bad])
-                rows["residual_MPa"].append(rn[:first_bad])
-                if first_bad < m:
-                    k = done + first_bad + 1
-                    where = f"step {k} of {n} (t = {t_end[k - 1]:.6g} s, target {target[k - 1].tolist()})"
-                    if bad_finite[first_bad]:
-                        raise NonFiniteStateError(
-                            f"non-finite stress or state at {where}; strain {x[first_bad].tolist()}, "
-                            f"stress {s[first_bad].tolist()}",
-                            partial(),
-                        )
-                    raise ConvergenceError(
-                        f"mixed control did not converge at {where}: residual {rn[first_bad]:.3e} MPa "
-                        f"after {int(it[first_bad])} Newton iterations (the controlled stress may exceed "
-                        "the strength, or the step may be too large)",
-                        partial(),
-                    )
-                done += m
-                bar.update(m)
-        except KeyboardInterrupt as exc:  # stop here and keep every complete step
-            out = partial()
-            out["interrupted"] = interruption_reason(exc)
-            return out
-        finally:
-            bar.close()
-        return partial()
+    def step(self, state):
+        """One chunk of steps: its rows up to the first that failed, and the failure."""
+        run, c = state.run, state.chunk
+        sl = slice(c * self.chunk, (c + 1) * self.chunk)
+        inputs = tuple(jnp.asarray(a[sl]) for a in (run.t_end, run.dt, run.target, run.active))
+        settings = (self.rtol, self.atol, self.max_iter)
+        carry, out = _run_chunk(settings, run.mask, run.traced, run.struts, state.carry, inputs)
+        x, s, it, rn, ok, finite = (np.asarray(o) for o in out)
+        m = int(run.active[sl].sum())
+        bad_finite, bad_conv = ~finite[:m], ~ok[:m]
+        first_bad = min([int(np.argmax(b)) for b in (bad_finite, bad_conv) if b.any()], default=m)
+        done = state.done
+        row = {
+            "time_s": run.times[done + 1 : done + 1 + first_bad],
+            "strain": x[:first_bad],
+            "stress": s[:first_bad],
+            "newton_iterations": it[:first_bad],
+            "residual_MPa": rn[:first_bad],
+        }
+        error = None
+        if first_bad < m:
+            k = done + first_bad + 1
+            where = f"step {k} of {run.n} (t = {run.t_end[k - 1]:.6g} s, target {run.target[k - 1].tolist()})"
+            if bad_finite[first_bad]:
+                error = NonFiniteStateError(
+                    f"non-finite stress or state at {where}; strain {x[first_bad].tolist()}, "
+                    f"stress {s[first_bad].tolist()}"
+                )
+            else:
+                error = ConvergenceError(
+                    f"mixed control did not converge at {where}: residual {rn[first_bad]:.3e} MPa "
+                    f"after {int(it[first_bad])} Newton iterations (the controlled stress may exceed "
+                    "the strength, or the step may be too large)"
+                )
+        new = dataclasses.replace(state, carry=carry, chunk=c + 1, done=done + m)
+        return new, Step(row, progress=m, error=error)
+
+    def finish(self, state, rows: Rows) -> Rows:
+        """The rows of the protocol's times (every ``refine``-th substep)."""
+        return dataclasses.replace(rows, columns={k: v[:: self.refine] for k, v in rows.columns.items()})

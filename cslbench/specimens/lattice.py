@@ -105,11 +105,10 @@ class LatticeSpecimen(AbstractLatticeSpecimen):
         (n, 3, 3) tangent), MPa."""
         return stiffness_matrix(self.data, strut_stiffness)
 
-    def table(self, raw: dict, material) -> dict:
-        """The recorded observations and energies, with the nominal strain (the driven end's
-        displacement over the specimen length along z) second."""
-        n = len(raw["time_s"])
-        rows = {k: np.asarray(v) for k, v in raw.items() if isinstance(v, np.ndarray) and v.ndim == 1 and len(v) == n}
+    def table(self, rows, material) -> dict:
+        """The recorded observations and energies (``integrators.rows.Rows``), with the nominal
+        strain (the driven end's displacement over the specimen length along z) second."""
+        rows = {k: np.asarray(v) for k, v in rows.columns.items() if np.ndim(v) == 1}
         cols = {"time_s": rows.pop("time_s")}
         if "end_displacement_mm" in rows:
             cols["nominal_strain"] = rows.pop("end_displacement_mm") / self.data.shape.size[2]
@@ -159,7 +158,7 @@ class StrutBlock(AbstractSpecimen):
             stress, self.struts.area, self.ends, self.positions, self.centres, self.frames, self.positions.shape[0]
         )
 
-    def table(self, raw: dict, material) -> dict:
+    def table(self, rows, material) -> dict:
         raise TypeError("a StrutBlock is a part of a LatticeSpecimen's step, not a specimen to run")
 
     def describe(self) -> dict:

@@ -49,7 +49,7 @@ class SingleStrut(AbstractSpecimen):
     def forces(self, stress):
         return strut_forces(stress, self.struts.area, self.ends, self.positions, self.centre, self.frames, 2)
 
-    def table(self, raw: dict, material) -> dict:
+    def table(self, raw, material) -> dict:
         """Time, the (N, M, L) components, shear resultants, the effective values at the
         law's α, ω and the solver's iterations and residual."""
         strain, stress = raw["strain"], raw["stress"]

@@ -52,8 +52,8 @@ def _strength(out):
         residual_ratio=np.asarray(out["residual_ratio"]),
         rtol=1e-9,
     )
-    if "tangents" in out:
-        rows.tangents = {k: np.asarray(out["tangents"][k]) for k in COLUMNS}
+    if out.tangents is not None:
+        rows.tangents = {k: np.asarray(out.tangents[k]) for k in COLUMNS}
     return rows
 
 
@@ -80,7 +80,7 @@ def test_load_stepping_derivatives_match_central_differences(bar, tension, free)
             ps = with_values(BASE, [name], values(BASE, [name]) * np.exp(sign * 1e-5))
             runs.append(_run(bar, integ, ps, tension))
         fd = (runs[0]["sigma_A_MPa"][pre] - runs[1]["sigma_A_MPa"][pre]) / 2e-5
-        d = out["tangents"]["sigma_A_MPa"][pre, j]
+        d = out.tangents["sigma_A_MPa"][pre, j]
         assert abs(d - fd) <= 1e-3 * max(abs(fd), 1e-3 * sigma[pre]), (name, d, fd)
         fd = (measure("strength", [_strength(runs[0])])[0] - measure("strength", [_strength(runs[1])])[0]) / 2e-5
         assert abs(jvp[j] - fd) <= 0.05 * max(abs(fd), 1e-3 * value), (name, jvp[j], fd)
@@ -100,7 +100,7 @@ def test_relaxation_derivatives_match_central_differences_before_cracking(bar):
     out = _run(bar, explicit, BASE, protocol, ("csl.E_a", "csl.E_c"))
     for j, name in enumerate(("csl.E_a", "csl.E_c")):
         fd = _fd(bar, explicit, protocol, name, 1e-5, -1)
-        jvp = out["tangents"]["sigma_A_MPa"][-1, j]
+        jvp = out.tangents["sigma_A_MPa"][-1, j]
         assert abs(jvp - fd) <= 1e-3 * abs(fd), (name, jvp, fd)
 
 

@@ -60,7 +60,7 @@ def test_dissipation_is_located_in_the_strut_that_softens(stable):
     nothing (1e-9 of it) in the stiff one, which stays elastic; the per-strut figures add up to
     the row's total."""
     out, _ = stable
-    t, _, _, fields = out["snapshots"][-1]
+    t, _, _, fields = out.snapshots[-1]
     each = fields["dissipated_energy_Nmm"]
     assert t == pytest.approx(out["time_s"][-1])
     assert each[0] == pytest.approx(PARAMS.G_t * STABLE[0], rel=1e-3)

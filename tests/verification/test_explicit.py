@@ -63,7 +63,7 @@ def test_energy_balance_through_fracture(bar, tmp_path, blocks):
     assert a.max() > 2.0 and abs(a[-len(a) // 4 :].mean()) < 0.2 * a.max()
     # crack openings of the broken bar, as a VTK snapshot: a band of open struts
     k = np.asarray(law.elastic_stiffness(spec.struts))
-    w = np.asarray(materials.crack_opening(out["final_strain"], out["final_stress"], k, np.asarray(spec.struts.l)))
+    w = np.asarray(materials.crack_opening(out.final.strain, out.final.stress, k, np.asarray(spec.struts.l)))
     assert w.max() > 10 * np.median(w) and w.max() > 1e-3  # localised, and open by more than a micron
     import meshio
 
@@ -98,12 +98,12 @@ def test_strut_blocks_give_the_unsplit_run(bar, law_name):
         np.testing.assert_allclose(
             three[k][elastic], one[k][elastic], rtol=0, atol=1e-12 * np.abs(one[k]).max(), err_msg=k
         )
-    for a, b in zip(jax.tree_util.tree_leaves(one["final_state"]), jax.tree_util.tree_leaves(three["final_state"])):
+    for a, b in zip(jax.tree_util.tree_leaves(one.final.state), jax.tree_util.tree_leaves(three.final.state)):
         assert a.shape == b.shape and a.shape[0] == spec.struts.n
-    assert three["final_strain"].shape == (spec.struts.n, 3)
+    assert three.final.strain.shape == (spec.struts.n, 3)
     if law_name == "elastic":
         assert elastic.all()
-        for a, b in [(one["final_strain"], three["final_strain"]), (one["final_stress"], three["final_stress"])]:
+        for a, b in [(one["final_strain"], three.final.strain), (one["final_stress"], three["final_stress"])]:
             np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max())
 
 

@@ -51,7 +51,7 @@ def test_relaxation_matches_explicit_at_a_slow_rate(rate_runs):
     on_dr = np.interp(ex["time_s"][: k + 1], dr["time_s"], dr["sigma_A_MPa"])
     assert np.max(np.abs(on_dr - ex["sigma_A_MPa"][: k + 1])) < 0.03 * peak
     assert dr["sigma_A_MPa"].max() == pytest.approx(peak, rel=0.03)
-    assert dr["time_scale"] != 1.0 and dr["damping_per_s"] > 0
+    assert dr.info["time_scale"] != 1.0 and dr.info["damping_per_s"] > 0
 
 
 def test_relaxation_follows_the_descending_branch_in_balance(rate_runs):

@@ -40,8 +40,8 @@ def test_explicit_refine_halves_the_time_step(chain):
     spec, protocol = chain
     law = materials.Elastic(PARAMS.csl)
     runs = [ExplicitDynamics(refine=k, rows=5).integrate(spec, law, protocol, progress=False) for k in (1, 2)]
-    assert runs[1]["dt_s"] == pytest.approx(0.5 * runs[0]["dt_s"], rel=1e-12)
-    assert runs[1]["steps"] >= 2 * runs[0]["steps"] - 1
+    assert runs[1].info["dt_s"] == pytest.approx(0.5 * runs[0].info["dt_s"], rel=1e-12)
+    assert runs[1].info["steps"] >= 2 * runs[0].info["steps"] - 1
 
 
 def test_dynamic_relaxation_refine_drives_k_times_slower(chain):
