@@ -65,10 +65,8 @@ class Result:
         self.data.to_csv(written[0], index=False, float_format="%.10g")
         written[1].write_text(json.dumps(self.meta, indent=2, default=json_default) + "\n")
         if self.spec is not None:
-            from ..spec import spec_text
-
             written.append(d / "spec.toml")
-            written[-1].write_text(spec_text(self.spec))
+            written[-1].write_text(self.spec.toml())
         if self.snapshots and self.lattice is not None:
             from .vtk import write_vtk
 

@@ -17,9 +17,10 @@ from ..driver import run
 from ..io.results import Result
 from ..lattice.geometry import PlacementError
 from ..protocols.lattice import sustained, uniaxial
+from ..spec.creep import creep_parameters
 from ..spec.lattice import LatticeTest
 from ..specimens import LatticeSpecimen, Prism
-from .strut_creep import DAY, creep_parameters
+from .strut_creep import DAY
 
 
 def placed_geometry(specimen: str, seed: int, particles_scale: float, *, mix=None):

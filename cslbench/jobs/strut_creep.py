@@ -16,16 +16,6 @@ from ..specimens import SingleStrut
 DAY = protocols.SECONDS_PER_DAY
 
 
-def creep_parameters(params, age_days: float) -> materials.ParameterSet:
-    """``materials.parameter_set(params)`` with the age at loading set to ``age_days``
-    (a given ``ParameterSet`` is used as is: its own age)."""
-    if isinstance(params, materials.ParameterSet):
-        return params
-    return materials.parameter_set(
-        params, sections=registry.law_sections(), **{"ms.age_at_loading_days": float(age_days)}
-    )
-
-
 def creep_test(law="ms", **options) -> Result:
     """Hold ``stress_MPa`` (normal) on a strut with aggregate length ``l_a`` and mortar
     length ``l_c`` (mm; l = l_a + l_c, equal particles d = l_a) from age ``age_days``

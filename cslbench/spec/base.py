@@ -27,3 +27,10 @@ class AbstractTest:
         """The test's own fields (not the parameter set), as ``spec.toml``'s ``[test]`` holds them."""
         out = {name: getattr(self, name) for name in self.option_names()}
         return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
+
+    def toml(self) -> str:
+        """The test as the text of ``spec.toml`` (``files.spec_text``): what a result writes
+        beside ``results.csv`` and ``cslbench run`` reads back."""
+        from .files import spec_text  # files reads every kind of test; a test needs it only here
+
+        return spec_text(self)

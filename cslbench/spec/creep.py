@@ -17,6 +17,16 @@ from .base import AbstractTest
 from .strut import SOLVERS
 
 
+def creep_parameters(params, age_days: float) -> materials.ParameterSet:
+    """``materials.parameter_set(params)`` with the age at loading set to ``age_days``
+    (a given ``ParameterSet`` is used as is: its own age)."""
+    if isinstance(params, materials.ParameterSet):
+        return params
+    return materials.parameter_set(
+        params, sections=registry.law_sections(), **{"ms.age_at_loading_days": float(age_days)}
+    )
+
+
 @dataclass(frozen=True)
 class CreepTest(AbstractTest):
     """``stress_MPa`` (normal, MPa; negative = compression) held on a strut of aggregate length
@@ -44,8 +54,6 @@ class CreepTest(AbstractTest):
         of overrides; a ``ParameterSet`` is used as is, with its own age) becomes the set, its
         age at loading ``age_days``."""
         cls._unknown_options(options, {"params", "age_days"})
-        from ..jobs.strut_creep import creep_parameters
-
         _positive("age_days", age_days)
         return cls(parameters=creep_parameters(params, age_days), age_days=age_days, **options)
 
@@ -54,8 +62,6 @@ class CreepTest(AbstractTest):
             raise ValueError(f"law = {self.law!r} must be a name (a string)")
         registry.laws.check(self.law, "law")
         if self.parameters is None:
-            from ..jobs.strut_creep import creep_parameters
-
             object.__setattr__(self, "parameters", creep_parameters(None, self.age_days))
         if not isinstance(self.parameters, materials.ParameterSet):
             raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (CreepTest.create makes one)")
