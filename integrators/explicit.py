@@ -255,6 +255,11 @@ def _stacked(observations, names, k_idx, k_w):
     return jnp.asarray(idx), jnp.asarray(w)
 
 
+def _segment(schedule, index) -> tuple:
+    """(time scale, time offset) of the schedule entry that chunk ``index`` runs under."""
+    return [e for e in schedule if e[0] <= index][-1][1:]
+
+
 class _ExplicitSetup(eqx.Module):
     """What an explicit run holds fixed: the time step, its chunking into jitted calls and
     rows, the masses, the prescribed motion and the observations' stacked entries."""
@@ -504,7 +509,7 @@ class ExplicitDynamics(AbstractStepper):
     def _run_chunk(self, run, schedule, index, carry, steps, watch=None):
         """``steps`` steps from ``carry`` as chunk ``index`` (under its schedule entry: the
         law's time is t·scale + offset)."""
-        scale, off = [e for e in schedule if e[0] <= index][-1][1:]
+        scale, off = _segment(schedule, index)
         return _chunk(
             run.dt, self.damping, scale, jnp.asarray(off), run.traced, run.blocks, carry, run.mass, run.presc,
             run.v_p, *run.args, steps, watch,
@@ -516,7 +521,7 @@ class ExplicitDynamics(AbstractStepper):
         run = state.run
         if self.material_tangents is None:
             return (*self._run_chunk(run, state.schedule, index, carry, steps), None, None)
-        scale, off = [e for e in state.schedule if e[0] <= index][-1][1:]
+        scale, off = _segment(state.schedule, index)
         return _chunk_tangents(
             run.dt, self.damping, scale, jnp.asarray(off), run.traced, self.material_tangents, run.blocks, carry,
             d_carry, run.mass, run.presc, run.v_p, *run.args, steps,

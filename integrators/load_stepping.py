@@ -124,7 +124,6 @@ class LoadStepState(eqx.Module):
     u: float = 0.0
     e_el: float = 0.0
     w_ext: float = 0.0
-    w_int: float = 0.0
     released: float = 0.0
     dissipated: float = 0.0
     try_dtau: float | None = None
@@ -347,7 +346,7 @@ class LoadStepping(AbstractStepper):
         if status != "ok":
             raise self._failure(state, attempt)
         work = 0.5 * (state.f + f) * (trial - state.q)
-        w_ext, w_int = state.w_ext + work[run.pdof].sum(), state.w_int + work.sum()
+        w_ext = state.w_ext + work[run.pdof].sum()
         law, stress = committed
         dissipated, released, each, strain = state.dissipated, state.released, state.dissipated_each, state.strain
         if run.max_change is None:  # the trapezoid of the step's work less the elastic energy's change
@@ -381,7 +380,7 @@ class LoadStepping(AbstractStepper):
         new = dataclasses.replace(
             state, q=trial, law=law, d_law=d_law, f=f, stress=stress, strain=strain, t=attempt.t1, tau=tau,
             u=attempt.u1, slope=state.slope if run.protocol.control is None else attempt.slope, e_el=e_el,
-            w_ext=w_ext, w_int=w_int, released=released, dissipated=dissipated, dissipated_each=each,
+            w_ext=w_ext, released=released, dissipated=dissipated, dissipated_each=each,
             load_slope=load_slope, try_dtau=try_dtau, peak_scale=peak_scale, k_step=state.k_step + 1, j=j,
         )  # fmt: skip
         row = {
