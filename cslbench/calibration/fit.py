@@ -28,6 +28,11 @@ from .quantities import ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
+JACOBIANS = ("auto", "broyden")
+"""How the gradient method gets its Jacobians: ``auto``, at every accepted point, forward-mode JAX
+where it holds and secants elsewhere; ``broyden``, secants at the start only (no forward-mode
+runs), then at each accepted point Broyden's rank-one update from the step just taken, which
+costs no run (for runs so dear that a secant per free parameter per step is out of reach)."""
 SECANT_STEP = math.log(1.05)
 """Step in log p of the differences that give the other targets' derivatives (5 %).  A peak of
 a lattice is where struts fail one after another: a jagged function of the parameters, whose
@@ -53,6 +58,9 @@ class Evaluation:
     wall_s: float = 0.0
     sources: list | None = None
     """Per target, where its row of ``jacobian`` came from (``"jax"`` or ``"secant: why"``)."""
+    caveats: list | None = None
+    """Per target, ``derivative_caveat`` read off this evaluation's own runs (None: not read):
+    where it is a reason, a derivative run along the same path would not hold either."""
 
     def to_json(self) -> dict:
         return {
@@ -63,6 +71,7 @@ class Evaluation:
             "error": self.error,
             "wall_s": self.wall_s,
             "sources": self.sources,
+            "caveats": self.caveats,
         }
 
     @classmethod
@@ -76,6 +85,7 @@ class Evaluation:
             d["error"],
             d["wall_s"],
             d.get("sources"),
+            d.get("caveats"),
         )
 
 
@@ -171,7 +181,7 @@ class Problem:
         return with_values(self.start, self.free, [float(v) for v in np.exp(x)])
 
     # --- evaluations -------------------------------------------------------------------
-    def _key(self, x, kind, only=None) -> str:
+    def _key(self, x, kind, only=None, forward=True) -> str:
         d = {
             "x": [float(f"{v:.15g}") for v in x],
             "kind": kind,
@@ -188,28 +198,29 @@ class Problem:
             **({"refine": self.refine} if self.refine != 1 else {}),
         }
         if kind == "jacobian":  # where each row comes from (derivative_caveat) is part of the result
-            d["derivatives"] = "jax where the steps converged, else secants"
+            d["derivatives"] = "jax where the steps converged, else secants" if forward else "secants only"
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
-    def evaluate(self, x, jacobian: bool = False, only=None) -> Evaluation:
+    def evaluate(self, x, jacobian: bool = False, only=None, forward: bool = True) -> Evaluation:
         """The targets at log-parameters ``x`` (with their derivatives when ``jacobian``),
         from the cache when this point was evaluated before.  ``only`` (indices of targets,
         values only): run just their lattice runs, the other values NaN (a secant step needs
-        only the targets without a forward-mode derivative)."""
+        only the targets without a forward-mode derivative).  ``forward=False``: every row of
+        the Jacobian by secants, no forward-mode run tried."""
         x = np.asarray(x, float)
         kind = "jacobian" if jacobian else "values"
         if only is not None:
             only = sorted({int(i) for i in only})
             if jacobian or only == list(range(len(self.targets))):
                 only = None
-        path = None if self.cache is None else self.cache / f"{kind}-{self._key(x, kind, only)}.json"
+        path = None if self.cache is None else self.cache / f"{kind}-{self._key(x, kind, only, forward)}.json"
         if path is not None and path.is_file():
             cached = _read_entry(path)
             if cached is not None:
                 return cached
         start = time.perf_counter()
         try:
-            ev = self._compute(x, jacobian, only)
+            ev = self._compute(x, jacobian, only, forward)
         except (ValueError, IntegrationError) as err:
             ev = Evaluation(x, np.full(len(self.targets), np.nan), error=" ".join(str(err).split()))
         ev.wall_s = time.perf_counter() - start
@@ -248,22 +259,25 @@ class Problem:
             ligament = ligament_area_mm2(scale)
         return RunRows.from_result(res, float(size[0] * size[1]), gauge, ligament)
 
-    def _compute(self, x, jacobian, only=None) -> Evaluation:
+    def _compute(self, x, jacobian, only=None, forward=True) -> Evaluation:
         if jacobian:
             # the values come from their own (cached) evaluation; here only the derivative runs
             base = self.evaluate(x)
             if base.error is not None:
                 return base
-            jac, sources = self._jacobian(x, base.values)
-            return Evaluation(base.x, base.values, jac, base.curves, sources=sources)
+            jac, sources = self._jacobian(x, base, forward)
+            return Evaluation(base.x, base.values, jac, base.curves, sources=sources, caveats=base.caveats)
         ps = self.parameters(x)
         wanted = range(len(self.targets)) if only is None else only
         needed = {run_key(i) for j in wanted for i in self.targets[j].runs()}
         rows = {k: self._run(inputs, ps) for k, inputs in self.runs.items() if k in needed}
         vals = np.full(len(self.targets), np.nan)
+        caveats = [None] * len(self.targets)
         for j in wanted:
             t = self.targets[j]
-            vals[j] = measure(t.quantity, [rows[run_key(i)] for i in t.runs()])[0]
+            runs = [rows[run_key(i)] for i in t.runs()]
+            vals[j] = measure(t.quantity, runs)[0]
+            caveats[j] = derivative_caveat(t.quantity, runs)
         curves = {
             k: {
                 "strain": np.abs(r.columns["gauge_strain"]).tolist(),
@@ -271,19 +285,30 @@ class Problem:
             }
             for k, r in rows.items()
         }
-        return Evaluation(np.asarray(x, float), vals, None, curves)
+        return Evaluation(np.asarray(x, float), vals, None, curves, caveats=caveats)
 
-    def _jacobian(self, x, vals):
+    def _jacobian(self, x, base: Evaluation, forward: bool = True):
         """(d target / d log p, and per target where its row came from): forward-mode JAX
         through the target's runs for the elastic-branch targets, and for the peak targets of
         load-stepped runs where ``derivative_caveat`` finds every step to the peak converged;
-        forward differences of ``SECANT_STEP`` (towards the inside of the bounds) for the rest, each difference step running only their runs."""
+        forward differences of ``SECANT_STEP`` (towards the inside of the bounds) for the rest,
+        each difference step running only their runs.  A target whose values runs (``base``)
+        already failed the caveat gets no derivative run: it retraces the same path.
+        ``forward=False``: secants for every target."""
+        vals = base.values
         jac = np.zeros((len(self.targets), len(self.free)))
         sources = [None] * len(self.targets)
         ps, diff = self.parameters(x), {}
+        caveats = base.caveats or [None] * len(self.targets)
         for i, t in enumerate(self.targets):
+            if not forward:
+                sources[i] = "secant: forward mode not tried (jacobian = broyden)"
+                continue
             if t.quantity not in ELASTIC_QUANTITIES and not registry.load_stepped(t.integrator):
                 sources[i] = f"secant: {t.integrator} is not load-stepped (its tangents do not hold past cracking)"
+                continue
+            if caveats[i] is not None:
+                sources[i] = f"secant: {caveats[i]}"
                 continue
             for inputs in t.runs():
                 k = run_key(inputs)
@@ -314,17 +339,32 @@ def _report_line(problem: Problem, ev: Evaluation, n: int, kind: str) -> str:
     return f"calibrate: evaluation {n} ({kind}): objective {obj:.3e}; " + ", ".join(parts)
 
 
-def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, history=None):
+def broyden_update(jac, dx, dv) -> np.ndarray:
+    """Broyden's rank-one update of the Jacobian ``jac`` (m, p) after the step ``dx`` (p,) moved
+    the values by ``dv`` (m,): the nearest matrix, in the Frobenius norm, that maps ``dx`` onto
+    ``dv`` (the secant equation J dx = dv); every direction orthogonal to ``dx`` keeps ``jac``'s
+    derivative.  Rows update independently, so a row measured otherwise can be left out."""
+    jac, dx, dv = (np.asarray(a, float) for a in (jac, dx, dv))
+    nn = float(dx @ dx)
+    if not nn > 0.0:
+        return jac.copy()
+    return jac + np.outer(dv - jac @ dx, dx) / nn
+
+
+def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, history=None, jacobian: str = "auto"):
     """Fit ``problem``; returns (best Evaluation, evaluations [(kind, Evaluation)], stop reason).
 
     ``max_iter`` bounds the evaluations of the targets (each one lattice run per target's run;
-    with derivatives, one more per run).  The stop reason is ``"targets met"``, ``"budget"``
+    with derivatives, one more per run).  ``jacobian`` (``JACOBIANS``, gradient method only):
+    ``"auto"`` or ``"broyden"``.  The stop reason is ``"targets met"``, ``"budget"``
     (``max_iter`` evaluations), the optimiser's own convergence message, or
     ``"interrupted"``.  ``history(evaluations)`` is called after every evaluation."""
     import scipy.optimize as so
 
     if method not in METHODS:
         raise ValueError(f"method = {method!r} must be one of {list(METHODS)}")
+    if jacobian not in JACOBIANS:
+        raise ValueError(f"jacobian = {jacobian!r} must be one of {list(JACOBIANS)}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
         raise ValueError(f"max_iter = {max_iter!r} must be an integer >= 1")
     evals: list[tuple[str, Evaluation]] = []
@@ -344,8 +384,20 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
             raise TargetsMet
         return problem.residuals(ev.values)
 
+    held: list[Evaluation] = []  # broyden: the Jacobian held from the last accepted point
+
     def jacobian_at(x):
-        ev = problem.evaluate(x, jacobian=True)
+        if jacobian == "broyden" and held and held[-1].jacobian is not None:
+            ev = problem.evaluate(x)  # an accepted point: its values are cached
+            if ev.error is None:
+                last = held[-1]
+                jac = broyden_update(last.jacobian, np.asarray(x) - last.x, ev.values - last.values)
+                n = sum(k == "jacobian" for k, _ in evals)
+                why = f"broyden: the secants of the start, updated by {n} step(s)"
+                ev = Evaluation(ev.x, ev.values, jac, ev.curves, sources=[why] * len(ev.values))
+        else:
+            ev = problem.evaluate(x, jacobian=True, forward=jacobian != "broyden")
+        held.append(ev)
         record("jacobian", ev)
         if ev.jacobian is None:
             at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, np.exp(x)))

@@ -51,6 +51,14 @@ def _calibrate_command(sub, names) -> None:
         help="at most K evaluations of the targets' values; the gradient method adds one derivative "
         "evaluation per step, counted apart in history.csv (default: 20)",
     )
+    cal.add_argument(
+        "--jacobian",
+        default="auto",
+        choices=["auto", "broyden"],
+        help="auto (at every accepted point: forward-mode JAX where it holds, 5 %% secants elsewhere) | "
+        "broyden (secants at the start only, then rank-one updates from each step, which cost no run: for "
+        "runs too dear for a secant per free parameter per step) (default: auto)",
+    )
     _refine_option(cal)
     _params_options(cal)
     _out_option(cal)
@@ -69,6 +77,7 @@ def _calibrate(args) -> int:
         params=_parameter_set(args),
         method=args.method,
         max_iter=args.max_iter,
+        jacobian=args.jacobian,
         refine=args.refine,
         out=args.out,
     )

@@ -10,7 +10,7 @@ from pathlib import Path
 import materials
 
 from .. import registry
-from ..calibration.fit import Problem, fit, missed
+from ..calibration.fit import JACOBIANS, Problem, fit, missed
 from ..calibration.free import values
 from ..calibration.names import check_free
 from ..calibration.report import write_figures, write_history, write_report
@@ -27,6 +27,7 @@ def calibrate(
     params=None,
     method: str = "gradient",
     max_iter: int = 20,
+    jacobian: str = "auto",
     refine: int = 1,
     out,
 ) -> dict:
@@ -38,8 +39,9 @@ def calibrate(
     trust-region reflective, on the targets' derivatives: forward-mode JAX for the elastic-branch
     targets and for peak targets of load-stepped runs whose every step to the peak converged,
     5 % secants elsewhere, ``calibration.fit``) or ``"nelder-mead"``;
-    ``max_iter``: at most this many evaluations of the targets; ``refine``: the runs'
-    ``lattice_run(refine=...)``.
+    ``max_iter``: at most this many evaluations of the targets; ``jacobian``: ``"auto"`` or
+    ``"broyden"`` (``calibration.fit.JACOBIANS``: secants at the start, then rank-one updates
+    that cost no run); ``refine``: the runs' ``lattice_run(refine=...)``.
 
     Writes into ``out``: ``params.toml`` (the complete fitted set), ``report.md``,
     ``history.csv``, ``convergence.png``, ``curves.png``, ``fit.json`` (the stop, whether it was
@@ -49,6 +51,8 @@ def calibrate(
     (``calibration.fit.missed``: why), empty when every target is met.  An interrupt stops the
     fit: the files are written for the best point so far and "reason" starts with "interrupted"."""
     start = time.perf_counter()
+    if jacobian not in JACOBIANS:
+        raise ValueError(f"jacobian = {jacobian!r} must be one of {list(JACOBIANS)}")
     if not isinstance(particles_scale, (int, float)) or not 1e-3 <= particles_scale <= 1e3:
         raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
     target_list, bounds = load_targets(targets)
@@ -87,15 +91,16 @@ def calibrate(
         raise ValueError(f"targets = {str(Path(targets))!r}: {err}") from None  # the file that gave the bounds
     out.mkdir(parents=True, exist_ok=True)
     best, evals, reason = fit(
-        problem, method=method, max_iter=max_iter, history=lambda e: write_history(problem, e, out)
+        problem, method=method, max_iter=max_iter, jacobian=jacobian, history=lambda e: write_history(problem, e, out)
     )
     first = next(ev for kind, ev in evals if kind == "values")
+    how = method if jacobian == "auto" or method != "gradient" else f"{method} (jacobian {jacobian})"
     fitted = problem.parameters(best.x)
     header = "\n".join(
         [
             "Written by cslbench calibrate: a complete parameter set (--params FILE).",
             f"Start set: {ps.source}; targets: {Path(targets).name}; free: {', '.join(problem.free)};",
-            f"lattice particles_scale {problem.particles_scale:g}, seed {problem.seed}; method {method}; stop: {reason.rstrip('.')}.",
+            f"lattice particles_scale {problem.particles_scale:g}, seed {problem.seed}; method {how}; stop: {reason.rstrip('.')}.",
             "Every value not freed is the start set's (E_c written as the number it was).",
         ]
     )
@@ -104,7 +109,7 @@ def calibrate(
     with staged(out) as d:
         materials.write_parameters(fitted, d / "params.toml", header)
         write_history(problem, evals, d)
-        write_report(problem, best, first, evals, reason, d, method=method, wall_s=wall)
+        write_report(problem, best, first, evals, reason, d, method=how, wall_s=wall)
         figures = write_figures(problem, first, best, evals, d)
         not_met = [] if reason.startswith("interrupted") else missed(problem, best, evals, reason)
         summary = {

@@ -6,7 +6,7 @@ import pytest
 
 import materials
 from cslbench.calibration import values
-from cslbench.calibration.fit import Evaluation, Problem, fit
+from cslbench.calibration.fit import Evaluation, Problem, broyden_update, fit
 from cslbench.calibration.quantities import RunRows
 from cslbench.calibration.report import unpinned, write_history, write_report
 from cslbench.calibration.targets import Target
@@ -20,7 +20,7 @@ REF = np.log([3e4, 0.2])
 
 
 class PowerLaws(Problem):
-    def _compute(self, x, jacobian, only=None):
+    def _compute(self, x, jacobian, only=None, forward=True):
         self.computed = getattr(self, "computed", 0) + 1
         v = C * np.exp(A @ (np.asarray(x) - REF))
         return Evaluation(np.asarray(x), v, (A * v[:, None]) if jacobian else None, {})
@@ -184,6 +184,42 @@ def test_jacobian_takes_jax_where_the_steps_converged_and_secants_elsewhere(unco
     else:
         assert ev.sources[0].startswith("secant: step 20 accepted")
         np.testing.assert_allclose(ev.jacobian[0], secant, rtol=1e-12)
+        # the values run already failed the caveat: no derivative run retraces its path
+        assert ("quasistatic", True) not in problem.ran
+
+
+def test_broyden_update_satisfies_the_secant_equation_and_keeps_the_rest():
+    """The update maps the step onto the change of the values exactly, and leaves every
+    direction orthogonal to the step as the held Jacobian had it (Broyden 1965)."""
+    rng = np.random.default_rng(0)
+    jac, dx, dv = rng.normal(size=(3, 4)), rng.normal(size=4), rng.normal(size=3)
+    new = broyden_update(jac, dx, dv)
+    np.testing.assert_allclose(new @ dx, dv, rtol=1e-12, atol=1e-12)
+    w = rng.normal(size=4)
+    w -= (w @ dx) / (dx @ dx) * dx
+    np.testing.assert_allclose(new @ w, jac @ w, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(broyden_update(jac, np.zeros(4), dv), jac)  # no step: kept
+
+
+def test_a_broyden_fit_runs_secants_once_and_no_forward_mode(tmp_path):
+    """``jacobian="broyden"`` on the parabolas: one Jacobian by secants at the start, none of
+    the runs differentiated, and the targets met; the fitted parameters give the strength and
+    the modulus the closed form predicts (strength a²/4b, initial slope a)."""
+    targets = [Target("strength", 15.0, 0.01), Target("modulus", 18000.0, 0.01)]
+    problem = Parabolas(targets, FREE, START, particles_scale=0.15, seed=0, cache=tmp_path / "cache")
+    best, evals, reason = fit(problem, method="gradient", max_iter=30, jacobian="broyden")
+    assert reason == "targets met"
+    assert not any(diff for _, diff in problem.ran)
+    jacs = [ev for k, ev in evals if k == "jacobian"]
+    assert jacs[0].sources[0].startswith("secant: forward mode not tried")
+    assert all(ev.sources[0].startswith("broyden") for ev in jacs[1:])
+    # the runs: the values of each evaluation, and one secant step per free parameter, once
+    assert len(problem.ran) == sum(k == "values" for k, _ in evals) + len(FREE)
+    e_a, g_s = np.exp(best.x)
+    a, b = 2e4 * e_a / 3e4, 5e6 * 0.2 / g_s
+    assert a**2 / (4 * b) == pytest.approx(15.0, rel=0.011)
+    with pytest.raises(ValueError, match=r"jacobian = 'newton' must be one of \['auto', 'broyden'\]"):
+        fit(problem, jacobian="newton")
 
 
 class InterruptedRuns(PowerLaws):
@@ -193,7 +229,7 @@ class InterruptedRuns(PowerLaws):
 
     from_call = 3
 
-    def _compute(self, x, jacobian, only=None):
+    def _compute(self, x, jacobian, only=None, forward=True):
         self.calls = getattr(self, "calls", 0) + 1
         if self.calls >= self.from_call:
 
@@ -207,7 +243,7 @@ class InterruptedRuns(PowerLaws):
                 self._run({"specimen": "prism"}, None)
             finally:
                 jobs.lattice_run = real
-        return super()._compute(x, jacobian, only)
+        return super()._compute(x, jacobian, only, forward)
 
 
 def test_an_interrupted_run_is_not_an_evaluation(tmp_path):
@@ -246,7 +282,7 @@ def test_an_interrupted_calibrate_says_so_and_resumes_to_the_same_fit(tmp_path, 
     )
     calls = []
 
-    def compute(self, x, jacobian, only=None):
+    def compute(self, x, jacobian, only=None, forward=True):
         calls.append(1)
         if interrupt_at is not None and len(calls) == interrupt_at:
             raise KeyboardInterrupt("SIGINT")
@@ -274,7 +310,7 @@ def test_a_fit_that_misses_its_targets_says_why_and_is_not_a_success(tmp_path, c
     from cslbench.cli import main
     from cslbench.jobs.calibrate import calibrate
 
-    def strength_of_G_s(self, x, jacobian, only=None):  # strength = 30 (G_s/0.2)^0.3 MPa
+    def strength_of_G_s(self, x, jacobian, only=None, forward=True):  # strength = 30 (G_s/0.2)^0.3 MPa
         v = np.array([30.0 * np.exp(0.3 * (x[0] - np.log(0.2)))])
         return Evaluation(np.asarray(x), v, np.array([[0.3 * v[0]]]) if jacobian else None, {})
 

@@ -137,6 +137,7 @@ CASES = [
     ([*CAL, "--free", "ms.q1c"], 2, "--free 'ms.q1c' is read by none of the targets' laws"),
     ([*CAL, "--free", "ms.q9"], 2, "the free-able fields of [ms]"),
     ([*CAL, "--free", "csl.G_s", "--method", "newton"], 2, "--method"),
+    ([*CAL, "--free", "csl.G_s", "--jacobian", "secant"], 2, "--jacobian"),
     ([*CAL, "--free", "csl.nope"], 2, "csl.nope"),
     ([*CAL, "--free", "G_s"], 2, "did you mean 'csl.G_s'"),
     ([*CAL, "--free", "csl.G_s", "--params", "nope"], 2, "--params"),
