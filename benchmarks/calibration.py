@@ -17,7 +17,7 @@ from importlib import resources
 
 import record
 
-from cslbench.jobs.calibrate import calibrate
+from cslbench.calibration import calibrate
 from cslbench.jobs.lattice import lattice_run
 
 FREE = ("csl.E_a", "csl.G_s", "csl.c0")

@@ -21,7 +21,8 @@ import numpy as np
 import record
 
 from cslbench.jobs.lattice import lattice_run
-from cslbench.studies.notched import fracture_energy, ligament_area_mm2
+from cslbench.specimens import Notched
+from cslbench.studies.notched import fracture_energy
 
 PRISM = {"specimen": "prism", "mode": "compression", "rate": 3.3e-5, "stop_fraction": 0.8}
 NOTCHED = {
@@ -51,7 +52,7 @@ def _case(name, scale, inputs, integrator) -> dict:
         "worst_imbalance_after_peak": float(d["imbalance_ratio"].iloc[k:].max()),
     }
     if "load_N" in d:
-        out.update(fracture_energy(d, ligament_area_mm2(scale)))
+        out.update(fracture_energy(d, Notched().scaled(scale).ligament_area_mm2))
     return out
 
 

@@ -341,7 +341,7 @@ def check(args) -> None:
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)
         count("--seed", args.seed, 0)
         count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
-        from .calibration.names import check_free_syntax
+        from .spec.free import check_free_syntax
 
         try:  # the names' syntax here; which ones the laws declare once they are loaded (calibrate)
             check_free_syntax(args.free)

@@ -149,6 +149,11 @@ specimens = shapes
 """The lattice shapes' group under its Python name of before (the group itself is ``cslbench.shapes``)."""
 
 
+def shape(name: str, option: str | None = None):
+    """The default instance of the lattice shape registered as ``name`` (the paper's size)."""
+    return shapes.get(name, option)()
+
+
 def lattice_integrator_names() -> list[str]:
     """The registered integrators that step a lattice (imports their classes)."""
     from integrators.interfaces import AbstractLatticeSpecimen

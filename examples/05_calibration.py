@@ -20,7 +20,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import pandas as pd
 
-from cslbench.jobs.calibrate import calibrate
+from cslbench.calibration import calibrate
 
 # %%
 # ## 1. The target

@@ -12,17 +12,13 @@ import jax.numpy as jnp
 import jax.tree_util as jtu
 import numpy as np
 
+from materials.free import as_traced as as_traced
+
 from .base import check_count
 from .errors import ConvergenceError, NonFiniteStateError
 from .interfaces import AbstractSpecimen, AbstractStrutProtocol
 from .loop import AbstractStepper, Start, Step
 from .rows import Rows
-
-
-def as_traced(tree):
-    """Python floats in a pytree (law parameters) as 0-d float64 arrays, so that jit
-    traces them instead of recompiling for every new value."""
-    return jtu.tree_map(lambda x: jnp.asarray(x, dtype=jnp.float64) if isinstance(x, float) else x, tree)
 
 
 def tree_select(pred, on_true, on_false):

@@ -1,18 +1,21 @@
 """Calibration by inverse analysis through the lattice: targets measured on lattice runs
 (``targets``, ``quantities``), their derivatives with respect to the free parameters by
 forward-mode JAX through the whole run (``free``), and a bounded least-squares fit in
-log-parameters (``fit``) with its report (``report``): ``cslbench calibrate``.  Imported when
-first used (``names`` is JAX-free)."""
+log-parameters (``fit``) with its report (``report``), and the job that runs them and writes
+what it found (``job``): ``cslbench calibrate``.  Imported when first used; the names a
+calibration can free are checked in ``cslbench.spec.free`` (JAX-free), the values set and
+differentiated in ``materials.free``."""
 
 import importlib
 
 _LAZY = {
-    "FREEABLE": "names",
-    "check_free": "names",
-    "freeable": "names",
-    "law_tangents": "free",
-    "values": "free",
-    "with_values": "free",
+    "FREEABLE": "cslbench.spec.free",
+    "check_free": "cslbench.spec.free",
+    "freeable": "cslbench.spec.free",
+    "law_tangents": "materials.free",
+    "values": "materials.free",
+    "with_values": "materials.free",
+    "calibrate": "cslbench.calibration.job",
 }
 
 __all__ = sorted(_LAZY)
@@ -21,4 +24,4 @@ __all__ = sorted(_LAZY)
 def __getattr__(name):
     if name not in _LAZY:
         raise AttributeError(f"module 'cslbench.calibration' has no attribute {name!r}")
-    return getattr(importlib.import_module(f"cslbench.calibration.{_LAZY[name]}"), name)
+    return getattr(importlib.import_module(_LAZY[name]), name)

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from materials.base import elastic_modulus
+from materials.free import values
 
 SAFETY = 1.001
 """Each condition is kept with this factor (l ≤ l_c/1.001): the law refuses l ≥ l_c, and a
@@ -52,8 +53,6 @@ def _value(name, ps, free, lower, upper, least):
     if name in free:
         i = free.index(name)
         return math.exp(lower[i] if least else upper[i])
-    from .free import values
-
     return float(values(ps, [name])[0])
 
 

@@ -19,11 +19,11 @@ import numpy as np
 from integrators.base import check_count
 from integrators.errors import ConvergenceError, IntegrationError
 from integrators.progress import status
+from materials.free import values, with_values
 
 from .. import registry
+from ..spec.free import check_free
 from .admissible import admissible_box
-from .free import values, with_values
-from .names import check_free
 from .quantities import ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
 from .targets import Target, run_key
 
@@ -234,7 +234,6 @@ class Problem:
 
     def _run(self, inputs, ps, differentiate=()):
         from ..jobs.lattice import lattice_run
-        from ..specimens import Notched
 
         self.lattice_runs += 1
         inputs = dict(inputs)
@@ -250,14 +249,8 @@ class Problem:
             # an interrupted run's rows end where the interrupt fell: measured, they would be a
             # wrong evaluation that the cache keeps; the interrupt goes on to the fit's loop
             raise KeyboardInterrupt(res.meta.get("interrupted_reason") or "SIGINT")
-        shape = registry.specimens.get(inputs["specimen"], "specimen")
-        size, gauge = shape.scaled(scale)
-        ligament = float("nan")
-        if shape is Notched:
-            from ..studies.notched import ligament_area_mm2
-
-            ligament = ligament_area_mm2(scale)
-        return RunRows.from_result(res, float(size[0] * size[1]), gauge, ligament)
+        shape = registry.shape(inputs["specimen"], "specimen").scaled(scale)
+        return RunRows.from_result(res, shape.loaded_area_mm2, shape.gauge_mm, shape.ligament_area_mm2)
 
     def _compute(self, x, jacobian, only=None, forward=True) -> Evaluation:
         if jacobian:

@@ -23,7 +23,7 @@ COLUMNS = ("sigma_A_MPa", "gauge_strain", "lateral_strain")
 class RunRows:
     """One run's rows as a quantity reads them: ``columns`` {name: (rows,)}, their
     derivatives ``tangents`` {name: (rows, p)} (None without), and the specimen's ``area``
-    (mm², of the loaded face), ``gauge`` (mm) and ``ligament`` (mm², notched).  For a
+    (mm², of the loaded face), ``gauge`` (mm) and ``ligament`` (mm², the section a crack separates).  For a
     load-stepped run, ``residual_ratio`` (rows,) of its accepted steps and the ``rtol`` they
     were solved to (None for dynamic relaxation and explicit runs): what
     ``derivative_caveat`` reads."""

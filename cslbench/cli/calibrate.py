@@ -66,8 +66,9 @@ def _calibrate_command(sub, names) -> None:
 
 def _calibrate(args) -> int:
     print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
-    from ..calibration.free import values
-    from ..jobs.calibrate import calibrate
+    from materials.free import values
+
+    from ..calibration.job import calibrate
 
     res = calibrate(
         targets=args.targets,

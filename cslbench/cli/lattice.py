@@ -251,7 +251,7 @@ def _lattice(args) -> int:
     if args.lattice_command == "import" or getattr(args, "geometry", None):
         data = read_workbench(args.prefix if args.lattice_command == "import" else args.geometry, mix=mix)
     else:
-        data = registry.specimens.get(args.specimen, "--specimen").geometry(args.seed, mix=mix)
+        data = registry.shape(args.specimen, "--specimen").build(args.seed, mix=mix)
     stats = data.statistics()
     if args.lattice_command in ("build", "import"):
         with staged(args.out) as out:

@@ -24,15 +24,15 @@ from .strut_creep import DAY
 
 
 def placed_geometry(specimen: str, seed: int, particles_scale: float, *, mix=None):
-    """(``LatticeData``, size mm, gauge length mm) of the registered ``specimen`` scaled by
+    """(``LatticeData``, the shape instance) of the registered ``specimen`` scaled by
     ``particles_scale``; a mix whose particles cannot be placed in it is a ``ValueError`` that
     names ``particles_scale`` (and, where one particle is wider than the specimen, the smallest
     scale that takes it)."""
-    shape = registry.specimens.get(specimen, "specimen")
-    size, gauge = shape.scaled(particles_scale)
+    shape = registry.shape(specimen, "specimen").scaled(particles_scale)
+    size = shape.size_mm
     status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
     try:
-        return shape.geometry(seed, size=size, mix=mix), size, gauge
+        return shape.build(seed, mix=mix), shape
     except PlacementError as err:
         if err.needed_mm is None:  # they fit one by one, not all together: a denser packing than the mix allows
             raise ValueError(
@@ -107,13 +107,14 @@ def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Resu
         from ..io.output import claim
 
         claim(out, option="out")
-    shape = registry.specimens.get(test.specimen, "specimen")
     failure_dir = None if out is None else str(Path(out) / "failure")
     integ = test.integrator_object(failure_dir=failure_dir)
     if test.geometry is None:
-        data, size, gauge = placed_geometry(test.specimen, test.seed, test.particles_scale)
-    else:
+        data, shape = placed_geometry(test.specimen, test.seed, test.particles_scale)
+        size, gauge = shape.size_mm, shape.gauge_mm
+    else:  # a Workbench geometry is its own shape: no columns of a registered one
         data, size, gauge = imported_geometry(test.geometry)
+        shape = None
     spec = LatticeSpecimen.from_data(data)
     loading = uniaxial(
         data,
@@ -131,7 +132,7 @@ def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Resu
     law, ps = test.law, test.parameters
     material = registry.build_law(law, ps, loading)
     if test.differentiate:
-        from ..calibration.free import law_tangents
+        from materials.free import law_tangents
 
         tangents = law_tangents(lambda p: registry.build_law(law, p, loading), ps, test.differentiate)
         integ = test.integrator_object(failure_dir=failure_dir, material_tangents=tangents)
@@ -156,7 +157,8 @@ def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Resu
         if err.result is None:
             raise
         stopped, result = err, err.result
-    result.data = shape.add_columns(result.data, size, gauge)
+    if shape is not None:
+        result.data = shape.add_columns(result.data)
     if test.snapshots == 0:  # the integrators keep the final state; none asked for
         result.snapshots = []
     imported = test.geometry is not None
@@ -238,8 +240,8 @@ def lattice_creep(
         )
     registry.laws.check(law, "law")
     ps = creep_parameters(params, age_days)
-    size, gauge = Prism.scaled(particles_scale)
-    data = Prism.geometry(seed, size=size)
+    prism = Prism().scaled(particles_scale)
+    data, gauge = prism.build(seed), prism.gauge_mm
     spec = LatticeSpecimen.from_data(data)
     st = spec.struts
     ratio = float(np.mean(np.asarray(st.l_a) / np.asarray(st.l)))

@@ -16,6 +16,7 @@ from integrators.interfaces import AbstractLatticeSpecimen
 
 from .. import registry
 from .base import AbstractTest
+from .free import check_free
 
 MODES = {"compression": -1.0, "tension": 1.0}
 """Loading modes and the sign they give the strain rate."""
@@ -160,8 +161,6 @@ class LatticeTest(AbstractTest):
             raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (LatticeTest.create makes one)")
         self.integrator_object()  # its settings refused now, not after the lattice is built
         if self.differentiate:
-            from ..calibration.names import check_free
-
             if "material_tangents" not in {f.name for f in dataclasses.fields(integrator_cls)}:
                 raise ValueError(
                     f"integrator = {self.integrator!r} cannot propagate derivatives; differentiate needs "

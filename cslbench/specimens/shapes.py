@@ -1,13 +1,16 @@
-"""The lattice specimens a lattice run can name: each a shape, its default size, its gauge.
+"""The lattice specimens a lattice run can name: each a shape instance that knows its size,
+gauge, loaded area and ligament, and builds its lattice for a seed.
 
-A shape is registered by name in the entry-point group ``cslbench.shapes``
-(``cslbench.registry``); ``prism`` and ``notched`` are the paper's.
+A shape class is registered by name in the entry-point group ``cslbench.shapes``
+(``cslbench.registry``); its default instance is the paper's specimen. ``prism`` and
+``notched`` are the paper's.
 """
 
 from __future__ import annotations
 
 import abc
-from typing import ClassVar
+import dataclasses
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -17,59 +20,92 @@ from ..lattice.build import LatticeData
 from ..lattice.mix import MixDesign
 
 
+@dataclass(frozen=True)
 class AbstractLatticeShape(abc.ABC):
-    """A lattice specimen recipe, loaded along z: the geometry for a seed and a size, the
-    gauge its nominal strain is measured over, and the columns a run of it adds.
+    """A lattice specimen, loaded along z: its ``size_mm`` (x, y, z), the ``gauge_mm`` its
+    nominal strain is measured over, the areas a load is divided by, and ``build(seed, mix)``,
+    its lattice.  Frozen: ``scaled`` gives a new one."""
 
-    ``scaled(particles_scale)`` gives the size and gauge with every dimension scaled by
-    X^(1/3), about X times the particles of the same mix.
-    """
+    size_mm: tuple[float, float, float]
+    """Size (x, y, z), mm."""
+    gauge_mm: float
+    """Gauge length over which the nominal gauge strain is measured, mm."""
 
-    size_mm: ClassVar[tuple[float, float, float]]
-    """Default size (x, y, z), mm."""
-    gauge_mm: ClassVar[float]
-    """Gauge length over which the nominal gauge strain is measured at the default size, mm."""
+    def __post_init__(self):
+        size = tuple(float(v) for v in self.size_mm)
+        if len(size) != 3 or not all(np.isfinite(v) and v > 0 for v in size):
+            raise ValueError(f"size_mm = {self.size_mm!r} must be three finite lengths > 0 (x, y, z), mm")
+        if not (np.isfinite(self.gauge_mm) and 0 < self.gauge_mm <= size[2]):
+            raise ValueError(f"gauge_mm = {self.gauge_mm!r} must lie in (0, {size[2]:g}] (the height), mm")
+        object.__setattr__(self, "size_mm", size)
+        object.__setattr__(self, "gauge_mm", float(self.gauge_mm))
 
-    @classmethod
     @abc.abstractmethod
-    def geometry(cls, seed: int, *, size=None, mix: MixDesign | None = None) -> LatticeData:
-        """The lattice of this shape at ``size`` (default ``size_mm``) for ``seed``."""
+    def build(self, seed: int, mix: MixDesign | None = None) -> LatticeData:
+        """The lattice of this shape for ``seed`` (placement and tessellation), ``mix``
+        default the Dilger concrete."""
 
-    @classmethod
-    def scaled(cls, particles_scale: float) -> tuple[tuple[float, float, float], float]:
-        """(size, gauge) in mm for a specimen with about ``particles_scale`` times the particles."""
-        f = particles_scale ** (1 / 3)
-        return tuple(float(v) for v in np.asarray(cls.size_mm) * f), float(cls.gauge_mm * f)
+    def scaled(self, particles_scale: float):
+        """This shape with its size and gauge scaled by X^(1/3): about X times the particles
+        of the same mix."""
+        f = float(particles_scale) ** (1 / 3)
+        return dataclasses.replace(self, size_mm=tuple(v * f for v in self.size_mm), gauge_mm=self.gauge_mm * f)
 
-    @classmethod
-    def add_columns(cls, data: pd.DataFrame, size, gauge: float) -> pd.DataFrame:
+    @property
+    def loaded_area_mm2(self) -> float:
+        """Area of the loaded face (x × y), mm²: the nominal stress is the load over it."""
+        return float(self.size_mm[0] * self.size_mm[1])
+
+    @property
+    def ligament_area_mm2(self) -> float:
+        """Smallest cross-section a crack separates, mm² (the loaded area, without notches)."""
+        return self.loaded_area_mm2
+
+    def add_columns(self, data: pd.DataFrame) -> pd.DataFrame:
         """Columns a run of this specimen adds to the lattice table (none by default)."""
         return data
 
 
+@dataclass(frozen=True)
 class Prism(AbstractLatticeShape):
     """The 60 x 60 x 240 mm Dilger prism (paper §6), gauge 160 mm."""
 
-    size_mm = shapes.PRISM_SIZE_MM
-    gauge_mm = shapes.GAUGE_LENGTH_MM
+    size_mm: tuple[float, float, float] = shapes.PRISM_SIZE_MM
+    gauge_mm: float = shapes.GAUGE_LENGTH_MM
 
-    @classmethod
-    def geometry(cls, seed, *, size=None, mix=None):
-        return shapes.prism(seed, size=cls.size_mm if size is None else tuple(size), mix=mix)
+    def build(self, seed, mix=None):
+        return shapes.prism(seed, size=self.size_mm, mix=mix)
 
 
+@dataclass(frozen=True)
 class Notched(AbstractLatticeShape):
-    """The notched direct-tension specimen (100 x 40 x 100 mm, two 12.5 mm side notches),
-    gauge half its height; adds ``displacement_mm`` over the gauge and ``load_N``."""
+    """The notched direct-tension specimen (100 x 40 x 100 mm, two side notches 12.5 mm deep
+    and 3 mm wide at mid-height), gauge half its height; adds ``displacement_mm`` over the
+    gauge and ``load_N``.  ``scaled`` keeps the notches' size: they are cuts of a saw, not a
+    feature of the mix."""
 
-    size_mm = shapes.NOTCHED_SIZE_MM
-    gauge_mm = 0.5 * shapes.NOTCHED_SIZE_MM[2]
+    size_mm: tuple[float, float, float] = shapes.NOTCHED_SIZE_MM
+    gauge_mm: float = 0.5 * shapes.NOTCHED_SIZE_MM[2]
+    notch_depth_mm: float = shapes.NOTCH_DEPTH_MM
+    notch_width_mm: float = shapes.NOTCH_WIDTH_MM
 
-    @classmethod
-    def geometry(cls, seed, *, size=None, mix=None):
-        return shapes.notched(seed, size=cls.size_mm if size is None else tuple(size), mix=mix)
+    def __post_init__(self):
+        super().__post_init__()
+        w, _, h = self.size_mm
+        if not 0 < self.notch_depth_mm < w / 2:
+            raise ValueError(f"notch_depth_mm = {self.notch_depth_mm!r} must lie in (0, {w / 2:g}) (half the width)")
+        if not 0 < self.notch_width_mm < h:
+            raise ValueError(f"notch_width_mm = {self.notch_width_mm!r} must lie in (0, {h:g}) (the height)")
 
-    @classmethod
-    def add_columns(cls, data, size, gauge):
-        area = float(np.prod(size[:2]))
-        return data.assign(displacement_mm=data["gauge_strain"] * gauge, load_N=data["sigma_A_MPa"] * area)
+    def build(self, seed, mix=None):
+        return shapes.notched(seed, size=self.size_mm, depth=self.notch_depth_mm, width=self.notch_width_mm, mix=mix)
+
+    @property
+    def ligament_area_mm2(self) -> float:
+        """(width − 2 notch depths) × thickness, mm²: the section between the notches."""
+        return float((self.size_mm[0] - 2 * self.notch_depth_mm) * self.size_mm[1])
+
+    def add_columns(self, data):
+        return data.assign(
+            displacement_mm=data["gauge_strain"] * self.gauge_mm, load_N=data["sigma_A_MPa"] * self.loaded_area_mm2
+        )

@@ -19,7 +19,7 @@ import pandas as pd
 
 from ..constants import NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
 from ..driver import versions
-from ..lattice.shapes import NOTCH_DEPTH_MM, NOTCHED_SIZE_MM
+from ..specimens.shapes import Notched
 from .sweep import cache_size, check_params, refined, run_sweep
 
 SIZES = {"small": 0.3, "paper": 1.0}
@@ -39,7 +39,7 @@ PAPER = {"peak_load_N": (5088.0, 5728.0), "fracture_energy_N_per_m": (47.46, 52.
 
 
 def _cases(scale, law, params=None, platen="fixed", refine=1):
-    h = NOTCHED_SIZE_MM[2] * scale ** (1 / 3)
+    h = Notched().scaled(scale).size_mm[2]
     slow, fast = (v / h for v in RATES_MM_PER_S)
     base = {
         "specimen": "notched",
@@ -67,12 +67,6 @@ def _cases(scale, law, params=None, platen="fixed", refine=1):
         "jump_up": {**base, "rate": slow, "jump": [JUMP_AT, 1000.0]},
         "jump_down": {**base, "rate": fast, "jump": [JUMP_AT, 1e-3]},
     }
-
-
-def ligament_area_mm2(scale: float) -> float:
-    """(width − 2 notch depths) × thickness of the scaled notched specimen, mm²."""
-    w, t, _ = (a * scale ** (1 / 3) for a in NOTCHED_SIZE_MM)
-    return (w - 2 * NOTCH_DEPTH_MM) * t
 
 
 def notched_study(
@@ -109,7 +103,8 @@ def notched_study(
         workers=workers,
         processes=processes,
     )
-    area = ligament_area_mm2(scale)
+    shape = Notched().scaled(scale)
+    area = shape.ligament_area_mm2
     rows, curves = [], {}
     for (name, inputs), rec in zip(cases.items(), records):
         if rec["status"] == "failed":
@@ -130,7 +125,7 @@ def notched_study(
             "displacement_at_peak_mm": u[k],
             **fracture_energy(d, area),
             "ligament_mm2": area,
-            "rate_mm_per_s": inputs["rate"] * NOTCHED_SIZE_MM[2] * scale ** (1 / 3),
+            "rate_mm_per_s": inputs["rate"] * shape.size_mm[2],
             "failed": "",
             "stopped": stopped,
         }

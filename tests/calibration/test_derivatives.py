@@ -145,11 +145,10 @@ def test_quasistatic_prism_strength_derivative_matches_central_differences():
     from cslbench.specimens import Prism
 
     start = materials.load_parameters("dilger-calibrated")
-    size, gauge = Prism.scaled(PRISM["particles_scale"])
-    area = float(size[0] * size[1])
+    prism = Prism().scaled(PRISM["particles_scale"])
 
     def rows(res):
-        return RunRows.from_result(res, area, gauge)
+        return RunRows.from_result(res, prism.loaded_area_mm2, prism.gauge_mm)
 
     res = rows(lattice_run(params=start, differentiate=PRISM_FREE, **PRISM))
     print("derivative caveat:", derivative_caveat("strength", [res]))

@@ -273,7 +273,7 @@ def test_an_interrupted_calibrate_says_so_and_resumes_to_the_same_fit(tmp_path, 
     and ends at the fit an uninterrupted call reaches."""
     import json
 
-    from cslbench.jobs.calibrate import calibrate
+    from cslbench.calibration import calibrate
 
     targets = tmp_path / "t.toml"
     targets.write_text(
@@ -307,8 +307,8 @@ def test_an_interrupted_calibrate_says_so_and_resumes_to_the_same_fit(tmp_path, 
 def test_a_fit_that_misses_its_targets_says_why_and_is_not_a_success(tmp_path, capsys, monkeypatch, case):
     """A fit that ends outside a target's tolerance names the target and why (a free
     parameter held at its bound, or the budget), never "converged", and calibrate exits 3."""
+    from cslbench.calibration import calibrate
     from cslbench.cli import main
-    from cslbench.jobs.calibrate import calibrate
 
     def strength_of_G_s(self, x, jacobian, only=None, forward=True):  # strength = 30 (G_s/0.2)^0.3 MPa
         v = np.array([30.0 * np.exp(0.3 * (x[0] - np.log(0.2)))])

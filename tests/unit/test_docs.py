@@ -23,48 +23,89 @@ def test_readme_is_short_and_keeps_the_ci_blocks():
         assert re.search(re.escape(marker) + r"\n```bash\n.+\n```", text), marker
 
 
-def test_no_import_cycle():
-    """The project's modules import each other without a cycle (module-level imports)."""
+def _project_imports(module_level: bool):
+    """{module: path} of the project's modules, and (module, imported name, line) for each name
+        an import statement of theirs names (``module_level``: only the statements at module level,
+        which run on import; else every one, those inside functions too).  ``from pkg import sub``
+        names ``pkg.sub`` only, ``from pkg.mod import name`` both ``pkg.mod`` and ``pkg.mod.name``;
+    the caller resolves a name to the module that holds it."""
     import ast
 
-    packages = ("materials", "integrators", "cslbench")
-    graph = {}
-    for pkg in packages:
+    modules = {}
+    for pkg in ("materials", "integrators", "cslbench"):
         for path in (ROOT / pkg).rglob("*.py"):
-            mod = ".".join(path.relative_to(ROOT).with_suffix("").parts)
-            is_pkg = mod.endswith(".__init__")
-            mod = mod.removesuffix(".__init__")
-            deps = set()
-            for node in ast.parse(path.read_text()).body:  # module level only: lazy imports are not cycles
-                if isinstance(node, ast.Import):
-                    deps |= {a.name for a in node.names}
-                elif isinstance(node, ast.ImportFrom):
-                    base = mod if is_pkg else mod.rpartition(".")[0]
-                    for _ in range(node.level - 1):
-                        base = base.rpartition(".")[0]
-                    target = (f"{base}.{node.module}" if node.module else base) if node.level else node.module
-                    # `from pkg import sub` depends on the submodule; `from pkg.mod import name` on the module
-                    subs = {f"{target}.{a.name}" for a in node.names}
-                    deps |= subs if node.module is None else {target} | subs
-            graph[mod] = {d for d in deps if d.split(".")[0] in packages}
-    graph = {m: {d for d in deps if d in graph and d != m} for m, deps in graph.items()}
-    # a package's __init__ importing its own submodules is not a cycle unless a submodule imports it back
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            modules[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    found = []
+    for m, path in modules.items():
+        base = m if path.name == "__init__.py" else m.rpartition(".")[0]
+        tree = ast.parse(path.read_text())
+        for node in tree.body if module_level else ast.walk(tree):
+            if isinstance(node, ast.Import):
+                found += [(m, a.name, node.lineno) for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                mod = node.module
+                if node.level:
+                    up = base.split(".")
+                    mod = ".".join(up[: len(up) - node.level + 1] + ([node.module] if node.module else []))
+                subs = [f"{mod}.{a.name}" for a in node.names]
+                found += [(m, t, node.lineno) for t in ([] if node.module is None else [mod]) + subs]
+    return modules, found
+
+
+def _assert_acyclic(edges: dict, where: dict, what: str) -> None:
+    """Depth-first search of ``edges`` {node: {node}}; a cycle fails naming each edge's import."""
     state, stack = {}, []
 
-    def visit(m):
-        state[m] = "open"
-        stack.append(m)
-        for d in sorted(graph[m]):
-            if state.get(d) == "open":
-                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(d) :] + [d]))
-            if d not in state:
-                visit(d)
+    def visit(p):
+        state[p] = "open"
+        stack.append(p)
+        for q in sorted(edges.get(p, ())):
+            if state.get(q) == "open":
+                loop = stack[stack.index(q) :] + [q]
+                hops = " -> ".join(f"{a} ({where[(a, b)]})" for a, b in zip(loop, loop[1:]))
+                raise AssertionError(f"{what} cycle: {hops} -> {q}")
+            if q not in state:
+                visit(q)
         stack.pop()
-        state[m] = "done"
+        state[p] = "done"
 
-    for m in sorted(graph):
-        if m not in state:
-            visit(m)
+    for p in sorted(edges):
+        if p not in state:
+            visit(p)
+
+
+def test_no_import_cycle():
+    """The project's modules import each other without a cycle (module-level imports: a lazy
+    import runs after both modules exist).  A package's ``__init__`` importing its own
+    submodules is not a cycle unless a submodule imports it back."""
+    modules, found = _project_imports(module_level=True)
+    edges, where = {}, {}
+    for m, t, line in found:
+        if t in modules and t != m:
+            edges.setdefault(m, set()).add(t)
+            where.setdefault((m, t), f"line {line}")
+    _assert_acyclic(edges, where, "import")
+
+
+def test_no_package_cycle():
+    """The packages form layers: no package reaches back to one that imports it, counting
+    every import, those inside functions too (a lazy import hides a tangle, it does not undo
+    it).  A package importing its own subpackages is not an edge; the root package's modules
+    (``cslbench.registry``) are beneath every subpackage that imports them."""
+    modules, found = _project_imports(module_level=False)
+    packages = {m for m, path in modules.items() if path.name == "__init__.py"}
+    edges, where = {}, {}
+    for m, t, line in found:
+        while t and t not in modules:
+            t = t.rpartition(".")[0]
+        if not t:
+            continue
+        a, b = (x if x in packages else x.rpartition(".")[0] for x in (m, t))
+        if a != b and not b.startswith(a + "."):
+            edges.setdefault(a, set()).add(b)
+            where.setdefault((a, b), f"{m}:{line}")
+    _assert_acyclic(edges, where, "package")
 
 
 def test_dotted_references_resolve():

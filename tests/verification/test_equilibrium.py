@@ -244,16 +244,17 @@ def test_notched_fast_rate_softens_to_one_percent_in_equilibrium():
     fracture over the gauge is not that sum: the material outside the gauge keeps the work it
     took where it is left holding elastic energy, and it is at most the platen's work."""
     from cslbench.jobs.lattice import lattice_run
-    from cslbench.studies.notched import fracture_energy, ligament_area_mm2
+    from cslbench.specimens import Notched
+    from cslbench.studies.notched import fracture_energy
 
     run = lattice_run(specimen="notched", mode="tension", rate=1.494e-3, params="dilger-calibrated",
                       platen="hinged", control="opening", integrator="quasistatic", particles_scale=0.3,
                       max_strain=1e-2, stop_fraction=0.01, snapshots=0)  # fmt: skip
     d = run.data
-    wof = fracture_energy(d, ligament_area_mm2(0.3))
+    wof = fracture_energy(d, Notched().scaled(0.3).ligament_area_mm2)
     assert wof["end_fraction_of_peak"] <= 0.01 and not wof["tail_extrapolated"]
     assert d["residual_ratio"].max() <= 5e-3
     end = d.iloc[-1]
     parts = end["dissipated_energy_Nmm"] + end["released_energy_Nmm"] + end["elastic_energy_Nmm"]
     assert end["external_work_Nmm"] == pytest.approx(parts, rel=2e-2)
-    assert wof["fracture_energy_N_per_m"] * ligament_area_mm2(0.3) * 1e-3 <= end["external_work_Nmm"]
+    assert wof["fracture_energy_N_per_m"] * Notched().scaled(0.3).ligament_area_mm2 * 1e-3 <= end["external_work_Nmm"]

@@ -1,4 +1,5 @@
-"""The parameters a calibration may free, and the check of a user's list: every parameter a
+"""The parameters a test may differentiate and a calibration may free, and the check of a
+user's list: every parameter a
 registered law declares (``materials.Parameter``, ``AbstractMaterial.parameter_declarations``)
 that is a value, not a code path (``static``), named ``section.field``: ``csl.*``, ``ms.*`` and
 a plugin law's own table alike."""

@@ -1,5 +1,6 @@
-"""The free parameters' values in a ``ParameterSet``, a set with new values, and the
-derivative of a law with respect to their logarithms."""
+"""The values of named parameters (``section.field``) in a ``ParameterSet``, the set with new
+values, and a law's derivative with respect to their logarithms: what a calibration frees and a
+derivative run differentiates."""
 
 from __future__ import annotations
 
@@ -8,9 +9,10 @@ import dataclasses
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import jax.tree_util as jtu
 import numpy as np
 
-from materials.parameters import CSLParameters, MSParameters, ParameterSet
+from .parameters import CSLParameters, MSParameters, ParameterSet
 
 
 def _split(name: str) -> tuple[str, str]:
@@ -61,14 +63,18 @@ def with_values(ps: ParameterSet, names, new) -> ParameterSet:
     return dataclasses.replace(ps, **replaced, extra=extra)
 
 
+def as_traced(tree):
+    """Python floats in a pytree (law parameters) as 0-d float64 arrays, so that jit
+    traces them instead of recompiling for every new value."""
+    return jtu.tree_map(lambda x: jnp.asarray(x, dtype=jnp.float64) if isinstance(x, float) else x, tree)
+
+
 def law_tangents(build, ps: ParameterSet, names):
     """d law / d log p for the free parameters ``names``: ``build(parameter_set)`` makes the
     law; returned is the law's pytree (as the integrators trace it, floats as arrays) with a
     leading axis p on its inexact leaves, the derivative along each log-parameter (None on the
     other leaves).  ``ValueError`` when the law's builder cannot be differentiated (it reads
     a parameter with NumPy)."""
-    from integrators.strut_control import as_traced
-
     log0 = jnp.log(jnp.asarray(values(ps, names)))
 
     def make(log_p):

@@ -8,14 +8,14 @@ import time
 from pathlib import Path
 
 import materials
+from materials.free import values
 
 from .. import registry
-from ..calibration.fit import JACOBIANS, Problem, fit, missed
-from ..calibration.free import values
-from ..calibration.names import check_free
-from ..calibration.report import write_figures, write_history, write_report
-from ..calibration.targets import load_targets
 from ..io.output import staged
+from ..spec.free import check_free
+from .fit import JACOBIANS, Problem, fit, missed
+from .report import write_figures, write_history, write_report
+from .targets import load_targets
 
 
 def calibrate(
@@ -67,7 +67,7 @@ def calibrate(
     # each target's lattice placed once before any evaluation: a scale too small for the mix
     # is refused here, naming particles_scale, not scored as failed evaluations; their struts
     # give the law's admissible region (calibration.admissible)
-    from .lattice import placed_geometry
+    from ..jobs.lattice import placed_geometry
 
     lattices = [
         placed_geometry(specimen, seed, scale)[0].struts()
