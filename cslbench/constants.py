@@ -71,3 +71,9 @@ NOTCHED_MAX_STRAIN = 1e-2
 """End nominal strain of a notched run for its work of fracture; where the run reaches it above
 ``WORK_OF_FRACTURE_END`` of its peak, the tail beyond is extrapolated
 (``studies.notched.fracture_energy``)."""
+
+LATTICE_CREEP_RAMP_S = 1.0
+"""Loading ramp of a lattice creep test, s (linear)."""
+LATTICE_CREEP_FIRST_HELD_S = 100.0
+"""First log-spaced time after loading of a lattice creep test, s: the creep coefficient's
+reference time (the ramp's effect on the compliance there is of order ramp / this = 1 %)."""

@@ -144,3 +144,15 @@ class WrappedLaw(materials.AbstractMaterial):
 
     def update(self, state, strain, t, dt, struts):
         return self.inner.update(state, strain, t, dt, struts)
+
+
+def replays_byte_for_byte(entry, out) -> bool:
+    """Whether ``cslbench run ENTRY/spec.toml --out OUT`` exits 0 and writes the same
+    ``results.csv``, byte for byte, as the run that wrote ``entry`` (a study's cache entry)."""
+    from pathlib import Path
+
+    from cslbench.cli import main
+
+    entry, out = Path(entry), Path(out)
+    rc = main(["run", str(entry / "spec.toml"), "--out", str(out)])
+    return rc == 0 and (out / "results.csv").read_bytes() == (entry / "results.csv").read_bytes()

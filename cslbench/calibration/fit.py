@@ -233,14 +233,15 @@ class Problem:
         return ev
 
     def _run(self, inputs, ps, differentiate=()):
-        from ..jobs.lattice import lattice_run
+        from ..jobs.lattice import run_lattice_test
+        from ..spec import LatticeTest
 
         self.lattice_runs += 1
         inputs = dict(inputs)
         scale = inputs.pop("particles_scale", None) or self.particles_scale
         kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0, refine=self.refine)
         try:
-            res = lattice_run(differentiate=differentiate, **kw)
+            res = run_lattice_test(LatticeTest.create(differentiate=differentiate, **kw))
         except ConvergenceError as err:  # Newton's snap-back: the rows to there hold the peak
             if err.result is None:
                 raise

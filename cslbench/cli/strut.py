@@ -298,11 +298,15 @@ def _run_spec(args) -> int:
     print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
     from ..jobs.lattice import run_lattice_test
     from ..jobs.strut import run_strut_test
-    from ..spec import CreepTest, LatticeTest, load_spec
+    from ..spec import CreepTest, LatticeCreepTest, LatticeTest, load_spec
 
     test = load_spec(args.spec, option="SPEC")
     if isinstance(test, LatticeTest):
         return _lattice_finish(args, run_lattice_test(test, out=args.out))
+    if isinstance(test, LatticeCreepTest):
+        from ..jobs.lattice import run_lattice_creep_test
+
+        return _creep_finish(args, run_lattice_creep_test(test), figure=True)
     if isinstance(test, CreepTest):
         from ..jobs.strut_creep import run_creep_test
 

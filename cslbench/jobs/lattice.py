@@ -13,11 +13,12 @@ from integrators import ConvergenceError, ExplicitDynamics, Newton, RunTooLong
 from integrators.progress import status
 
 from .. import registry
+from ..constants import LATTICE_CREEP_FIRST_HELD_S, LATTICE_CREEP_RAMP_S
 from ..driver import run
 from ..io.results import Result
 from ..lattice.geometry import PlacementError
 from ..protocols.lattice import sustained, uniaxial
-from ..spec.creep import creep_parameters
+from ..spec.creep import LatticeCreepTest
 from ..spec.lattice import LatticeTest
 from ..specimens import LatticeSpecimen, Prism
 from .strut_creep import DAY
@@ -186,11 +187,8 @@ def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Resu
     return result
 
 
-RAMP_S = 1.0
-"""Loading ramp of a creep test, s (linear)."""
-FIRST_HELD_S = 100.0
-"""First log-spaced time after loading, s: the creep coefficient's reference time (the
-ramp's effect on the compliance there is of order RAMP_S / FIRST_HELD_S = 1 %)."""
+RAMP_S = LATTICE_CREEP_RAMP_S
+FIRST_HELD_S = LATTICE_CREEP_FIRST_HELD_S
 
 
 def uniform_ratio(spec: LatticeSpecimen, ratio: float) -> LatticeSpecimen:
@@ -204,20 +202,7 @@ def uniform_ratio(spec: LatticeSpecimen, ratio: float) -> LatticeSpecimen:
     return eqx.tree_at(lambda s: (s.struts.l_a, s.struts.l_c), spec, (ratio * l, (1.0 - ratio) * l))
 
 
-def lattice_creep(
-    *,
-    stress_MPa=-10.0,
-    duration_days=1e4,
-    age_days=28.0,
-    per_decade=5,
-    law="ms",
-    seed=0,
-    particles_scale=1.0,
-    uniform=False,
-    solver="exponential",
-    params=None,
-    out=None,
-) -> Result:
+def lattice_creep(*, out=None, **options) -> Result:
     """Hold the nominal stress ``stress_MPa`` (MPa, negative = compression) on the Dilger prism
     (``particles_scale`` X: dimensions × X^(1/3)) from age ``age_days`` for ``duration_days``,
     with the creep law ``law`` (default ``ms``, the full MS law), load applied over
@@ -225,21 +210,20 @@ def lattice_creep(
     (``per_decade`` a decade).  ``uniform``: every strut gets the lattice's mean l_a/l
     (see ``uniform_ratio``).
 
-    Returns the ``Result`` (and with ``out`` writes ``results.csv`` and ``meta.json``): the rows
-    time_s, time_after_loading_d, sigma_A_MPa, sigma_R_MPa, gauge_strain, nominal_strain,
+    The options are ``spec.LatticeCreepTest``'s fields (``params``: a parameter set, a file or
+    shipped name, a dict of overrides, as ``lattice_run``'s).  Returns the ``Result`` (and with
+    ``out`` writes ``results.csv``, ``meta.json`` and ``spec.toml``): the rows time_s, time_after_loading_d, sigma_A_MPa, sigma_R_MPa, gauge_strain, nominal_strain,
     compliance_per_MPa (gauge strain / stress), creep_coefficient (J(t)/J(FIRST_HELD_S) − 1),
     and the strut-level B3 curve at the mean l_a/l (``b3_compliance_per_MPa``,
     ``b3_creep_coefficient``, docs/equations.md, Microprestress–Solidification creep)."""
-    for name, v in (("duration_days", duration_days), ("age_days", age_days), ("particles_scale", particles_scale)):
-        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} = {v!r} must be a finite number > 0")
-    if duration_days * DAY <= FIRST_HELD_S:
-        raise ValueError(
-            f"duration_days = {duration_days!r} must exceed {FIRST_HELD_S / DAY:.3g} days (the "
-            f"first held time, {FIRST_HELD_S:g} s)"
-        )
-    registry.laws.check(law, "law")
-    ps = creep_parameters(params, age_days)
+    return run_lattice_creep_test(LatticeCreepTest.create(**options), out=out)
+
+
+def run_lattice_creep_test(test: LatticeCreepTest, *, out=None) -> Result:
+    """Run the lattice creep test ``test`` (``spec.LatticeCreepTest``); with ``out`` write its
+    result and ``spec.toml`` there.  ``lattice_creep`` documents the rows."""
+    law, ps, seed, particles_scale = test.law, test.parameters, test.seed, test.particles_scale
+    stress_MPa, per_decade, uniform, age_days = test.stress_MPa, test.per_decade, test.uniform, test.age_days
     prism = Prism().scaled(particles_scale)
     data, gauge = prism.build(seed), prism.gauge_mm
     spec = LatticeSpecimen.from_data(data)
@@ -247,7 +231,7 @@ def lattice_creep(
     ratio = float(np.mean(np.asarray(st.l_a) / np.asarray(st.l)))
     if uniform:
         spec = uniform_ratio(spec, ratio)
-    duration = float(duration_days) * DAY
+    duration = float(test.duration_days) * DAY
     loading = sustained(
         data,
         float(stress_MPa),
@@ -258,7 +242,7 @@ def lattice_creep(
         gauge=gauge,
     )
     # the law's time range: the ramp (the loading's shortest step) to the end
-    material = registry.build_law(law, ps, loading, solver=solver)
+    material = registry.build_law(law, ps, loading, solver=test.solver)
     result = run(spec, material, Newton(), loading, law_name=law)
     t = result.data["time_s"]
     df = result.data[["time_s", "sigma_A_MPa", "sigma_R_MPa", "gauge_strain", "nominal_strain", "iterations"]].copy()
@@ -275,6 +259,7 @@ def lattice_creep(
     df["b3_compliance_per_MPa"] = np.where(df["time_s"] > 0, b3, np.nan)
     df["b3_creep_coefficient"] = df["b3_compliance_per_MPa"] / b3_1 - 1.0
     result.data = df
+    result.spec = test
     result.meta.update(
         {
             "job": "lattice creep",

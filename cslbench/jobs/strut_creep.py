@@ -91,11 +91,12 @@ def compliance_figure(results, path=None):
         label="B3 (strut level, docs/equations.md, Microprestress–Solidification creep)",
     )
     for r in results:
-        c = r.meta.get("creep", {})
+        # a strut's creep run keeps its age under "creep", a lattice creep run at the top
+        age = r.meta.get("creep", {}).get("age_at_loading_days", r.meta.get("age_at_loading_days"))
         ax.semilogx(
             r.data["time_after_loading_d"],
             r.data["compliance_per_MPa"] * 1e6,
-            label=f"{r.meta['law']['name']} (t0 = {c.get('age_at_loading_days', '?'):g} d)",
+            label=f"{r.meta['law']['name']} (t0 = {age:g} d)",
         )
     ax.set_xlabel("time after loading (days)")
     ax.set_ylabel("compliance ε_N/σ_N (10⁻⁶/MPa)")

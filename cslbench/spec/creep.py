@@ -1,6 +1,6 @@
-"""``CreepTest``: one strut under a held normal stress from an age at loading, its compliance
-against the strut-level B3 curve; checked when built, written beside its results as
-``spec.toml``."""
+"""The creep tests: ``CreepTest``, one strut under a held normal stress from an age at loading,
+its compliance against the strut-level B3 curve; ``LatticeCreepTest``, the Dilger prism under a
+held nominal stress.  Checked when built, written beside their results as ``spec.toml``."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import materials
 from integrators.base import check_count
 
 from .. import registry
-from ..constants import CREEP_FIRST_HELD_DAYS, MAX_PER_DECADE
+from ..constants import CREEP_FIRST_HELD_DAYS, LATTICE_CREEP_FIRST_HELD_S, MAX_PER_DECADE, SECONDS_PER_DAY
 from .base import AbstractTest
 from .strut import SOLVERS
 
@@ -27,8 +27,33 @@ def creep_parameters(params, age_days: float) -> materials.ParameterSet:
     )
 
 
+class _AbstractHeldStress(AbstractTest):
+    """What the creep tests share: a law and a parameter set whose age at loading is the
+    test's ``age_days``, built by ``create`` and checked by ``_check_law_and_set``."""
+
+    @classmethod
+    def create(cls, *, params=None, age_days=28.0, **options):
+        """The test of its job's options: ``params`` (None, a file or shipped name, a dict of
+        overrides; a ``ParameterSet`` is used as is, with its own age) becomes the set, its
+        age at loading ``age_days``."""
+        cls._unknown_options(options, {"params", "age_days"})
+        _positive("age_days", age_days)
+        return cls(parameters=creep_parameters(params, age_days), age_days=age_days, **options)
+
+    def _check_law_and_set(self) -> None:
+        if not isinstance(self.law, str):
+            raise ValueError(f"law = {self.law!r} must be a name (a string)")
+        registry.laws.check(self.law, "law")
+        if self.parameters is None:
+            object.__setattr__(self, "parameters", creep_parameters(None, self.age_days))
+        if not isinstance(self.parameters, materials.ParameterSet):
+            raise ValueError(
+                f"parameters = {self.parameters!r} must be a ParameterSet ({type(self).__name__}.create makes one)"
+            )
+
+
 @dataclass(frozen=True)
-class CreepTest(AbstractTest):
+class CreepTest(_AbstractHeldStress):
     """``stress_MPa`` (normal, MPa; negative = compression) held on a strut of aggregate length
     ``l_a`` and mortar length ``l_c`` (mm; l = l_a + l_c, equal particles d = l_a) from the age
     ``age_days`` for ``duration_days``, with ``law`` (default ``ms``) and ``parameters`` (their
@@ -48,23 +73,8 @@ class CreepTest(AbstractTest):
     per_decade: int = 20
     refine: int = 1
 
-    @classmethod
-    def create(cls, *, params=None, age_days=28.0, **options) -> CreepTest:
-        """The test of ``creep_test``'s options: ``params`` (None, a file or shipped name, a dict
-        of overrides; a ``ParameterSet`` is used as is, with its own age) becomes the set, its
-        age at loading ``age_days``."""
-        cls._unknown_options(options, {"params", "age_days"})
-        _positive("age_days", age_days)
-        return cls(parameters=creep_parameters(params, age_days), age_days=age_days, **options)
-
     def __post_init__(self):
-        if not isinstance(self.law, str):
-            raise ValueError(f"law = {self.law!r} must be a name (a string)")
-        registry.laws.check(self.law, "law")
-        if self.parameters is None:
-            object.__setattr__(self, "parameters", creep_parameters(None, self.age_days))
-        if not isinstance(self.parameters, materials.ParameterSet):
-            raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (CreepTest.create makes one)")
+        self._check_law_and_set()
         for name in ("stress_MPa", "age_days", "duration_days"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v) and v != 0):
@@ -76,14 +86,62 @@ class CreepTest(AbstractTest):
                 f"duration_days = {self.duration_days:g} must be > {CREEP_FIRST_HELD_DAYS:g} days, the run's first "
                 "held time"
             )
-        check_count("per_decade", self.per_decade)
-        if self.per_decade > MAX_PER_DECADE:
-            raise ValueError(
-                f"per_decade = {self.per_decade} must be at most {MAX_PER_DECADE:,} (a bound on the run's size)"
-            )
-        if self.solver not in SOLVERS:
-            raise ValueError(f"solver = {self.solver!r} must be one of {list(SOLVERS)}")
+        _check_law_and_steps(self)
         check_count("refine", self.refine)
+
+
+@dataclass(frozen=True)
+class LatticeCreepTest(_AbstractHeldStress):
+    """``stress_MPa`` (nominal, MPa; negative = compression) held on the Dilger prism
+    (``particles_scale`` X: dimensions × X^(1/3), lattice from ``seed``) from the age
+    ``age_days`` for ``duration_days``, with ``law`` (default ``ms``) and ``parameters`` (their
+    ``ms.age_at_loading_days`` is ``age_days``): the load applied over
+    ``constants.LATTICE_CREEP_RAMP_S`` through the rigid top platen, step times log-spaced from
+    ``constants.LATTICE_CREEP_FIRST_HELD_S``, ``per_decade`` a decade; ``uniform``: every strut
+    gets the lattice's mean l_a/l (``jobs.lattice.uniform_ratio``); ``solver`` the ``ms`` law's
+    creep ODE solver.  ``jobs.lattice.lattice_creep`` documents the rows."""
+
+    law: str = "ms"
+    parameters: materials.ParameterSet | None = None
+    stress_MPa: float = -10.0
+    age_days: float = 28.0
+    duration_days: float = 1e4
+    per_decade: int = 5
+    seed: int = 0
+    particles_scale: float = 1.0
+    uniform: bool = False
+    solver: str = "exponential"
+
+    def __post_init__(self):
+        self._check_law_and_set()
+        v = self.stress_MPa
+        if isinstance(v, bool) or not (isinstance(v, (int, float)) and np.isfinite(v) and v != 0):
+            raise ValueError(f"stress_MPa = {v!r} must be a finite non-zero number")
+        for name in ("age_days", "duration_days", "particles_scale"):
+            _positive(name, getattr(self, name))
+        if not self.duration_days * SECONDS_PER_DAY > LATTICE_CREEP_FIRST_HELD_S:
+            raise ValueError(
+                f"duration_days = {self.duration_days!r} must exceed {LATTICE_CREEP_FIRST_HELD_S / SECONDS_PER_DAY:.3g} days "
+                f"(the first held time, {LATTICE_CREEP_FIRST_HELD_S:g} s)"
+            )
+        if not 1e-3 <= self.particles_scale <= 1e3:
+            raise ValueError(f"particles_scale = {self.particles_scale!r} must lie in [1e-3, 1e3]")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed = {self.seed!r} must be an integer >= 0")
+        if not isinstance(self.uniform, bool):
+            raise ValueError(f"uniform = {self.uniform!r} must be true or false")
+        _check_law_and_steps(self)
+
+
+def _check_law_and_steps(test) -> None:
+    """A creep test's ``per_decade`` (a count, bounded) and ``solver`` (one of ``SOLVERS``)."""
+    check_count("per_decade", test.per_decade)
+    if test.per_decade > MAX_PER_DECADE:
+        raise ValueError(
+            f"per_decade = {test.per_decade} must be at most {MAX_PER_DECADE:,} (a bound on the run's size)"
+        )
+    if test.solver not in SOLVERS:
+        raise ValueError(f"solver = {test.solver!r} must be one of {list(SOLVERS)}")
 
 
 def _positive(name, v):

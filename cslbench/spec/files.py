@@ -12,18 +12,19 @@ import materials
 from materials.files import read_text, toml_table, toml_value
 
 from .. import registry
-from .creep import CreepTest
+from .creep import CreepTest, LatticeCreepTest
 from .lattice import LatticeTest
 from .strut import StrutTest
 
-KINDS = {"lattice": LatticeTest, "strut": StrutTest, "creep": CreepTest}
+KINDS = {"lattice": LatticeTest, "strut": StrutTest, "creep": CreepTest, "lattice-creep": LatticeCreepTest}
 """``[test] kind`` → the spec class it names."""
 HEADER = "# A cslbench test spec: `cslbench run THIS_FILE --out DIR` runs it again.\n"
 
 
 def spec_text(test) -> str:
-    """The TOML text of ``test`` (a ``LatticeTest``, ``StrutTest`` or ``CreepTest``): ``[test]`` with its kind and fields
-    (None left out), then ``[parameters]`` with the set's label and its tables."""
+    """The TOML text of ``test`` (a spec of ``KINDS``): ``[test]`` with its kind and fields
+    (None left out), then ``[parameters]`` with the set's label and its tables.  The same test
+    gives the same text: it is the test's canonical form, the studies' cache key."""
     kind = next(k for k, cls in KINDS.items() if isinstance(test, cls))
     ps = test.parameters
     lines = [HEADER.rstrip(), *toml_table("test", {"kind": kind, **test.fields()})]
@@ -36,8 +37,12 @@ def spec_text(test) -> str:
 def load_spec(path, *, option: str = "spec"):
     """The test that the spec file ``path`` describes, checked as when it was built
     (``ValueError`` naming the file and the field)."""
-    text = read_text(path, option, "test spec")
-    where = f"{option} = {str(path)!r}"
+    return spec_from_text(read_text(path, option, "test spec"), f"{option} = {str(path)!r}", str(path))
+
+
+def spec_from_text(text: str, where: str = "spec", source: str = "spec") -> object:
+    """The test of a spec's TOML ``text`` (``where`` names it in an error; ``source`` labels a
+    parameter set that carries no label of its own)."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -58,7 +63,7 @@ def load_spec(path, *, option: str = "spec"):
     cls = KINDS[kind]
     tables = dict(doc["parameters"])
     # the set's own labels, kept: a replay's meta.json names the set as the run did
-    labels = {key: tables.pop(key, default) for key, default in (("source", str(path)), ("E_c_source", "file"))}
+    labels = {key: tables.pop(key, default) for key, default in (("source", source), ("E_c_source", "file"))}
     for key, label in labels.items():
         if not isinstance(label, str):
             raise ValueError(f"{where}: [parameters] {key} = {label!r} must be a string")

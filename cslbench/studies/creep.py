@@ -24,8 +24,9 @@ import pandas as pd
 from ..driver import versions
 from ..jobs.lattice import FIRST_HELD_S, RAMP_S
 from ..jobs.strut_creep import DAY
+from ..spec import LatticeCreepTest, LatticeTest
 from .dif import STATIC
-from .sweep import cache_size, refined, run_sweep
+from .sweep import cache_size, refined, sweep_options
 
 SIZES = {"small": 0.15, "paper": 1.0}
 """particles_scale per size: small ≈ 900 particles; paper = the 60 x 60 x 240 mm prism (≈ 3 900)."""
@@ -86,8 +87,8 @@ def creep_study(
         "params": params,
     }
     strength_run = refined(strength_run, refine)
-    (rec,) = run_sweep(
-        "cslbench.jobs.lattice.lattice_run",
+    (rec,) = sweep_options(
+        LatticeTest,
         [strength_run],
         out / "cache",
         scheduler=scheduler,
@@ -108,8 +109,8 @@ def creep_study(
         "particles_scale": scale,
     }
     runs = [{**base, "uniform": False}, {**base, "uniform": True}]
-    records = run_sweep(
-        "cslbench.jobs.lattice.lattice_creep",
+    records = sweep_options(
+        LatticeCreepTest,
         runs,
         out / "cache",
         scheduler=scheduler,

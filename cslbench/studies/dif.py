@@ -17,8 +17,9 @@ import numpy as np
 import pandas as pd
 
 from ..driver import versions
+from ..spec import LatticeTest
 from . import references
-from .sweep import cache_size, check_params, refined, run_sweep
+from .sweep import cache_size, check_params, refined, sweep_options
 
 RANGES = {"compression": (1e-6, 10.0), "tension": (1e-9, 10.0)}
 """The paper's rate ranges, 1/s."""
@@ -128,8 +129,8 @@ def dif_study(
             if explicit:
                 runs.append({**base, "rate": float(r), "seed": seed, "integrator": "explicit"})
             plan.append((seed, float(r), explicit))
-    records = run_sweep(
-        "cslbench.jobs.lattice.lattice_run",
+    records = sweep_options(
+        LatticeTest,
         runs,
         out / "cache",
         scheduler=scheduler,

@@ -19,8 +19,9 @@ import pandas as pd
 
 from ..constants import NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
 from ..driver import versions
+from ..spec import LatticeTest
 from ..specimens.shapes import Notched
-from .sweep import cache_size, check_params, refined, run_sweep
+from .sweep import cache_size, check_params, refined, sweep_options
 
 SIZES = {"small": 0.3, "paper": 1.0}
 """particles_scale per size: small ≈ 800 particles; paper = 100 x 40 x 100 mm (≈ 2 000)."""
@@ -95,8 +96,8 @@ def notched_study(
     check_params(params)
     cases = _cases(scale, law, params, platen, refine)
     out = Path(out)
-    records = run_sweep(
-        "cslbench.jobs.lattice.lattice_run",
+    records = sweep_options(
+        LatticeTest,
         list(cases.values()),
         out / "cache",
         scheduler=scheduler,

@@ -1,51 +1,51 @@
-"""Sweeps of independent runs on Dask, cached on disk by a hash of their inputs.
+"""Sweeps of independent tests on Dask, cached on disk by their specs' canonical form.
 
-A study is a list of runs, each a dict of keyword arguments for one function (e.g.
-``cslbench.jobs.lattice.lattice_run``).  ``run_sweep`` computes the ones whose cache entry
-is missing, on a Dask cluster (an in-process ``LocalCluster`` by default, or the scheduler
-at ``scheduler``), and returns one record per run: its inputs, ``status`` ("cached",
-"done" or "failed"), its cache directory, and for failures the error and traceback.  A
-failed run never stops the others; an interrupted or extended sweep only computes what is
-missing.
+A study is a list of tests, each a spec (``cslbench.spec``: a ``LatticeTest``, a
+``LatticeCreepTest``, …).  ``run_sweep`` computes the ones whose cache entry is missing, on a
+Dask cluster (an in-process ``LocalCluster`` by default, or the scheduler at ``scheduler``),
+and returns one record per test: the test, ``status`` ("cached", "done" or "failed"), its
+cache directory (``results.csv``, ``meta.json``, ``spec.toml``, …), and for failures the error
+and traceback.  A failed run never stops the others; an interrupted or extended sweep only
+computes what is missing.  The key is the hash of the spec's TOML (``spec.spec_text``): the
+test itself, every parameter value as run, not the words that asked for it.
 """
 
 from __future__ import annotations
 
 import hashlib
-import importlib
 import json
 import os
 import shutil
 import traceback
 from pathlib import Path
 
-CACHE_VERSION = 2
+CACHE_VERSION = 3
+"""Bumped when a change of the code makes old cache entries wrong (3: keyed by the spec)."""
 RETRIES = 2
 """Times a run is tried again after its worker died (a run that raises is reported, not retried)."""
-"""Bumped when a change of the code makes old cache entries wrong."""
 
 
-def cache_key(function: str, inputs: dict) -> str:
-    """sha256 (16 hex digits) of the function's dotted name, the inputs (JSON, sorted keys)
-    and ``CACHE_VERSION``."""
-    text = json.dumps({"function": function, "inputs": inputs, "version": CACHE_VERSION}, sort_keys=True, default=str)
+def cache_key(test) -> str:
+    """sha256 (16 hex digits) of the test's spec text (``test.toml()``) and ``CACHE_VERSION``."""
+    text = json.dumps({"spec": test.toml(), "version": CACHE_VERSION}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
-def _call(function: str, inputs: dict, directory: str) -> dict:
-    """Run one task into ``directory`` (written atomically: a temporary dir renamed at the
-    end, so a killed run leaves no half entry).  Runs on a worker."""
-    module, name = function.rsplit(".", 1)
-    fn = getattr(importlib.import_module(module), name)
+def _call(text: str, directory: str) -> dict:
+    """Run the test of the spec ``text`` into ``directory`` (written atomically: a temporary
+    dir renamed at the end, so a killed run leaves no half entry).  Runs on a worker: the spec
+    travels as its text, which is what the key hashes."""
+    from ..jobs.tests import run_test
+    from ..spec import spec_from_text
+
     final = Path(directory)
     tmp = final.with_name(final.name + ".partial")
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        fn(**inputs, out=tmp)
+        run_test(spec_from_text(text, f"the cached spec {final.name}"), out=tmp)
     except Exception as err:  # reported per run, the sweep goes on
         shutil.rmtree(tmp, ignore_errors=True)
         return {"status": "failed", "error": f"{type(err).__name__}: {err}", "traceback": traceback.format_exc()}
-    (tmp / "inputs.json").write_text(json.dumps({"function": function, "inputs": inputs}, indent=2, default=str))
     (tmp / CHECKSUMS).write_text(json.dumps(_checksums(tmp), indent=1, sort_keys=True) + "\n")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)
@@ -122,28 +122,32 @@ def check_params(params) -> None:
 
 
 def run_sweep(
-    function: str,
-    runs: list[dict],
+    tests: list,
     cache: str | Path,
     *,
     scheduler: str | None = None,
     workers: int = 1,
     processes: bool = True,
 ) -> list[dict]:
-    """Compute the runs of ``function`` (dotted name, taking the run's inputs and ``out``)
-    that ``cache`` lacks, on Dask; return a record per run, in order.
+    """Compute the ``tests`` (specs, ``cslbench.spec``) that ``cache`` lacks, on Dask; return a
+    record per test, in order.
 
     ``scheduler``: address of a running Dask scheduler (``tcp://host:8786``); None starts a
     local cluster of ``workers`` single-threaded workers (``processes=False``: threads in
     this process, cheaper to start, for small sweeps and tests)."""
+    from ..spec.base import AbstractTest
+
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+    for i, test in enumerate(tests):
+        if not isinstance(test, AbstractTest):
+            raise TypeError(f"tests[{i}] = {test!r} must be a test spec (cslbench.spec), e.g. LatticeTest.create(...)")
     cache = Path(cache)
     cache.mkdir(parents=True, exist_ok=True)
     records, todo = [], []
-    for inputs in runs:
-        key = cache_key(function, inputs)
-        rec = {"inputs": inputs, "key": key, "directory": str(cache / key)}
+    for test in tests:
+        key = cache_key(test)
+        rec = {"test": test, "key": key, "directory": str(cache / key)}
         if entry_is_complete(cache / key):
             rec["status"] = "cached"
         else:  # missing, or damaged: computed (again)
@@ -170,8 +174,7 @@ def run_sweep(
         try:
             # a run on a worker that dies is given to another (the cache entry is written atomically)
             futures = [
-                client.submit(_call, function, rec["inputs"], rec["directory"], pure=False, retries=RETRIES)
-                for rec in todo
+                client.submit(_call, rec["test"].toml(), rec["directory"], pure=False, retries=RETRIES) for rec in todo
             ]
             for rec, fut in zip(todo, futures):
                 try:
@@ -226,3 +229,14 @@ def refined(inputs: dict, refine: int) -> dict:
 
     check_count("refine", refine)
     return inputs if refine == 1 else {**inputs, "refine": refine}
+
+
+def sweep_options(spec_class, runs: list[dict], cache, **options) -> list[dict]:
+    """``run_sweep`` of ``spec_class.create(**run)`` for each of a study's ``runs`` (the
+    options of its job, e.g. ``lattice_run``'s for ``LatticeTest``): every spec is built, and
+    so checked, before any run starts; each record also keeps its run's options as
+    ``"inputs"``, the study's own words for it."""
+    records = run_sweep([spec_class.create(**run) for run in runs], cache, **options)
+    for rec, run in zip(records, runs, strict=True):
+        rec["inputs"] = run
+    return records

@@ -224,7 +224,7 @@ def test_a_broyden_fit_runs_secants_once_and_no_forward_mode(tmp_path):
 
 class InterruptedRuns(PowerLaws):
     """Its lattice runs come back interrupted from evaluation ``from_call`` on, as
-    ``lattice_run`` returns one that SIGINT stopped part-way: the rows to there,
+    ``run_lattice_test`` returns one that SIGINT stopped part-way: the rows to there,
     ``meta["interrupted"]`` true."""
 
     from_call = 3
@@ -238,11 +238,11 @@ class InterruptedRuns(PowerLaws):
 
             import cslbench.jobs.lattice as jobs
 
-            real, jobs.lattice_run = jobs.lattice_run, lambda **kw: Stopped()
+            real, jobs.run_lattice_test = jobs.run_lattice_test, lambda test, **kw: Stopped()
             try:
-                self._run({"specimen": "prism"}, None)
+                self._run({"specimen": "prism"}, START)
             finally:
-                jobs.lattice_run = real
+                jobs.run_lattice_test = real
         return super()._compute(x, jacobian, only, forward)
 
 

@@ -1,6 +1,5 @@
 """Studies: the DIF sweep on Dask with its cache, and failures that do not stop a sweep."""
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -8,8 +7,10 @@ import pandas as pd
 import pytest
 from helpers import tiny_lattice_run
 
+import materials
+from cslbench.spec import LatticeTest
 from cslbench.studies import dif
-from cslbench.studies.sweep import cache_key, run_sweep
+from cslbench.studies.sweep import cache_key, run_sweep, sweep_options
 
 
 @pytest.fixture(scope="module")
@@ -110,6 +111,8 @@ def test_rerun_comes_from_the_cache(quick_dif):
 
 
 def test_a_failed_run_is_reported_and_the_sweep_goes_on(tmp_path):
+    """A run that fails while running (a lattice too small for the mix's particles) is a
+    failed record; the next runs, their entries cached with the spec that made them."""
     good = {
         "specimen": "prism",
         "mode": "tension",
@@ -118,18 +121,32 @@ def test_a_failed_run_is_reported_and_the_sweep_goes_on(tmp_path):
         "max_strain": 5e-5,
         "snapshots": 0,
     }
-    bad = {**good, "rate": 0.0}
-    recs = run_sweep("cslbench.jobs.lattice.lattice_run", [bad, good], tmp_path / "cache", processes=False)
-    assert recs[0]["status"] == "failed" and "rate" in recs[0]["error"] and recs[0]["inputs"] == bad
-    assert recs[1]["status"] == "done"
-    assert json.loads((tmp_path / "cache" / recs[1]["key"] / "inputs.json").read_text())["inputs"] == good
-    assert (tmp_path / "cache" / recs[1]["key"] / "spec.toml").is_file()  # each cached run's spec beside it
+    bad = {**good, "particles_scale": 0.002}  # a valid spec whose 16 mm particle cannot be placed
+    recs = sweep_options(LatticeTest, [bad, good], tmp_path / "cache", processes=False)
+    assert recs[0]["status"] == "failed" and "particles_scale" in recs[0]["error"] and recs[0]["inputs"] == bad
+    assert recs[1]["status"] == "done" and recs[1]["test"] == LatticeTest.create(**good)
+    assert (tmp_path / "cache" / recs[1]["key"] / "spec.toml").read_text() == recs[1]["test"].toml()
     assert not (tmp_path / "cache" / recs[0]["key"]).exists()  # nothing cached for a failure
 
 
+def test_a_bad_run_is_refused_before_any_run_starts(tmp_path):
+    """A study's run that is no test (a zero rate) is the option's error before the sweep
+    starts: nothing is run or cached."""
+    good = {"specimen": "prism", "mode": "tension", "rate": 5.0, "particles_scale": 0.15, "snapshots": 0}
+    with pytest.raises(ValueError, match=r"rate = 0.0 1/s must be finite and non-zero"):
+        sweep_options(LatticeTest, [good, {**good, "rate": 0.0}], tmp_path / "cache", processes=False)
+    assert not (tmp_path / "cache").exists()
+    with pytest.raises(TypeError, match=r"tests\[0\] = \{.*\} must be a test spec"):
+        run_sweep([good], tmp_path / "cache", processes=False)
+
+
 def test_cache_key_and_rates():
-    a = cache_key("f", {"x": 1, "y": 2.0})
-    assert a == cache_key("f", {"y": 2.0, "x": 1}) and a != cache_key("f", {"x": 1, "y": 2.5})
+    # the key is the test's, not the words that asked for it: a set named or given whole,
+    # the mode or the rate's sign, the same test; any value changed, another
+    a = cache_key(LatticeTest.create(mode="tension", rate=1e-3, params="cusatis2011-si"))
+    assert a == cache_key(LatticeTest.create(rate=1e-3, params=materials.load_parameters("cusatis2011-si")))
+    assert a != cache_key(LatticeTest.create(mode="tension", rate=1e-3, params={"csl.G_s": 0.21}))
+    assert a != cache_key(LatticeTest.create(mode="tension", rate=2e-3, params="cusatis2011-si"))
     r = dif.rates("tension", 4)
     np.testing.assert_allclose(r[[0, -1]], [1e-9, 10.0])
     with pytest.raises(ValueError, match="rates"):
@@ -171,14 +188,14 @@ def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatc
     the report says so."""
     import cslbench.jobs.lattice as run_module
 
-    real = run_module.lattice_run
+    real = run_module.run_lattice_test
 
-    def flaky(**inputs):
-        if inputs["rate"] == 1e-4:
+    def flaky(test, **kw):
+        if test.rate == -1e-4:
             raise ValueError("strut 7: l must be < l_s (test)")
-        return real(**inputs)
+        return real(test, **kw)
 
-    monkeypatch.setattr(run_module, "lattice_run", flaky)
+    monkeypatch.setattr(run_module, "run_lattice_test", flaky)
     res = dif.dif_study(
         mode="compression",
         rate_list=[1e-4, 1e-3],
@@ -200,15 +217,15 @@ def test_a_damaged_cache_entry_is_computed_again(tmp_path):
     from cslbench.studies.sweep import entry_is_complete
 
     run = tiny_lattice_run(rate=5.0)
-    (rec,) = run_sweep("cslbench.jobs.lattice.lattice_run", [run], tmp_path / "cache", processes=False)
+    (rec,) = run_sweep([LatticeTest.create(**run)], tmp_path / "cache", processes=False)
     entry = tmp_path / "cache" / rec["key"]
     good = (entry / "results.csv").read_bytes()
     assert rec["status"] == "done" and entry_is_complete(entry)
     (entry / "results.csv").write_bytes(good[: len(good) // 2])  # truncated
     assert not entry_is_complete(entry)
-    (again,) = run_sweep("cslbench.jobs.lattice.lattice_run", [run], tmp_path / "cache", processes=False)
+    (again,) = run_sweep([LatticeTest.create(**run)], tmp_path / "cache", processes=False)
     assert again["status"] == "done" and (entry / "results.csv").read_bytes() == good  # recomputed, bit-identical
-    (cached,) = run_sweep("cslbench.jobs.lattice.lattice_run", [run], tmp_path / "cache", processes=False)
+    (cached,) = run_sweep([LatticeTest.create(**run)], tmp_path / "cache", processes=False)
     assert cached["status"] == "cached"
 
 
@@ -216,9 +233,35 @@ def test_a_damaged_cache_entry_is_computed_again(tmp_path):
 def test_one_or_two_workers_give_bit_identical_results(tmp_path):
     """The same inputs and seed give the same bytes run twice, on one worker and on two."""
     runs = [tiny_lattice_run(rate=r, seed=1) for r in (1e-3, 2e-3)]
-    one = run_sweep("cslbench.jobs.lattice.lattice_run", runs, tmp_path / "one", processes=False, workers=1)
-    two = run_sweep("cslbench.jobs.lattice.lattice_run", runs, tmp_path / "two", processes=False, workers=2)
+    one = sweep_options(LatticeTest, runs, tmp_path / "one", processes=False, workers=1)
+    two = sweep_options(LatticeTest, runs, tmp_path / "two", processes=False, workers=2)
     for a, b in zip(one, two, strict=True):
         assert (Path(a["directory"]) / "results.csv").read_bytes() == (
             Path(b["directory"]) / "results.csv"
         ).read_bytes()
+
+
+def test_a_case_of_the_dif_study_replays_from_its_spec(tmp_path):
+    """One run of the DIF study (the prism in compression, inertia-free), run again from the
+    spec.toml of its cache entry by ``cslbench run``: the same rows, byte for byte."""
+    from helpers import replays_byte_for_byte
+
+    res = dif.dif_study(
+        rate_list=[1e-3], size="small", processes=False, static="dynamic-relaxation", out=tmp_path / "s"
+    )
+    (rec,) = [r for r in res["records"] if r["status"] == "done" and r["test"].integrator == "dynamic-relaxation"]
+    assert replays_byte_for_byte(rec["directory"], tmp_path / "replay")
+
+
+@pytest.mark.slow  # the notched specimen at 0.3 to 1 % of its peak under opening control: minutes
+def test_a_case_of_the_notched_study_replays_from_its_spec(tmp_path):
+    """The notched study's slow case, cached by its sweep, run again from its spec.toml by
+    ``cslbench run``: the same rows, byte for byte."""
+    from helpers import replays_byte_for_byte
+
+    from cslbench.studies import notched
+
+    case = notched._cases(notched.SIZES["small"], "csl-rate", "dilger-calibrated", "hinged")["slow"]
+    (rec,) = sweep_options(LatticeTest, [case], tmp_path / "cache", processes=False)
+    assert rec["status"] == "done", rec.get("error")
+    assert replays_byte_for_byte(rec["directory"], tmp_path / "replay")

@@ -9,7 +9,8 @@ import time
 import pytest
 from helpers import tiny_lattice_run
 
-from cslbench.studies.sweep import entry_is_complete, run_sweep
+from cslbench.spec import LatticeTest
+from cslbench.studies.sweep import entry_is_complete, sweep_options
 
 
 @pytest.mark.slow  # two worker processes, each importing JAX: about a minute
@@ -36,9 +37,7 @@ def test_a_killed_worker_loses_no_result(tmp_path):
     try:
         killer = threading.Thread(target=kill_one_worker)
         killer.start()
-        records = run_sweep(
-            "cslbench.jobs.lattice.lattice_run", runs, tmp_path / "cache", scheduler=cluster.scheduler_address
-        )
+        records = sweep_options(LatticeTest, runs, tmp_path / "cache", scheduler=cluster.scheduler_address)
         killer.join()
     finally:
         cluster.close()

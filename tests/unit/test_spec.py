@@ -251,3 +251,22 @@ def test_a_bad_creep_test_names_its_field():
         with pytest.raises(ValueError) as err:
             CreepTest.create(**options)
         assert names in str(err.value)
+
+
+def test_a_lattice_creep_test_reads_back_and_names_a_bad_field(tmp_path):
+    from cslbench.spec import LatticeCreepTest, load_spec
+
+    test = LatticeCreepTest.create(particles_scale=0.2, duration_days=10.0, uniform=True, params={"ms.q2": 2e-4})
+    (tmp_path / "spec.toml").write_text(test.toml())
+    assert load_spec(tmp_path / "spec.toml") == test
+    for options, names in (
+        (dict(stress_MPa=0.0), "stress_MPa = 0.0 must be a finite non-zero number"),
+        (dict(duration_days=1e-4), "duration_days = 0.0001 must exceed"),
+        (dict(uniform="yes"), "uniform = 'yes' must be true or false"),
+        (dict(particles_scale=1e4), "particles_scale = 10000.0 must lie in [1e-3, 1e3]"),
+        (dict(per_decade=0), "per_decade = 0"),
+        (dict(law="nope"), "law = 'nope' is not a registered law"),
+    ):
+        with pytest.raises(ValueError) as err:
+            LatticeCreepTest.create(**options)
+        assert names in str(err.value)

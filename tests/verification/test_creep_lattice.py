@@ -1,6 +1,8 @@
 """Lattice creep: load-controlled quasi-static equilibrium under the MS law, against the
 strut-level B3 curve (exact for a lattice whose struts share one creep function)."""
 
+import tomllib
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -91,3 +93,16 @@ def test_parameter_set_accepts_overrides():
         materials.parameter_set(ps, alpha=0.3)
     with pytest.raises(ValueError, match="params"):
         materials.parameter_set(3.0)
+
+
+def test_each_run_of_the_creep_study_replays_from_its_spec(small_creep, tmp_path):
+    """The strength run and both creep runs, each run again from the spec.toml of its cache
+    entry by ``cslbench run``: the same rows, byte for byte (issue 29, one case of each study)."""
+    from helpers import replays_byte_for_byte
+
+    out, res = small_creep
+    entries = sorted(p for p in (out / "cache").iterdir() if (p / "spec.toml").is_file())
+    kinds = sorted(tomllib.loads((e / "spec.toml").read_text())["test"]["kind"] for e in entries)
+    assert kinds == ["lattice", "lattice-creep", "lattice-creep"]
+    for i, entry in enumerate(entries):
+        assert replays_byte_for_byte(entry, tmp_path / f"replay{i}"), entry.name
