@@ -25,17 +25,27 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name):
-    if name not in _LAZY:
-        raise AttributeError(f"module 'cslbench' has no attribute {name!r}")
-    module = _LAZY[name]
-    value = (
-        importlib.import_module(f"cslbench.{name}")
-        if module is None
-        else getattr(importlib.import_module(module), name)
-    )
-    globals()[name] = value
-    return value
+def lazy_attributes(package: str, table: dict, namespace: dict):
+    """A module ``__getattr__`` for ``package`` that imports each name of ``table`` ({name:
+    the module that holds it, or None: the subpackage ``package.name`` itself}) when first read,
+    and keeps it in ``namespace`` (the package's globals)."""
+
+    def __getattr__(name):
+        if name not in table:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        module = table[name]
+        value = (
+            importlib.import_module(f"{package}.{name}")
+            if module is None
+            else getattr(importlib.import_module(module), name)
+        )
+        namespace[name] = value
+        return value
+
+    return __getattr__
+
+
+__getattr__ = lazy_attributes("cslbench", _LAZY, globals())
 
 
 def __dir__():

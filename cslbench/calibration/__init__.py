@@ -1,12 +1,12 @@
 """Calibration by inverse analysis through the lattice: targets measured on lattice runs
 (``targets``, ``quantities``), their derivatives with respect to the free parameters by
-forward-mode JAX through the whole run (``free``), and a bounded least-squares fit in
+forward-mode JAX through the whole run, and a bounded least-squares fit in
 log-parameters (``fit``) with its report (``report``), and the job that runs them and writes
 what it found (``job``): ``cslbench calibrate``.  Imported when first used; the names a
 calibration can free are checked in ``cslbench.spec.free`` (JAX-free), the values set and
 differentiated in ``materials.free``."""
 
-import importlib
+from cslbench import lazy_attributes
 
 _LAZY = {
     "FREEABLE": "cslbench.spec.free",
@@ -21,7 +21,4 @@ _LAZY = {
 __all__ = sorted(_LAZY)
 
 
-def __getattr__(name):
-    if name not in _LAZY:
-        raise AttributeError(f"module 'cslbench.calibration' has no attribute {name!r}")
-    return getattr(importlib.import_module(_LAZY[name]), name)
+__getattr__ = lazy_attributes("cslbench.calibration", _LAZY, globals())

@@ -7,7 +7,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .options import _finish, _geometry_option, _out_option, _parameter_set, _params_options, _refine_option
+from ..spec.options import LATTICE, MODES
+from .options import (
+    _finish,
+    _geometry_option,
+    _out_option,
+    _parameter_set,
+    _params_options,
+    _refine_option,
+    add_test_options,
+)
 
 
 def _lattice_commands(sub, names) -> None:
@@ -92,106 +101,13 @@ def _lattice_run_command(lsub, names) -> None:
         "DIR/meta.json, DIR/stress_strain.png and DIR/vtk/cracks_NNN.vtu (crack openings, ParaView). A strut "
         "that turns non-finite stops the run with its single-strut reproducer in DIR/failure/.",
     )
-    rn.add_argument("--specimen", default="prism", choices=names.specimens, help="specimen (default: prism)")
-    _geometry_option(rn)
-    rn.add_argument(
-        "--platen",
-        default="fixed",
-        choices=["fixed", "hinged"],
-        help="driven platen: fixed (translates only) | hinged (also free to rotate about the thickness axis, "
-        "the paper's notched test) (default: fixed)",
-    )
     rn.add_argument(
         "--mode",
         default=None,
-        choices=["compression", "tension"],
+        choices=list(MODES),
         help="loading mode; with it --rate is a magnitude (default: the sign of --rate)",
     )
-    rn.add_argument("--law", default="csl-rate", choices=names.laws, help=names.law_help)
-    rn.add_argument(
-        "--rate",
-        type=float,
-        default=-0.2,
-        metavar="PER_S",
-        help="nominal strain rate, 1/s; without --mode negative = compression (default: -0.2)",
-    )
-    rn.add_argument(
-        "--max-strain",
-        type=float,
-        default=None,
-        metavar="X",
-        help="nominal end strain (default: 5e-3 compression, 1e-3 tension); with --control opening the run "
-        "lasts X / rate and the opening across the notches reaches about X x height",
-    )
-    rn.add_argument(
-        "--integrator",
-        default="explicit",
-        choices=names.lattice_integrators + names.former_integrators,
-        metavar="{" + ",".join(names.lattice_integrators) + "}",
-        help="explicit (inertia) | quasistatic (no inertia, every row an equilibrium: load steps relaxed "
-        "to equilibrium, the law at each step's rate, steps cut where the load bends, snap-backs crossed and "
-        "recorded; its former second name equilibrium is still accepted) | dynamic-relaxation (damped pseudo-dynamics, the law at the "
-        "physical rate; its damping carries part of the post-peak load) | stepped-relaxation (load-stepped "
-        "relaxation with a fixed grid and a looser acceptance) | newton (no inertia, Newton per load step; "
-        "fails where the descending branch snaps back) (default: explicit)",
-    )
-    rn.add_argument("--end", default="free", choices=["free", "bonded"], help="end conditions (default: free)")
-    rn.add_argument(
-        "--ramp-fraction",
-        type=float,
-        default=0.1,
-        help="fraction of the run over which the end velocity starts smoothly (default: 0.1)",
-    )
-    rn.add_argument(
-        "--stop-post-peak",
-        "--stop-fraction",
-        dest="stop_fraction",
-        type=float,
-        default=None,
-        metavar="F",
-        help="stop on the descending branch when |sigma_A| < F x peak (e.g. 0.5); default: run to --max-strain",
-    )
-    rn.add_argument(
-        "--particles-scale",
-        type=float,
-        default=1.0,
-        metavar="X",
-        help="scale the specimen (and gauge) dimensions by X^(1/3): about X times the particles "
-        "(default: 1, the paper's specimen)",
-    )
-    rn.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
-    rn.add_argument(
-        "--record-every",
-        type=int,
-        default=None,
-        help="explicit steps per recorded row (default: about 400 rows over the run)",
-    )
-    rn.add_argument(
-        "--periods",
-        type=float,
-        default=None,
-        help="dynamic-relaxation: drive time in loading-mode periods (default: 50)",
-    )
-    rn.add_argument(
-        "--steps", type=int, default=None, help="quasistatic, stepped-relaxation, newton: load steps (default: 200)"
-    )
-    rn.add_argument(
-        "--rtol",
-        type=float,
-        default=None,
-        help="quasistatic, stepped-relaxation, newton: equilibrium when max |residual| <= RTOL x max |reaction| "
-        "(default: quasistatic, stepped-relaxation 1e-5; newton 1e-6, use 1e-5 for the rate-dependent laws, whose residual stalls "
-        "near 1.3e-6 once struts soften)",
-    )
-    rn.add_argument("--snapshots", type=int, default=10, help="VTK snapshots over the run (default: 10)")
-    rn.add_argument(
-        "--control",
-        default="platen",
-        choices=["platen", "opening"],
-        help="what grows at the rate: platen (the driven platen's displacement) | opening (notched only: the "
-        "opening across the notches over the gauge grows at rate x height, as a laboratory test keeps the "
-        "post-peak stable; quasistatic, stepped-relaxation, newton) (default: platen)",
-    )
+    add_test_options(rn, LATTICE, names)
     _refine_option(rn)
     _params_options(rn)
     _out_option(rn)
@@ -207,31 +123,9 @@ def _lattice(args) -> int:
         print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
         from ..jobs.lattice import lattice_run
 
-        params = _parameter_set(args)
-        res = lattice_run(
-            specimen=args.specimen,
-            geometry=args.geometry,
-            law=args.law,
-            rate=args.rate,
-            mode=args.mode,
-            max_strain=args.max_strain,
-            integrator=args.integrator,
-            seed=args.seed,
-            params=params,
-            end=args.end,
-            platen=args.platen,
-            record_every=args.record_every,
-            steps=args.steps,
-            rtol=args.rtol,
-            periods=args.periods,
-            ramp_fraction=args.ramp_fraction,
-            stop_fraction=args.stop_fraction,
-            particles_scale=args.particles_scale,
-            snapshots=args.snapshots,
-            control=args.control,
-            refine=args.refine,
-            out=args.out,
-        )
+        # the test's declared fields are the command's options of the same names
+        options = {name: getattr(args, name) for name in LATTICE}
+        res = lattice_run(**options, mode=args.mode, params=_parameter_set(args), refine=args.refine, out=args.out)
         return _lattice_finish(args, res)
     from ..io.output import staged
     from ..io.workbench import read_workbench, write_workbench

@@ -1,5 +1,6 @@
-"""What the commands share: the parameter-set, output-folder, strut and ``--refine`` options,
-the help texts they reuse, and the success line every command ends with."""
+"""What the commands share: the options made from a test spec's declared fields, the
+parameter-set, output-folder, strut and ``--refine`` options, the help texts they reuse, and
+the success line every command ends with."""
 
 from __future__ import annotations
 
@@ -57,6 +58,34 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message):
         """One line, naming the option (argparse's message does), exit 2; ``--help`` has the usage."""
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def add_test_options(s, declared: dict, names) -> None:
+    """One option per declared field (``spec.options.Option``, e.g. ``spec.options.LATTICE``):
+    ``--field-name`` with the field's default (None where ``create`` resolves it), type and
+    choices, the registry's lists (``"laws"``, …) taken from ``names``."""
+    for name, opt in declared.items():
+        kw = {"dest": name, "default": None if opt.resolved else opt.default}
+        default = opt.default
+        text = opt.help.replace("{default}", f"{default:g}" if isinstance(default, float) else str(default))
+        kind = opt.kind or type(opt.default)
+        if kind is bool:
+            kw["action"] = "store_true"
+        else:
+            kw["type"] = kind
+        choices = opt.choices
+        if choices == "laws":
+            choices, text = names.laws, text + names.law_help
+        elif choices == "specimens":
+            choices = names.specimens
+        elif choices == "lattice_integrators":  # a former name is still read, not offered
+            kw["metavar"] = "{" + ",".join(names.lattice_integrators) + "}"
+            choices = names.lattice_integrators + names.former_integrators
+        if choices is not None:
+            kw["choices"] = list(choices)
+        if opt.metavar is not None:
+            kw["metavar"] = opt.metavar
+        s.add_argument(*opt.flag, "--" + name.replace("_", "-"), help=text, **kw)
 
 
 def _set_option(s):
@@ -137,13 +166,9 @@ def _out_option(s, required=True, default=None):
 
 
 def _geometry_option(s):
-    s.add_argument(
-        "--geometry",
-        default=None,
-        metavar="PREFIX",
-        help="a Chrono Workbench geometry (the prefix of its PREFIX-data-*.dat files) instead of --specimen; "
-        "loaded along z, its bounding box's faces the platens",
-    )
+    from ..spec.options import LATTICE
+
+    add_test_options(s, {"geometry": LATTICE["geometry"]}, None)
 
 
 REFINE_HELP = (

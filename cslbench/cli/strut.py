@@ -6,6 +6,7 @@ from __future__ import annotations
 import sys
 
 from .. import cli_checks
+from ..spec.options import CREEP
 from .lattice import _lattice_finish
 from .options import (
     DIRECTION_HELP,
@@ -16,6 +17,7 @@ from .options import (
     _params_options,
     _refine_option,
     _strut_options,
+    add_test_options,
 )
 
 
@@ -157,25 +159,7 @@ def _compare_and_creep_commands(sub, names) -> None:
         "after loading. Writes DIR/results.csv (time_after_loading_d, strain_N, compliance_per_MPa, "
         "b3_compliance_per_MPa, ...), DIR/meta.json and DIR/compliance.png (against the strut-level B3 curve).",
     )
-    k.add_argument("--law", default="ms", choices=names.laws, help="creep law (default: ms): " + names.law_help)
-    k.add_argument(
-        "--solver",
-        default="exponential",
-        choices=["exponential", "diffrax"],
-        help="ms creep solver (default: exponential)",
-    )
-    k.add_argument("--age-days", type=float, default=28.0, metavar="T0", help="age at loading, days (default: 28)")
-    k.add_argument(
-        "--stress-MPa",
-        type=float,
-        default=2.0,
-        metavar="S",
-        help="held normal stress, MPa; negative = compression (default: 2, elastic range)",
-    )
-    k.add_argument("--duration-days", type=float, default=1e4, metavar="D", help="days after loading (default: 1e4)")
-    k.add_argument("--per-decade", type=int, default=20, help="steps per decade of time (default: 20)")
-    k.add_argument("--l-a", type=float, default=6.0, metavar="MM", help="aggregate length l_a, mm (default: 6)")
-    k.add_argument("--l-c", type=float, default=4.0, metavar="MM", help="mortar length l_c, mm (default: 4)")
+    add_test_options(k, CREEP, names)
     _output_options(k)
     _refine_option(k)
 
@@ -260,18 +244,9 @@ def _creep(args) -> int:
     if overrides and args.params is not None:
         # the age at loading is applied on top of the file, which a built set no longer allows
         raise ValueError("--set cannot be combined with --params FILE for creep: put the overrides in the file")
-    res = creep_test(
-        args.law,
-        stress_MPa=args.stress_MPa,
-        age_days=args.age_days,
-        duration_days=args.duration_days,
-        l_a=args.l_a,
-        l_c=args.l_c,
-        solver=args.solver,
-        per_decade=args.per_decade,
-        params=overrides or args.params,
-        refine=args.refine,
-    )
+    # the test's declared fields are the command's options of the same names
+    options = {name: getattr(args, name) for name in CREEP if name != "law"}
+    res = creep_test(args.law, **options, params=overrides or args.params, refine=args.refine)
     return _creep_finish(args, res, figure=not args.no_figure)
 
 

@@ -1,10 +1,21 @@
 """Test specs: a test described once, checked once, written beside its results and run
 again from the file (``LatticeTest``, ``LatticeCreepTest``, ``StrutTest``, ``CreepTest``,
-``load_spec``, ``spec_from_text``, ``spec_text``)."""
+``load_spec``, ``spec_from_text``, ``spec_text``).  Imported when first used: the command
+line reads ``spec.free`` and ``spec.options`` before JAX loads."""
 
-from .creep import CreepTest, LatticeCreepTest
-from .files import load_spec, spec_from_text, spec_text
-from .lattice import LatticeTest
-from .strut import StrutTest
+from cslbench import lazy_attributes
 
-__all__ = ["CreepTest", "LatticeCreepTest", "LatticeTest", "StrutTest", "load_spec", "spec_from_text", "spec_text"]
+_LAZY = {
+    "CreepTest": "cslbench.spec.creep",
+    "LatticeCreepTest": "cslbench.spec.creep",
+    "LatticeTest": "cslbench.spec.lattice",
+    "StrutTest": "cslbench.spec.strut",
+    "load_spec": "cslbench.spec.files",
+    "spec_from_text": "cslbench.spec.files",
+    "spec_text": "cslbench.spec.files",
+}
+
+__all__ = sorted(_LAZY)
+
+
+__getattr__ = lazy_attributes("cslbench.spec", _LAZY, globals())

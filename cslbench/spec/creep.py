@@ -14,6 +14,7 @@ from integrators.base import check_count
 from .. import registry
 from ..constants import CREEP_FIRST_HELD_DAYS, LATTICE_CREEP_FIRST_HELD_S, MAX_PER_DECADE, SECONDS_PER_DAY
 from .base import AbstractTest
+from .options import CREEP
 from .strut import SOLVERS
 
 
@@ -62,15 +63,15 @@ class CreepTest(_AbstractHeldStress):
     are the ``creep`` command's options, checked as it checks them (``ValueError`` naming the
     field)."""
 
-    law: str = "ms"
+    law: str = CREEP["law"].field()
     parameters: materials.ParameterSet | None = None
-    stress_MPa: float = 2.0
-    age_days: float = 28.0
-    duration_days: float = 1e4
-    l_a: float = 6.0
-    l_c: float = 4.0
-    solver: str = "exponential"
-    per_decade: int = 20
+    stress_MPa: float = CREEP["stress_MPa"].field()
+    age_days: float = CREEP["age_days"].field()
+    duration_days: float = CREEP["duration_days"].field()
+    l_a: float = CREEP["l_a"].field()
+    l_c: float = CREEP["l_c"].field()
+    solver: str = CREEP["solver"].field()
+    per_decade: int = CREEP["per_decade"].field()
     refine: int = 1
 
     def __post_init__(self):

@@ -17,14 +17,8 @@ from integrators.interfaces import AbstractLatticeSpecimen
 from .. import registry
 from .base import AbstractTest
 from .free import check_free
+from .options import CHOICES, DEFAULT_MAX_STRAIN, LATTICE, MODES
 
-MODES = {"compression": -1.0, "tension": 1.0}
-"""Loading modes and the sign they give the strain rate."""
-DEFAULT_MAX_STRAIN = {"compression": 5e-3, "tension": 1e-3}
-"""Nominal end strain when none is given: past the compressive peak (about 2e-3 at the paper's
-strengths) and well past the tensile one (about 2e-4)."""
-CHOICES = {"end": ("free", "bonded"), "platen": ("fixed", "hinged"), "control": ("platen", "opening")}
-"""The boundary's named choices (``protocols.lattice.uniaxial``)."""
 SETTINGS = ("steps", "rtol", "periods", "record_every")
 """The integrator settings a test may give (None: the integrator's own default)."""
 
@@ -52,31 +46,33 @@ class LatticeTest(AbstractTest):
     Build one with ``LatticeTest.create(**options)`` (``lattice_run``'s options), which
     checks it: a bad value is a ``ValueError`` naming the option, before any work."""
 
-    specimen: str = "prism"
-    geometry: str | None = None
-    law: str = "csl-rate"
+    specimen: str = LATTICE["specimen"].field()
+    geometry: str | None = LATTICE["geometry"].field()
+    law: str = LATTICE["law"].field()
     parameters: materials.ParameterSet | None = None
-    rate: float = -0.2
-    max_strain: float = DEFAULT_MAX_STRAIN["compression"]
-    integrator: str = "explicit"
-    seed: int = 0
-    end: str = "free"
-    platen: str = "fixed"
-    record_every: int | None = None
-    steps: int | None = None
-    rtol: float | None = None
-    periods: float | None = None
-    ramp_fraction: float = 0.1
-    stop_fraction: float | None = None
-    particles_scale: float = 1.0
-    snapshots: int = 10
+    rate: float = LATTICE["rate"].field()
+    max_strain: float = LATTICE["max_strain"].field()
+    integrator: str = LATTICE["integrator"].field()
+    seed: int = LATTICE["seed"].field()
+    end: str = LATTICE["end"].field()
+    platen: str = LATTICE["platen"].field()
+    record_every: int | None = LATTICE["record_every"].field()
+    steps: int | None = LATTICE["steps"].field()
+    rtol: float | None = LATTICE["rtol"].field()
+    periods: float | None = LATTICE["periods"].field()
+    ramp_fraction: float = LATTICE["ramp_fraction"].field()
+    stop_fraction: float | None = LATTICE["stop_fraction"].field()
+    particles_scale: float = LATTICE["particles_scale"].field()
+    snapshots: int = LATTICE["snapshots"].field()
     jump: tuple | None = None
     differentiate: tuple = ()
-    control: str = "platen"
+    control: str = LATTICE["control"].field()
     refine: int = 1
 
     @classmethod
-    def create(cls, *, mode=None, params=None, rate=-0.2, max_strain=None, geometry=None, **options) -> LatticeTest:
+    def create(
+        cls, *, mode=None, params=None, rate=LATTICE["rate"].default, max_strain=None, geometry=None, **options
+    ) -> LatticeTest:
         """The test of ``lattice_run``'s options: ``mode`` ("compression"/"tension") signs the
         ``rate`` magnitude, ``max_strain`` None takes the mode's ``DEFAULT_MAX_STRAIN``,
         ``params`` (None, a file or shipped name, a dict of overrides, a ``ParameterSet``)

@@ -11,9 +11,9 @@ import materials
 from .. import cli_checks, registry
 from ..constants import DEFAULT_DIAMETER_MM, DEFAULT_LENGTH_MM, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_STEP
 from .base import AbstractTest
+from .options import CREEP_SOLVERS
 
-SOLVERS = ("exponential", "diffrax")
-"""Creep ODE solvers of the ``ms`` law."""
+SOLVERS = CREEP_SOLVERS
 
 
 @dataclass(frozen=True)

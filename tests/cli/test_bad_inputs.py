@@ -11,6 +11,8 @@ import pytest
 
 from cslbench.cli import main
 
+ROOT = Path(__file__).resolve().parents[2]
+
 S = ["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3"]
 C = ["compare", "--laws", "csl,elastic"]
 K = ["creep", "--law", "maxwell"]
@@ -294,14 +296,19 @@ def test_there_are_at_least_sixty_cases():
     assert len(CASES) >= 60
 
 
-def test_bad_input_is_refused_before_jax_is_imported():
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["lattice", "run", "--rate", "1e300", "--out", "x"],
+        # the free names' syntax (spec.free) is checked before the laws load
+        ["calibrate", "--targets", "pyproject.toml", "--free", "csl.G_s,csl.G_s", "--out", "x"],
+    ],
+    ids=["lattice-run", "calibrate-free"],
+)
+def test_bad_input_is_refused_before_jax_is_imported(argv):
     """The command line checks its options before any heavy import, so a bad option fails at once."""
-    code = (
-        "import sys; from cslbench.cli import main; "
-        "rc = main(['lattice', 'run', '--rate', '1e300', '--out', 'x']); "
-        "print(rc, 'jax' in sys.modules)"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    code = f"import sys; from cslbench.cli import main; rc = main({argv!r}); print(rc, 'jax' in sys.modules)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=ROOT)
     assert proc.stdout.split() == ["2", "False"], proc.stdout + proc.stderr
 
 

@@ -270,3 +270,23 @@ def test_a_lattice_creep_test_reads_back_and_names_a_bad_field(tmp_path):
         with pytest.raises(ValueError) as err:
             LatticeCreepTest.create(**options)
         assert names in str(err.value)
+
+
+def test_the_commands_options_are_the_specs_fields():
+    """``lattice run`` and ``creep`` with no option build the spec's default test, and each
+    declared field is an option whose default is the field's (None where create resolves it)."""
+    import dataclasses
+
+    from cslbench.cli import _parser
+    from cslbench.spec import CreepTest
+    from cslbench.spec.options import CREEP, LATTICE
+
+    args = _parser().parse_args(["lattice", "run", "--out", "x"])
+    given = {name: getattr(args, name) for name in LATTICE}
+    assert LatticeTest.create(**given, mode=args.mode) == LatticeTest.create()
+    fields = {f.name: f for f in dataclasses.fields(LatticeTest)}
+    for name, opt in LATTICE.items():
+        assert fields[name].default == opt.default
+        assert given[name] == (None if opt.resolved else opt.default)
+    args = _parser().parse_args(["creep", "--out", "x"])
+    assert CreepTest.create(**{name: getattr(args, name) for name in CREEP}) == CreepTest.create()
