@@ -6,6 +6,7 @@ interrupted calibration resumes where it stopped."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -91,6 +92,15 @@ class Evaluation:
 
 def _checksum(body: dict) -> str:
     return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()
+
+
+def _write_entry(path: Path, ev: Evaluation) -> None:
+    """``ev`` into the cache entry ``path``, checksummed, written whole or not at all."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    body = ev.to_json()
+    tmp.write_text(json.dumps({"evaluation": body, "sha256": _checksum(body)}))
+    tmp.replace(path)
 
 
 def _read_entry(path: Path) -> Evaluation | None:
@@ -181,23 +191,49 @@ class Problem:
         return with_values(self.start, self.free, [float(v) for v in np.exp(x)])
 
     # --- evaluations -------------------------------------------------------------------
+    def _test(self, inputs, ps, differentiate=()):
+        """The ``LatticeTest`` of one of the targets' runs (``Target.runs()``) with the set ``ps``."""
+        from ..spec import LatticeTest
+
+        inputs = dict(inputs)
+        scale = inputs.pop("particles_scale", None) or self.particles_scale
+        kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0, refine=self.refine)
+        return LatticeTest.create(differentiate=differentiate, **kw)
+
     def _key(self, x, kind, only=None, forward=True) -> str:
+        """The cache key of an evaluation: the canonical form (``spec.toml`` text) of each
+        target's runs at ``x``, with what each target measures of them (not the goals: a new
+        goal, tolerance or weight reuses the runs).  The set's label is left out: a set
+        written to a file and read back is the same."""
+        ps = dataclasses.replace(self.parameters(x), source="")
+        wanted = range(len(self.targets)) if only is None else only
+        d = {
+            "kind": kind,
+            **({"only": list(only)} if only is not None else {}),
+            "measured": [
+                (self.targets[j].quantity, [self._test(i, ps).toml() for i in self.targets[j].runs()]) for j in wanted
+            ],
+        }
+        if kind == "jacobian":  # with respect to what, and where each row comes from (derivative_caveat)
+            d["free"] = list(self.free)
+            d["derivatives"] = "jax where the steps converged, else secants" if forward else "secants only"
+        return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:20]
+
+    def _legacy_key(self, x, kind, only=None, forward=True) -> str:
+        """The key of earlier versions (the targets' options and the start set's values): an
+        entry found under it is read once and written again under ``_key``."""
         d = {
             "x": [float(f"{v:.15g}") for v in x],
             "kind": kind,
-            # a secant step's partial evaluation (only=None keeps the keys of earlier fits)
             **({"only": list(only)} if only is not None else {}),
-            # what is measured, not the goals: a new goal, tolerance or weight reuses the runs
             "measured": [(t.quantity, t.runs()) for t in self.targets],
             "free": self.free,
-            # the start set's values, not its label (a set written to a file and read back is the same)
             "start": {k: v for k, v in self.start.to_dict().items() if k != "source"},
             "particles_scale": self.particles_scale,
             "seed": self.seed,
-            # only when refined, so that the caches of earlier fits stay valid
             **({"refine": self.refine} if self.refine != 1 else {}),
         }
-        if kind == "jacobian":  # where each row comes from (derivative_caveat) is part of the result
+        if kind == "jacobian":
             d["derivatives"] = "jax where the steps converged, else secants" if forward else "secants only"
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:20]
 
@@ -214,10 +250,14 @@ class Problem:
             if jacobian or only == list(range(len(self.targets))):
                 only = None
         path = None if self.cache is None else self.cache / f"{kind}-{self._key(x, kind, only, forward)}.json"
-        if path is not None and path.is_file():
-            cached = _read_entry(path)
-            if cached is not None:
-                return cached
+        if path is not None:
+            legacy = self.cache / f"{kind}-{self._legacy_key(x, kind, only, forward)}.json"
+            for where in (path, legacy):
+                cached = _read_entry(where) if where.is_file() else None
+                if cached is not None:
+                    if where is legacy:
+                        _write_entry(path, cached)
+                    return cached
         start = time.perf_counter()
         try:
             ev = self._compute(x, jacobian, only, forward)
@@ -225,23 +265,16 @@ class Problem:
             ev = Evaluation(x, np.full(len(self.targets), np.nan), error=" ".join(str(err).split()))
         ev.wall_s = time.perf_counter() - start
         if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(f".tmp{os.getpid()}")
-            body = ev.to_json()
-            tmp.write_text(json.dumps({"evaluation": body, "sha256": _checksum(body)}))
-            tmp.replace(path)
+            _write_entry(path, ev)
         return ev
 
     def _run(self, inputs, ps, differentiate=()):
         from ..jobs.lattice import run_lattice_test
-        from ..spec import LatticeTest
 
         self.lattice_runs += 1
-        inputs = dict(inputs)
-        scale = inputs.pop("particles_scale", None) or self.particles_scale
-        kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0, refine=self.refine)
+        test = self._test(inputs, ps, differentiate)
         try:
-            res = run_lattice_test(LatticeTest.create(differentiate=differentiate, **kw))
+            res = run_lattice_test(test)
         except ConvergenceError as err:  # Newton's snap-back: the rows to there hold the peak
             if err.result is None:
                 raise
@@ -250,7 +283,7 @@ class Problem:
             # an interrupted run's rows end where the interrupt fell: measured, they would be a
             # wrong evaluation that the cache keeps; the interrupt goes on to the fit's loop
             raise KeyboardInterrupt(res.meta.get("interrupted_reason") or "SIGINT")
-        shape = registry.shape(inputs["specimen"], "specimen").scaled(scale)
+        shape = registry.shape(test.specimen, "specimen").scaled(test.particles_scale)
         return RunRows.from_result(res, shape.loaded_area_mm2, shape.gauge_mm, shape.ligament_area_mm2)
 
     def _compute(self, x, jacobian, only=None, forward=True) -> Evaluation:

@@ -1,6 +1,8 @@
 """The fit, the cache and the report on a problem whose targets are analytic functions of the
 parameters (power laws), so that the solution is known in closed form."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -330,3 +332,33 @@ def test_a_fit_that_misses_its_targets_says_why_and_is_not_a_success(tmp_path, c
     argv += ["--max-iter", str(kw["max_iter"]), "--out", str(tmp_path / "cli")]
     assert main(argv) == 3
     assert "not met: strength" in capsys.readouterr().err
+
+
+def test_the_cache_key_is_the_runs_specs(tmp_path):
+    """An evaluation is keyed by its runs' specs and what is measured of them: the same set
+    under another label, or another goal, reuses it; a changed value of a parameter that is
+    not free, or another seed, is another evaluation."""
+    p = _problem(tmp_path)
+    key = p._key(p.x0, "values")
+    relabelled = materials.load_parameters("cusatis2011-si")
+    relabelled = dataclasses.replace(relabelled, source="a copy in a file")
+    same = PowerLaws([Target("strength", 25.0), Target("modulus", 1.0)], FREE, relabelled, particles_scale=0.15, seed=0)
+    assert same._key(p.x0, "values") == key
+    other = materials.load_parameters("cusatis2011-si", **{"csl.sigma_t": 4.1})
+    assert PowerLaws(p.targets, FREE, other, particles_scale=0.15, seed=0)._key(p.x0, "values") != key
+    assert PowerLaws(p.targets, FREE, START, particles_scale=0.15, seed=1)._key(p.x0, "values") != key
+    assert p._key(p.x0, "jacobian") != key
+
+
+def test_an_entry_under_the_former_key_is_read_and_written_again(tmp_path):
+    """A cache an earlier version wrote (keyed by the options and the start's values) is read,
+    not computed again, and the entry is written under the spec key."""
+    from cslbench.calibration.fit import _write_entry
+
+    p = _problem(tmp_path)
+    v = C * np.exp(A @ (p.x0 - REF))
+    _write_entry(tmp_path / "cache" / f"values-{p._legacy_key(p.x0, 'values')}.json", Evaluation(p.x0, v))
+    ev = p.evaluate(p.x0)
+    assert getattr(p, "computed", 0) == 0
+    np.testing.assert_array_equal(ev.values, v)
+    assert (tmp_path / "cache" / f"values-{p._key(p.x0, 'values')}.json").is_file()
