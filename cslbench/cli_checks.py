@@ -260,6 +260,28 @@ def strut_test(args, opt=option_name) -> None:
     control(args.control, opt)
 
 
+def law_list(laws, opt=option_name) -> tuple[str, ...]:
+    """``laws`` (comma-separated, or a sequence of names) as a tuple of names, each once."""
+    given = laws
+    names = [n.strip() for n in laws.split(",")] if isinstance(laws, str) else list(laws)
+    names = [n for n in names if isinstance(n, str) and n]
+    if not names or (not isinstance(given, str) and len(names) != len(given)):
+        raise ValueError(f"{opt('laws')} = {given!r} names no law; give comma-separated names, e.g. csl-rate,maxwell")
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:  # two identical curves and summary rows that no reader can tell apart
+        raise ValueError(f"{opt('laws')} = {given!r} names {', '.join(twice)} more than once; name each law once")
+    return tuple(names)
+
+
+def compare_test(args, opt=option_name) -> None:
+    """The options of a comparison (the ``compare`` command's, a ``CompareTest``'s fields)."""
+    law_list(args.laws, opt)
+    strut_geometry(args, opt)
+    direction(args.direction, opt)
+    rate(opt("rate"), args.rate, signed=False)
+    strut_path(args, opt)
+
+
 def check(args) -> None:
     """Every option of the parsed command against its range (``ValueError``)."""
     cmd = args.command
@@ -280,16 +302,7 @@ def check(args) -> None:
     elif cmd == "strut":
         strut_test(args)
     elif cmd == "compare":
-        names = [n.strip() for n in args.laws.split(",") if n.strip()]
-        if not names:
-            raise ValueError(f"--laws = {args.laws!r} names no law; give comma-separated names, e.g. csl-rate,maxwell")
-        twice = sorted({n for n in names if names.count(n) > 1})
-        if twice:  # two identical curves and summary rows that no reader can tell apart
-            raise ValueError(f"--laws = {args.laws!r} names {', '.join(twice)} more than once; name each law once")
-        strut_geometry(args)
-        direction(args.direction)
-        rate("--rate", args.rate, signed=False)
-        strut_path(args)
+        compare_test(args)
     elif cmd == "creep":
         if not (math.isfinite(args.stress_MPa) and args.stress_MPa != 0):
             raise ValueError(

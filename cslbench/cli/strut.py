@@ -191,44 +191,16 @@ def _demo(args) -> int:
 
 
 def _compare(args) -> int:
-    from integrators import StrutControl
+    from ..jobs.compare import run_compare_test
+    from ..spec import CompareTest
 
-    from .. import protocols, registry
-    from ..io.output import staged
-    from ..jobs.compare import Case, comparison_figure, run_cases, write_comparison
-    from ..jobs.strut import direction_of, warn_coarse_step
-    from ..specimens import SingleStrut
+    # the test's fields are the command's options of the same names
+    test = CompareTest(parameters=_parameter_set(args), **{n: getattr(args, n) for n in CompareTest.option_names()})
+    summary, written, interrupted = run_compare_test(test, args.out, figure=not args.no_figure)
+    return _compare_finish(args, summary, written, interrupted)
 
-    ps = _parameter_set(args)
-    names = [n.strip() for n in args.laws.split(",") if n.strip()]
-    for n in names:
-        registry.laws.check(n, "--laws entry")
-    direction = direction_of(args.direction)
-    pr = protocols.monotonic(
-        direction, args.rate, max_strain=args.max_strain, alpha=ps.csl.alpha, strain_step=args.strain_step
-    )
-    label = args.direction
-    cases = [
-        Case(n, registry.build_law(n, ps, pr, option="--laws entry", solver=args.solver), label, args.rate, pr)
-        for n in names
-    ]
-    specimen = SingleStrut(args.strut_length, *args.diameters)
-    warn_coarse_step(args.strain_step, ps, cases[0].material, specimen)
-    curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=args.refine))
-    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
-    meta = {
-        "command": "compare",
-        "laws": names,
-        "parameters": ps.to_dict(),
-        "runs": metas,
-        "interrupted": bool(interrupted),
-        "interrupted_reason": interrupted,
-    }
-    with staged(args.out) as out:
-        write_comparison(out, curves, summary, meta)
-        if not args.no_figure:
-            comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), out / "comparison.png")
-        written = sorted(p.name for p in out.iterdir())
+
+def _compare_finish(args, summary, written, interrupted) -> int:
     print(
         summary[["label", "peak_effective_stress_MPa", "effective_strain_at_peak", "work_density_MPa"]].to_string(
             index=False, float_format=lambda v: f"{v:.4g}"
@@ -273,9 +245,13 @@ def _run_spec(args) -> int:
     print("cslbench: loading JAX and the lattice tools", file=sys.stderr, flush=True)
     from ..jobs.lattice import run_lattice_test
     from ..jobs.strut import run_strut_test
-    from ..spec import CreepTest, LatticeCreepTest, LatticeTest, load_spec
+    from ..spec import CompareTest, CreepTest, LatticeCreepTest, LatticeTest, load_spec
 
     test = load_spec(args.spec, option="SPEC")
+    if isinstance(test, CompareTest):
+        from ..jobs.compare import run_compare_test
+
+        return _compare_finish(args, *run_compare_test(test, args.out))
     if isinstance(test, LatticeTest):
         return _lattice_finish(args, run_lattice_test(test, out=args.out))
     if isinstance(test, LatticeCreepTest):

@@ -89,6 +89,50 @@ def run_cases(cases, specimen, integrator=None, *, progress=None):
     return curves, pd.DataFrame(rows), metas
 
 
+def run_compare_test(test, out, *, figure: bool = True):
+    """Run the comparison ``test`` (``spec.CompareTest``) and write into ``out``
+    ``results.csv`` (every curve, long format, column law), ``summary.csv``, ``meta.json``,
+    ``spec.toml`` and (``figure``) ``comparison.png``.  Returns (summary, the names written,
+    the interruption's reason or None)."""
+    from integrators import StrutControl
+
+    from .. import registry
+    from ..io.output import staged
+    from .strut import direction_of, warn_coarse_step
+
+    ps = test.parameters
+    pr = protocols.monotonic(
+        direction_of(test.direction),
+        test.rate,
+        max_strain=test.max_strain,
+        alpha=ps.csl.alpha,
+        strain_step=test.strain_step,
+    )
+    cases = [
+        Case(n, registry.build_law(n, ps, pr, option="--laws entry", solver=test.solver), test.direction, test.rate, pr)
+        for n in test.laws
+    ]
+    specimen = SingleStrut(test.strut_length, *test.diameters)
+    warn_coarse_step(test.strain_step, ps, cases[0].material, specimen)
+    curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=test.refine))
+    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
+    meta = {
+        "command": "compare",
+        "laws": list(test.laws),
+        "parameters": ps.to_dict(),
+        "runs": metas,
+        "interrupted": bool(interrupted),
+        "interrupted_reason": interrupted,
+    }
+    with staged(out) as d:
+        write_comparison(d, curves, summary, meta)
+        (d / "spec.toml").write_text(test.toml())
+        if figure:
+            comparison_figure(curves, summary, ps.csl, float(specimen.struts.l[0]), d / "comparison.png")
+        written = sorted(p.name for p in d.iterdir())
+    return summary, written, interrupted
+
+
 def demo_cases(
     parameter_set=None,
     *,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..spec import CreepTest, LatticeCreepTest, LatticeTest, StrutTest
+from ..spec import CompareTest, CreepTest, LatticeCreepTest, LatticeTest, StrutTest
 
 
 def run_test(test, *, out):
@@ -22,6 +22,10 @@ def run_test(test, *, out):
         result = run_creep_test(test)
         result.save(out)
         return result
+    if isinstance(test, CompareTest):
+        from .compare import run_compare_test
+
+        return run_compare_test(test, out)
     if isinstance(test, StrutTest):
         from .strut import run_strut_test
 

@@ -14,9 +14,15 @@ from materials.files import read_text, toml_table, toml_value
 from .. import registry
 from .creep import CreepTest, LatticeCreepTest
 from .lattice import LatticeTest
-from .strut import StrutTest
+from .strut import CompareTest, StrutTest
 
-KINDS = {"lattice": LatticeTest, "strut": StrutTest, "creep": CreepTest, "lattice-creep": LatticeCreepTest}
+KINDS = {
+    "lattice": LatticeTest,
+    "strut": StrutTest,
+    "compare": CompareTest,
+    "creep": CreepTest,
+    "lattice-creep": LatticeCreepTest,
+}
 """``[test] kind`` → the spec class it names."""
 HEADER = "# A cslbench test spec: `cslbench run THIS_FILE --out DIR` runs it again.\n"
 

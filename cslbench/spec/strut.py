@@ -85,3 +85,52 @@ class StrutTest(AbstractTest):
     def components(self) -> tuple[str, str, str]:
         """``control`` as its three components N, M, L."""
         return tuple(c.strip() for c in self.control.split(","))
+
+
+@dataclass(frozen=True)
+class CompareTest(AbstractTest):
+    """One strut of centre distance ``strut_length`` (mm) between particles of ``diameters``
+    (mm) loaded along ``direction`` at the effective strain rate ``rate`` (1/s) to
+    ``max_strain`` in steps of ``strain_step``, once with each law of ``laws`` (names, each
+    once) and ``parameters``; ``solver`` the ``ms`` law's creep ODE solver, ``refine`` K
+    substeps per step.  The fields are the ``compare`` command's options, checked as it checks
+    them (``ValueError`` naming the field)."""
+
+    laws: tuple = ("csl-rate", "maxwell", "ms")
+    parameters: materials.ParameterSet | None = None
+    direction: str = "compression"
+    rate: float = 3.3e-5
+    max_strain: float = 2e-3
+    strain_step: float = 1e-5
+    solver: str = "exponential"
+    strut_length: float = DEFAULT_LENGTH_MM
+    diameters: tuple = (DEFAULT_DIAMETER_MM, DEFAULT_DIAMETER_MM)
+    refine: int = 1
+
+    @classmethod
+    def create(cls, *, params=None, **options) -> CompareTest:
+        """The test of the ``compare`` command's options: ``params`` becomes the set, ``laws``
+        (comma-separated or a sequence) a tuple of names."""
+        cls._unknown_options(options, {"params"})
+        return cls(parameters=materials.parameter_set(params, sections=registry.law_sections()), **options)
+
+    def __post_init__(self):
+        object.__setattr__(self, "laws", cli_checks.law_list(self.laws, opt=str))
+        unknown = [n for n in self.laws if n not in registry.laws.names()]
+        if unknown:
+            raise ValueError(
+                f"laws = {','.join(self.laws)!r} names {unknown[0]!r}, which is not a registered law; choose from "
+                f"{registry.laws.names()}"
+            )
+        if self.parameters is None:
+            object.__setattr__(self, "parameters", materials.parameter_set(None, sections=registry.law_sections()))
+        if not isinstance(self.parameters, materials.ParameterSet):
+            raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (CompareTest.create makes one)")
+        d = self.diameters
+        if not isinstance(d, (tuple, list)) or len(d) != 2 or any(isinstance(x, (bool, str)) for x in d):
+            raise ValueError(f"diameters = {d!r} must be two particle diameters D1, D2 (mm)")
+        object.__setattr__(self, "diameters", tuple(d))
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver = {self.solver!r} must be one of {list(SOLVERS)}")
+        cli_checks.count("refine", self.refine)
+        cli_checks.compare_test(self, opt=str)

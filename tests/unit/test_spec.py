@@ -290,3 +290,31 @@ def test_the_commands_options_are_the_specs_fields():
         assert given[name] == (None if opt.resolved else opt.default)
     args = _parser().parse_args(["creep", "--out", "x"])
     assert CreepTest.create(**{name: getattr(args, name) for name in CREEP}) == CreepTest.create()
+
+
+def test_a_comparison_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):
+    from cslbench.spec import CompareTest
+
+    argv = ["compare", "--laws", "csl,csl-rate", "--max-strain", "5e-4", "--strain-step", "5e-5", "--no-figure"]
+    assert main([*argv, "--out", str(tmp_path / "a")]) == 0
+    test = load_spec(tmp_path / "a" / "spec.toml")
+    assert isinstance(test, CompareTest) and test.laws == ("csl", "csl-rate")
+    assert main(["run", str(tmp_path / "a" / "spec.toml"), "--out", str(tmp_path / "b")]) == 0
+    for name in ("results.csv", "summary.csv"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
+def test_a_bad_comparison_names_its_field():
+    from cslbench.spec import CompareTest
+
+    for options, names in (
+        (dict(laws=""), "laws = '' names no law"),
+        (dict(laws=("csl", "csl")), "names csl more than once"),
+        (dict(laws="csl,nope"), "laws = 'csl,nope' names 'nope', which is not a registered law"),
+        (dict(rate=-1.0), "rate"),
+        (dict(diameters=(6.0,)), "diameters = (6.0,) must be two particle diameters"),
+        (dict(direction="sideways"), "direction"),
+    ):
+        with pytest.raises(ValueError) as err:
+            CompareTest.create(**options)
+        assert names in str(err.value)
