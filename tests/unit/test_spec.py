@@ -15,7 +15,7 @@ from cslbench.spec import LatticeTest, StrutTest, load_spec, spec_text
 # an elastic-branch Newton run on the 0.1-scale prism: three load steps, seconds
 RUN = [
     "lattice", "run", "--specimen", "prism", "--mode", "tension", "--rate", "1e-3", "--max-strain", "1e-4",
-    "--integrator", "newton", "--steps", "3", "--particles-scale", "0.1", "--snapshots", "0",
+    "--integrator", "quasistatic", "--steps", "3", "--particles-scale", "0.1", "--snapshots", "0",
 ]  # fmt: skip
 
 
