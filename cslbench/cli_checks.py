@@ -71,33 +71,62 @@ def geometry_options(args) -> None:
         raise ValueError(f"--geometry {prefix} is the lattice: {', '.join(given)} {verb} not apply to it")
 
 
-def integrator_options(args) -> None:
+def integrator_options(args, opt=None) -> None:
     """Refuse a ``lattice run`` option that the chosen built-in integrator has no setting for,
-    and an integrator option's value out of its range."""
+    and an integrator option's value out of its range (``opt`` names them: the options, or a
+    spec's fields)."""
+    opt = opt or option_name
     known = {name for _, owners in INTEGRATOR_OPTIONS.values() for name in owners} | {"explicit"}
-    for option, (dest, owners) in INTEGRATOR_OPTIONS.items():
+    for dest, owners in INTEGRATOR_OPTIONS.values():
         if args.integrator in known and getattr(args, dest) is not None and args.integrator not in owners:
-            takes = [o for o, (_, own) in INTEGRATOR_OPTIONS.items() if args.integrator in own]
+            takes = [opt(d) for d, own in INTEGRATOR_OPTIONS.values() if args.integrator in own]
             raise ValueError(
-                f"{option} is not a setting of --integrator {args.integrator!r} (it sets {', '.join(owners)}); "
-                f"{args.integrator!r} takes {', '.join(takes)}"
+                f"{opt(dest)} is not a setting of {opt('integrator')} {args.integrator!r} (it sets "
+                f"{', '.join(owners)}); {args.integrator!r} takes {', '.join(takes)}"
             )
     if args.record_every is not None:
-        count("--record-every", args.record_every)
+        count(opt("record_every"), args.record_every)
     if args.periods is not None:
-        number("--periods", args.periods, 0.0, lo_open=True)
+        number(opt("periods"), args.periods, 0.0, lo_open=True)
     if args.steps is not None:
         refine = max(getattr(args, "refine", 1), 1) if isinstance(getattr(args, "refine", 1), int) else 1
         if isinstance(args.steps, int) and args.steps * refine > MAX_LOAD_STEPS:
             raise ValueError(
-                f"--steps = {args.steps} with --refine {refine} is {args.steps * refine:,} load steps, more "
-                f"than {MAX_LOAD_STEPS:,} (a bound on the run's size)"
+                f"{opt('steps')} = {args.steps} with {opt('refine')} {refine} is {args.steps * refine:,} load steps, "
+                f"more than {MAX_LOAD_STEPS:,} (a bound on the run's size)"
             )
-        count("--steps", args.steps)
+        count(opt("steps"), args.steps)
     if args.rtol is not None:
         # below 1e-12 the residual's own round-off (float64 sums over thousands of struts)
         # is of its order: such a tolerance is never met, the run only iterates
-        number("--rtol", args.rtol, 1e-12, 1.0, hi_open=True)
+        number(opt("rtol"), args.rtol, 1e-12, 1.0, hi_open=True)
+
+
+def lattice_test(args, opt=None) -> None:
+    """The options of one lattice run (the ``lattice run`` command's, a ``LatticeTest``'s
+    fields; ``opt`` names them)."""
+    opt = opt or option_name
+    count(opt("seed"), args.seed, 0)
+    rate(opt("rate"), args.rate, signed=True)  # with --mode a magnitude, its sign ignored
+    if args.max_strain is not None:
+        number(opt("max_strain"), args.max_strain, 0.0, MAX_STRAIN, lo_open=True)
+    number(opt("particles_scale"), args.particles_scale, 1e-3, 1e3)
+    number(opt("ramp_fraction"), args.ramp_fraction, 0.0, 1.0)
+    if args.stop_fraction is not None:
+        number(opt("stop_fraction"), args.stop_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
+    integrator_options(args, opt)
+    count(opt("snapshots"), args.snapshots, 0, maximum=MAX_SNAPSHOTS)
+    if args.control == "opening":
+        if args.specimen != "notched":
+            raise ValueError(
+                f"{opt('control')} opening needs {opt('specimen')} notched (the opening across its notches), not "
+                f"{args.specimen!r}"
+            )
+        if args.integrator in ("explicit", "dynamic-relaxation"):
+            raise ValueError(
+                f"{opt('control')} opening needs a load-stepping integrator (quasistatic, stepped-relaxation, "
+                f"newton), not {args.integrator!r}: a dynamic run drives its platen at a set velocity"
+            )
 
 
 def shipped_sets() -> tuple[str, ...]:
@@ -115,7 +144,7 @@ def _fmt(v) -> str:
 
 def number(option: str, value, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False, unit: str = ""):
     """``ValueError`` unless ``value`` is finite and within the bounds."""
-    ok = isinstance(value, (int, float)) and math.isfinite(value)
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
     ok = ok and (value > lo if lo_open else value >= lo) and (value < hi if hi_open else value <= hi)
     if not ok:
         left, right = ("(" if lo_open else "["), (")" if hi_open else "]")
@@ -175,9 +204,13 @@ def existing_file(option: str, value):
         raise ValueError(f"{option} = {str(value)!r} ends with '/', but it is a file, not a folder")
 
 
+OPTION_NAMES = {"overrides": "--set", "stop_fraction": "--stop-post-peak"}
+"""The arguments whose first option is not named after them."""
+
+
 def option_name(field: str) -> str:
     """The command-line option of an argument: ``max_strain`` -> ``--max-strain``."""
-    return "--" + field.replace("_", "-")
+    return OPTION_NAMES.get(field, "--" + field.replace("_", "-"))
 
 
 def direction(value: str, opt=option_name):
@@ -263,9 +296,14 @@ def strut_test(args, opt=option_name) -> None:
 def law_list(laws, opt=option_name) -> tuple[str, ...]:
     """``laws`` (comma-separated, or a sequence of names) as a tuple of names, each once."""
     given = laws
+    if not isinstance(laws, (str, list, tuple)):
+        raise ValueError(f"{opt('laws')} = {given!r} must be law names (comma-separated, or a list)")
     names = [n.strip() for n in laws.split(",")] if isinstance(laws, str) else list(laws)
-    names = [n for n in names if isinstance(n, str) and n]
-    if not names or (not isinstance(given, str) and len(names) != len(given)):
+    odd = [n for n in names if not isinstance(n, str)]
+    if odd:
+        raise ValueError(f"{opt('laws')} = {given!r}: {odd[0]!r} is not a law name (a string)")
+    names = [n for n in names if n]
+    if not names:
         raise ValueError(f"{opt('laws')} = {given!r} names no law; give comma-separated names, e.g. csl-rate,maxwell")
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:  # two identical curves and summary rows that no reader can tell apart
@@ -328,32 +366,14 @@ def check(args) -> None:
                 if args.name is not None and (args.name in ("", ".", "..") or Path(args.name).name != args.name):
                     raise ValueError(f"--name = {args.name!r} must be a file name prefix, without a folder")
         else:
-            count("--seed", args.seed, 0)
-            rate("--rate", args.rate, signed=True)  # with --mode a magnitude, its sign ignored
-            if args.max_strain is not None:
-                number("--max-strain", args.max_strain, 0.0, MAX_STRAIN, lo_open=True)
-            number("--particles-scale", args.particles_scale, 1e-3, 1e3)
-            number("--ramp-fraction", args.ramp_fraction, 0.0, 1.0)
-            if args.stop_fraction is not None:
-                number("--stop-post-peak", args.stop_fraction, 0.0, 1.0, lo_open=True, hi_open=True)
-            integrator_options(args)
-            count("--snapshots", args.snapshots, 0, maximum=MAX_SNAPSHOTS)
-            if args.control == "opening":
-                if args.specimen != "notched":
-                    raise ValueError(
-                        f"--control opening needs --specimen notched (the opening across its notches), not "
-                        f"{args.specimen!r}"
-                    )
-                if args.integrator in ("explicit", "dynamic-relaxation"):
-                    raise ValueError(
-                        f"--control opening needs a load-stepping integrator (quasistatic, stepped-relaxation, "
-                        f"newton), not {args.integrator!r}: a dynamic run drives its platen at a set velocity"
-                    )
+            lattice_test(args)
     elif cmd == "calibrate":
         existing_file("--targets", args.targets)
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)
         count("--seed", args.seed, 0)
         count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
+        if args.jacobian != "auto" and args.method != "gradient":
+            raise ValueError(f"--jacobian {args.jacobian} applies to --method gradient only, not {args.method!r}")
         from .spec.free import check_free_syntax
 
         try:  # the names' syntax here; which ones the laws declare once they are loaded (calibrate)

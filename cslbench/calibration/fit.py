@@ -366,6 +366,15 @@ def _report_line(problem: Problem, ev: Evaluation, n: int, kind: str) -> str:
     return f"calibrate: evaluation {n} ({kind}): objective {obj:.3e}; " + ", ".join(parts)
 
 
+def check_jacobian(jacobian: str, method: str) -> None:
+    """``jacobian`` one of ``JACOBIANS``, and other than ``auto`` only for the gradient method
+    (Nelder-Mead takes no derivative)."""
+    if jacobian not in JACOBIANS:
+        raise ValueError(f"jacobian = {jacobian!r} must be one of {list(JACOBIANS)}")
+    if jacobian != "auto" and method != "gradient":
+        raise ValueError(f"jacobian = {jacobian!r} applies to method = 'gradient' only, not {method!r}")
+
+
 def broyden_update(jac, dx, dv) -> np.ndarray:
     """Broyden's rank-one update of the Jacobian ``jac`` (m, p) after the step ``dx`` (p,) moved
     the values by ``dv`` (m,): the nearest matrix, in the Frobenius norm, that maps ``dx`` onto
@@ -390,8 +399,7 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
 
     if method not in METHODS:
         raise ValueError(f"method = {method!r} must be one of {list(METHODS)}")
-    if jacobian not in JACOBIANS:
-        raise ValueError(f"jacobian = {jacobian!r} must be one of {list(JACOBIANS)}")
+    check_jacobian(jacobian, method)
     if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
         raise ValueError(f"max_iter = {max_iter!r} must be an integer >= 1")
     evals: list[tuple[str, Evaluation]] = []
@@ -428,7 +436,8 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
         record("jacobian", ev)
         if ev.jacobian is None:
             at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, np.exp(x)))
-            raise ValueError(f"the derivative runs failed at {at}: {ev.error}")
+            what = "runs" if jacobian == "broyden" else "derivative runs"
+            raise ValueError(f"the {what} failed at {at}: {ev.error}")
         return (problem.sqrt_weights / problem.goals)[:, None] * ev.jacobian
 
     reason = None

@@ -13,7 +13,7 @@ from materials.free import values
 from .. import registry
 from ..io.output import staged
 from ..spec.free import check_free
-from .fit import JACOBIANS, Problem, fit, missed
+from .fit import Problem, check_jacobian, fit, missed
 from .report import write_figures, write_history, write_report
 from .targets import load_targets
 
@@ -51,8 +51,7 @@ def calibrate(
     (``calibration.fit.missed``: why), empty when every target is met.  An interrupt stops the
     fit: the files are written for the best point so far and "reason" starts with "interrupted"."""
     start = time.perf_counter()
-    if jacobian not in JACOBIANS:
-        raise ValueError(f"jacobian = {jacobian!r} must be one of {list(JACOBIANS)}")
+    check_jacobian(jacobian, method)
     if not isinstance(particles_scale, (int, float)) or not 1e-3 <= particles_scale <= 1e3:
         raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
     target_list, bounds = load_targets(targets)

@@ -152,8 +152,7 @@ def _one_line(err) -> str:
     return " ".join(str(err).split())
 
 
-# the arguments whose option is not named after them (argparse ``dest``)
-OPTION_OF = {"overrides": "--set", "stop_fraction": "--stop-post-peak"}
+OPTION_OF = cli_checks.OPTION_NAMES
 
 
 def _as_option(message: str, args) -> str:

@@ -17,15 +17,21 @@ from .base import AbstractTest
 from .options import CREEP
 from .strut import SOLVERS
 
+AGE = "ms.age_at_loading_days"
+
 
 def creep_parameters(params, age_days: float) -> materials.ParameterSet:
     """``materials.parameter_set(params)`` with the age at loading set to ``age_days``
-    (a given ``ParameterSet`` is used as is: its own age)."""
+    (a given ``ParameterSet`` is used as is: its own age, which the test then checks against
+    ``age_days``).  Overrides that set another age are refused: the test has one age."""
     if isinstance(params, materials.ParameterSet):
         return params
-    return materials.parameter_set(
-        params, sections=registry.law_sections(), **{"ms.age_at_loading_days": float(age_days)}
-    )
+    if isinstance(params, dict) and AGE in params and float(params[AGE]) != float(age_days):
+        raise ValueError(
+            f"params sets {AGE} = {params[AGE]!r} and age_days = {age_days!r}: they are the one age at loading; "
+            "give it as age_days (--age-days)"
+        )
+    return materials.parameter_set(params, sections=registry.law_sections(), **{AGE: float(age_days)})
 
 
 class _AbstractHeldStress(AbstractTest):
@@ -50,6 +56,14 @@ class _AbstractHeldStress(AbstractTest):
         if not isinstance(self.parameters, materials.ParameterSet):
             raise ValueError(
                 f"parameters = {self.parameters!r} must be a ParameterSet ({type(self).__name__}.create makes one)"
+            )
+        _positive("age_days", self.age_days)
+        set_age = float(self.parameters.ms.age_at_loading_days)
+        if set_age != float(self.age_days):  # the run reads the set's, meta.json the test's: one age
+            raise ValueError(
+                f"age_days = {self.age_days!r} is not the set's {AGE} = {set_age:g}: they are the one age at "
+                f"loading; give the same value to both (in a spec file, [test] age_days and [parameters.ms] "
+                "age_at_loading_days)"
             )
 
 

@@ -14,7 +14,7 @@ from integrators import LoadStepping
 from integrators.base import check_count
 from integrators.interfaces import AbstractLatticeSpecimen
 
-from .. import registry
+from .. import cli_checks, registry
 from .base import AbstractTest
 from .free import check_free
 from .options import CHOICES, DEFAULT_MAX_STRAIN, LATTICE, MODES
@@ -155,6 +155,8 @@ class LatticeTest(AbstractTest):
             object.__setattr__(self, "parameters", materials.parameter_set(None, sections=registry.law_sections()))
         if not isinstance(self.parameters, materials.ParameterSet):
             raise ValueError(f"parameters = {self.parameters!r} must be a ParameterSet (LatticeTest.create makes one)")
+        self._settings(integrator_cls)
+        cli_checks.lattice_test(self, opt=str)  # the command line's ranges, a spec file's too
         self.integrator_object()  # its settings refused now, not after the lattice is built
         if self.differentiate:
             if "material_tangents" not in {f.name for f in dataclasses.fields(integrator_cls)}:
@@ -175,12 +177,8 @@ class LatticeTest(AbstractTest):
         seed = f", seed {self.seed}" if self.geometry is None else ""
         return f"{where}, {self.law}, {self.rate:g}/s, {self.integrator}{seed}"
 
-    def integrator_object(self, *, failure_dir=None, material_tangents=None):
-        """The integrator with this test's settings; one it does not have is refused, not
-        ignored (a user who gave it expects it to act)."""
-        from ..constants import MIN_ROWS
-
-        cls = registry.integrators.get(self.integrator, "integrator")
+    def _settings(self, cls) -> dict:
+        """The integrator settings given ({name: value}), each one ``cls`` has."""
         own = {f.name for f in dataclasses.fields(cls)}
         given = {k: getattr(self, k) for k in SETTINGS if getattr(self, k) is not None}
         for name, value in given.items():
@@ -189,6 +187,15 @@ class LatticeTest(AbstractTest):
                     f"{name} = {value} is not a setting of integrator = {self.integrator!r}, whose settings "
                     f"of these are {', '.join(sorted(own & set(SETTINGS)))}"
                 )
+        return given
+
+    def integrator_object(self, *, failure_dir=None, material_tangents=None):
+        """The integrator with this test's settings; one it does not have is refused, not
+        ignored (a user who gave it expects it to act)."""
+        from ..constants import MIN_ROWS
+
+        cls = registry.integrators.get(self.integrator, "integrator")
+        given = self._settings(cls)
         n = self.snapshots
         times = tuple(float(t) for t in np.linspace(0.0, self.duration, n + 1)[1:-1]) if n > 1 else ()
         options = dict(failure_dir=failure_dir, snapshot_times=times, refine=self.refine, min_rows=MIN_ROWS, **given)

@@ -119,7 +119,7 @@ class CompareTest(AbstractTest):
         unknown = [n for n in self.laws if n not in registry.laws.names()]
         if unknown:
             raise ValueError(
-                f"laws = {','.join(self.laws)!r} names {unknown[0]!r}, which is not a registered law; choose from "
+                f"laws = {list(self.laws)!r} names {unknown[0]!r}, which is not a registered law; choose from "
                 f"{registry.laws.names()}"
             )
         if self.parameters is None:

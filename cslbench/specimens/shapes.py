@@ -32,10 +32,12 @@ class AbstractLatticeShape(abc.ABC):
     """Gauge length over which the nominal gauge strain is measured, mm."""
 
     def __post_init__(self):
-        size = tuple(float(v) for v in self.size_mm)
-        if len(size) != 3 or not all(np.isfinite(v) and v > 0 for v in size):
-            raise ValueError(f"size_mm = {self.size_mm!r} must be three finite lengths > 0 (x, y, z), mm")
-        if not (np.isfinite(self.gauge_mm) and 0 < self.gauge_mm <= size[2]):
+        size = self.size_mm
+        ok = isinstance(size, (tuple, list)) and len(size) == 3 and all(_length(v) for v in size)
+        if not ok:
+            raise ValueError(f"size_mm = {size!r} must be three finite lengths > 0 (x, y, z), mm")
+        size = tuple(float(v) for v in size)
+        if not (_length(self.gauge_mm) and self.gauge_mm <= size[2]):
             raise ValueError(f"gauge_mm = {self.gauge_mm!r} must lie in (0, {size[2]:g}] (the height), mm")
         object.__setattr__(self, "size_mm", size)
         object.__setattr__(self, "gauge_mm", float(self.gauge_mm))
@@ -48,6 +50,8 @@ class AbstractLatticeShape(abc.ABC):
     def scaled(self, particles_scale: float):
         """This shape with its size and gauge scaled by X^(1/3): about X times the particles
         of the same mix."""
+        if not _length(particles_scale):
+            raise ValueError(f"particles_scale = {particles_scale!r} must be a finite number > 0")
         f = float(particles_scale) ** (1 / 3)
         return dataclasses.replace(self, size_mm=tuple(v * f for v in self.size_mm), gauge_mm=self.gauge_mm * f)
 
@@ -92,9 +96,9 @@ class Notched(AbstractLatticeShape):
     def __post_init__(self):
         super().__post_init__()
         w, _, h = self.size_mm
-        if not 0 < self.notch_depth_mm < w / 2:
+        if not (_length(self.notch_depth_mm) and self.notch_depth_mm < w / 2):
             raise ValueError(f"notch_depth_mm = {self.notch_depth_mm!r} must lie in (0, {w / 2:g}) (half the width)")
-        if not 0 < self.notch_width_mm < h:
+        if not (_length(self.notch_width_mm) and self.notch_width_mm < h):
             raise ValueError(f"notch_width_mm = {self.notch_width_mm!r} must lie in (0, {h:g}) (the height)")
 
     def build(self, seed, mix=None):
@@ -109,3 +113,12 @@ class Notched(AbstractLatticeShape):
         return data.assign(
             displacement_mm=data["gauge_strain"] * self.gauge_mm, load_N=data["sigma_A_MPa"] * self.loaded_area_mm2
         )
+
+
+def _length(v) -> bool:
+    """Whether ``v`` is a real number, finite and > 0 (a length, mm, or a scale)."""
+    return (
+        isinstance(v, (int, float, np.floating, np.integer))
+        and not isinstance(v, bool)
+        and bool(np.isfinite(v) and v > 0)
+    )

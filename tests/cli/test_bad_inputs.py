@@ -140,6 +140,11 @@ CASES = [
     ([*CAL, "--free", "ms.q9"], 2, "the free-able fields of [ms]"),
     ([*CAL, "--free", "csl.G_s", "--method", "newton"], 2, "--method"),
     ([*CAL, "--free", "csl.G_s", "--jacobian", "secant"], 2, "--jacobian"),
+    (
+        [*CAL, "--free", "csl.G_s", "--jacobian", "broyden", "--method", "nelder-mead"],
+        2,
+        "--jacobian broyden applies to",
+    ),
     ([*CAL, "--free", "csl.nope"], 2, "csl.nope"),
     ([*CAL, "--free", "G_s"], 2, "did you mean 'csl.G_s'"),
     ([*CAL, "--free", "csl.G_s", "--params", "nope"], 2, "--params"),

@@ -40,6 +40,12 @@ def test_scaling_by_particles_multiplies_every_length_by_the_cube_root():
         (lambda: Prism(gauge_mm=300.0), r"gauge_mm = 300.0 must lie in \(0, 240\]"),
         (lambda: Notched(notch_depth_mm=50.0), r"notch_depth_mm = 50.0 must lie in \(0, 50\)"),
         (lambda: Notched(notch_width_mm=0.0), r"notch_width_mm = 0.0 must lie in \(0, 100\)"),
+        (lambda: Prism(size_mm=("a", "b", "c")), "size_mm = \\('a', 'b', 'c'\\) must be three"),
+        (lambda: Prism(size_mm=None), "size_mm = None must be three"),
+        (lambda: Prism(gauge_mm="10"), "gauge_mm = '10' must lie in"),
+        (lambda: Prism(gauge_mm=True), "gauge_mm = True must lie in"),
+        (lambda: Notched(notch_depth_mm="5"), "notch_depth_mm = '5' must lie in"),
+        (lambda: Prism().scaled(-1), "particles_scale = -1 must be a finite number > 0"),
     ],
 )
 def test_a_shape_that_cannot_exist_is_refused_naming_the_field(make, match):

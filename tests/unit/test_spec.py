@@ -310,7 +310,8 @@ def test_a_bad_comparison_names_its_field():
     for options, names in (
         (dict(laws=""), "laws = '' names no law"),
         (dict(laws=("csl", "csl")), "names csl more than once"),
-        (dict(laws="csl,nope"), "laws = 'csl,nope' names 'nope', which is not a registered law"),
+        (dict(laws="csl,nope"), "laws = ['csl', 'nope'] names 'nope', which is not a registered law"),
+        (dict(laws=["csl", 3]), "laws = ['csl', 3]: 3 is not a law name"),
         (dict(rate=-1.0), "rate"),
         (dict(diameters=(6.0,)), "diameters = (6.0,) must be two particle diameters"),
         (dict(direction="sideways"), "direction"),
@@ -318,3 +319,38 @@ def test_a_bad_comparison_names_its_field():
         with pytest.raises(ValueError) as err:
             CompareTest.create(**options)
         assert names in str(err.value)
+
+
+def test_a_spec_is_checked_as_the_command_line_is(tmp_path, capsys):
+    """The ranges the command line refuses a spec file refuses too (the same checks,
+    ``cli_checks.lattice_test``), naming the file and the field."""
+    text = spec_text(LatticeTest.create(mode="tension", rate=1e-3, integrator="quasistatic", steps=3))
+    for edit, names in (
+        (("rtol", "rtol = 5.0\n"), "rtol = 5 must lie in [1e-12, 1)"),
+        (("rtol", "rtol = true\n"), "rtol = True must lie in [1e-12, 1)"),
+        (("steps", "steps = 1000000\n"), "more than 100,000"),
+    ):
+        spec = tmp_path / f"{edit[0]}.toml"
+        lines = [ln for ln in text.splitlines(keepends=True) if not ln.startswith(f"{edit[0]} =")]
+        at = lines.index("[test]\n") + 1
+        spec.write_text("".join(lines[:at] + [edit[1]] + lines[at:]))
+        assert main(["run", str(spec), "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err
+        assert names in err and str(spec) in err, err
+
+
+def test_a_creep_test_has_one_age_at_loading(tmp_path, capsys):
+    """A creep spec whose [test] age_days is edited but not the set's age (or the reverse) is
+    refused: the run would read one and meta.json record the other."""
+    from cslbench.spec import CreepTest, LatticeCreepTest
+
+    for cls in (CreepTest, LatticeCreepTest):
+        text = cls.create(duration_days=10.0).toml()
+        assert "age_days = 28.0" in text
+        spec = tmp_path / f"{cls.__name__}.toml"
+        spec.write_text(text.replace("age_days = 28.0", "age_days = 0.5"))
+        assert main(["run", str(spec), "--out", str(tmp_path / "o")]) == 2
+        assert "age_days = 0.5 is not the set's ms.age_at_loading_days = 28" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="params sets ms.age_at_loading_days = 7 and age_days = 100.0"):
+        CreepTest.create(age_days=100.0, params={"ms.age_at_loading_days": 7})
+    assert CreepTest.create(age_days=7.0).parameters.ms.age_at_loading_days == 7.0
