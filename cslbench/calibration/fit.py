@@ -251,13 +251,14 @@ class Problem:
                 only = None
         path = None if self.cache is None else self.cache / f"{kind}-{self._key(x, kind, only, forward)}.json"
         if path is not None:
+            cached = _read_entry(path) if path.is_file() else None
+            if cached is not None:
+                return cached
             legacy = self.cache / f"{kind}-{self._legacy_key(x, kind, only, forward)}.json"
-            for where in (path, legacy):
-                cached = _read_entry(where) if where.is_file() else None
-                if cached is not None:
-                    if where is legacy:
-                        _write_entry(path, cached)
-                    return cached
+            cached = _read_entry(legacy) if legacy.is_file() else None
+            if cached is not None:
+                _write_entry(path, cached)
+                return cached
         start = time.perf_counter()
         try:
             ev = self._compute(x, jacobian, only, forward)

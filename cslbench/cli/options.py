@@ -65,10 +65,10 @@ def add_test_options(s, declared: dict, names) -> None:
     ``--field-name`` with the field's default (None where ``create`` resolves it), type and
     choices, the registry's lists (``"laws"``, …) taken from ``names``."""
     for name, opt in declared.items():
-        kw = {"dest": name, "default": None if opt.resolved else opt.default}
         default = opt.default
+        kw = {"dest": name, "default": None if opt.resolved else default}
         text = opt.help.replace("{default}", f"{default:g}" if isinstance(default, float) else str(default))
-        kind = opt.kind or type(opt.default)
+        kind = opt.kind or type(default)
         if kind is bool:
             kw["action"] = "store_true"
         else:

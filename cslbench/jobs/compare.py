@@ -89,6 +89,13 @@ def run_cases(cases, specimen, integrator=None, *, progress=None):
     return curves, pd.DataFrame(rows), metas
 
 
+def runs_meta(metas) -> dict:
+    """A comparison's ``meta.json`` entries of its runs: each run's metadata, and whether (and
+    why) one was interrupted."""
+    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
+    return {"runs": metas, "interrupted": bool(interrupted), "interrupted_reason": interrupted}
+
+
 def run_compare_test(test, out, *, figure: bool = True):
     """Run the comparison ``test`` (``spec.CompareTest``) and write into ``out``
     ``results.csv`` (every curve, long format, column law), ``summary.csv``, ``meta.json``,
@@ -115,15 +122,8 @@ def run_compare_test(test, out, *, figure: bool = True):
     specimen = SingleStrut(test.strut_length, *test.diameters)
     warn_coarse_step(test.strain_step, ps, cases[0].material, specimen)
     curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=test.refine))
-    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
-    meta = {
-        "command": "compare",
-        "laws": list(test.laws),
-        "parameters": ps.to_dict(),
-        "runs": metas,
-        "interrupted": bool(interrupted),
-        "interrupted_reason": interrupted,
-    }
+    meta = {"command": "compare", "laws": list(test.laws), "parameters": ps.to_dict(), **runs_meta(metas)}
+    interrupted = meta["interrupted_reason"]
     with staged(out) as d:
         write_comparison(d, curves, summary, meta)
         (d / "spec.toml").write_text(test.toml())
@@ -273,16 +273,14 @@ def demo(
     cases = demo_cases(ps, **case_options)
     specimen = SingleStrut()
     curves, summary, metas = run_cases(cases, specimen, StrutControl(refine=refine), progress=progress)
-    interrupted = next((m["interrupted_reason"] for m in metas if m["interrupted"]), None)
     meta = {
         "job": "single-strut law comparison",
         "parameters": ps.to_dict(),
         "specimen": specimen.describe(),
         "versions": versions(),
-        "runs": metas,
-        "interrupted": bool(interrupted),
-        "interrupted_reason": interrupted,
+        **runs_meta(metas),
     }
+    interrupted = meta["interrupted_reason"]
     with staged(out) as d:
         names = {k: p.name for k, p in write_comparison(d, curves, summary, meta).items()}
         if figure:

@@ -27,7 +27,11 @@ RETRIES = 2
 
 def cache_key(test) -> str:
     """sha256 (16 hex digits) of the test's spec text (``test.toml()``) and ``CACHE_VERSION``."""
-    text = json.dumps({"spec": test.toml(), "version": CACHE_VERSION}, sort_keys=True)
+    return _key_of(test.toml())
+
+
+def _key_of(spec: str) -> str:
+    text = json.dumps({"spec": spec, "version": CACHE_VERSION}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -146,13 +150,14 @@ def run_sweep(
     cache.mkdir(parents=True, exist_ok=True)
     records, todo = [], []
     for test in tests:
-        key = cache_key(test)
+        text = test.toml()  # the key's and the worker's: written once
+        key = _key_of(text)
         rec = {"test": test, "key": key, "directory": str(cache / key)}
         if entry_is_complete(cache / key):
             rec["status"] = "cached"
         else:  # missing, or damaged: computed (again)
             shutil.rmtree(cache / key, ignore_errors=True)
-            todo.append(rec)
+            todo.append((rec, text))
         records.append(rec)
     if todo:
         from dask.distributed import Client, LocalCluster
@@ -173,10 +178,8 @@ def run_sweep(
             client.run(_quiet_cancellations)
         try:
             # a run on a worker that dies is given to another (the cache entry is written atomically)
-            futures = [
-                client.submit(_call, rec["test"].toml(), rec["directory"], pure=False, retries=RETRIES) for rec in todo
-            ]
-            for rec, fut in zip(todo, futures):
+            futures = [client.submit(_call, text, rec["directory"], pure=False, retries=RETRIES) for rec, text in todo]
+            for (rec, _), fut in zip(todo, futures):
                 try:
                     rec.update(fut.result())
                 except Exception as err:  # a lost worker, a serialisation failure
