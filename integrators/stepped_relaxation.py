@@ -225,6 +225,9 @@ class Equilibrium(SteppedRelaxation):
 
     kind: ClassVar[str] = "quasi-static-equilibrium"
 
+    def progress_label(self) -> str:
+        return "quasistatic"  # its name on the command line and in the docs
+
     accept: float = 1e-3
     accept_local: float = 5e-3
     max_cuts: int = 6

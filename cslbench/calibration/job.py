@@ -66,7 +66,7 @@ def calibrate(
     # each target's lattice placed once before any evaluation: a scale too small for the mix
     # is refused here, naming particles_scale, not scored as failed evaluations; their struts
     # give the law's admissible region (calibration.admissible)
-    from ..jobs.lattice import placed_geometry
+    from ..spec.build import placed_geometry
 
     lattices = [
         placed_geometry(specimen, seed, scale)[0].struts()

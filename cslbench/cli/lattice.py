@@ -132,7 +132,7 @@ def _lattice(args) -> int:
 
     mix = MixDesign.from_toml(args.mix)
     if args.lattice_command == "export":
-        from ..jobs.lattice import placed_geometry
+        from ..spec.build import placed_geometry
 
         data = placed_geometry(args.specimen, args.seed, args.particles_scale, mix=mix)[0]
         with staged(args.out) as out:

@@ -12,15 +12,8 @@ from pathlib import Path
 from .. import cli_checks
 from ..constants import EXIT_BAD_INPUT, EXIT_INTERRUPTED
 
-DIRECTION_HELP = (
-    "loading direction: tension, shear, tension-shear, compression-shear, compression, or the "
-    "coupling angle omega in DEGREES from -90 (compression) through 0 (shear) to 90 (tension); "
-    "tan(omega) = eps_N / (sqrt(alpha) eps_T)"
-)
-
-
 BUILT_IN_LAWS = {
-    "elastic": "elastic",
+    "elastic": "linear elastic, E0 of Eq 2",
     "csl": "rate-independent",
     "csl-rate": "rate-dependent cohesion, Eqs 9-10",
     "maxwell": "Maxwell creep simplification, E*_c and eta*_c from the loading duration, Eq 21",
@@ -66,8 +59,10 @@ def add_test_options(s, declared: dict, names) -> None:
     choices, the registry's lists (``"laws"``, …) taken from ``names``."""
     for name, opt in declared.items():
         default = opt.default
-        kw = {"dest": name, "default": None if opt.resolved else default}
+        kw = {"dest": name, "default": None if opt.resolved or opt.required else default}
         text = opt.help.replace("{default}", f"{default:g}" if isinstance(default, float) else str(default))
+        if "{laws}" in text:
+            text = text.replace("{laws}", names.law_help)
         kind = opt.kind or type(default)
         if kind is bool:
             kw["action"] = "store_true"
@@ -85,6 +80,10 @@ def add_test_options(s, declared: dict, names) -> None:
             kw["choices"] = list(choices)
         if opt.metavar is not None:
             kw["metavar"] = opt.metavar
+        if opt.nargs is not None:
+            kw["nargs"] = opt.nargs
+        if opt.required:
+            kw["required"] = True
         s.add_argument(*opt.flag, "--" + name.replace("_", "-"), help=text, **kw)
 
 
@@ -114,27 +113,6 @@ def _parameter_set(args, **extra):
     return materials.parameter_set(
         args.params, sections=registry.law_sections(), **{**cli_checks.overrides(args.overrides), **extra}
     )
-
-
-def _strut_options(s, defaults):
-    """Strut geometry and output options shared by strut and compare."""
-    s.add_argument(
-        "--strut-length",
-        type=float,
-        default=defaults.DEFAULT_LENGTH_MM,
-        metavar="MM",
-        help=f"centre distance l, mm (default: {defaults.DEFAULT_LENGTH_MM:g})",
-    )
-    s.add_argument(
-        "--diameters",
-        type=float,
-        nargs=2,
-        default=(defaults.DEFAULT_DIAMETER_MM, defaults.DEFAULT_DIAMETER_MM),
-        metavar=("D1", "D2"),
-        help=f"particle diameters, mm (default: {defaults.DEFAULT_DIAMETER_MM:g} "
-        f"{defaults.DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2",
-    )
-    _output_options(s)
 
 
 OVERWRITE_HELP = (

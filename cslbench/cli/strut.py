@@ -6,17 +6,15 @@ from __future__ import annotations
 import sys
 
 from .. import cli_checks
-from ..spec.options import CREEP
+from ..spec.options import COMPARE, CREEP, STRUT
 from .lattice import _lattice_finish
 from .options import (
-    DIRECTION_HELP,
     _finish,
     _out_option,
     _output_options,
     _parameter_set,
     _params_options,
     _refine_option,
-    _strut_options,
     add_test_options,
 )
 
@@ -36,9 +34,6 @@ def _spec_command(sub, names) -> None:
 
 def _strut_commands(sub, names) -> None:
     """laws, demo and strut."""
-    from .. import constants as protocols
-    from .. import constants as strut_defaults
-
     lw = sub.add_parser(
         "laws",
         help="list every registered law (built-in and plugin) with its parameters",
@@ -66,63 +61,14 @@ def _strut_commands(sub, names) -> None:
         "direction, or any piecewise-linear history from a CSV file. Writes DIR/results.csv (tidy; one "
         "block per rate, column rate_per_s), DIR/meta.json and DIR/curves.png.",
     )
-    s.add_argument("--law", required=True, choices=names.laws, help=names.law_help)
-    s.add_argument(
-        "--solver",
-        default="exponential",
-        choices=["exponential", "diffrax"],
-        help="creep ODE solver of the ms law (default: exponential)",
-    )
-    s.add_argument("--direction", default=None, help=DIRECTION_HELP + " (required unless --history)")
-    s.add_argument(
-        "--rate",
-        type=float,
-        nargs="+",
-        default=None,
-        metavar="PER_S",
-        help="effective strain rate(s), 1/s; several give one run each (required unless --history)",
-    )
-    s.add_argument(
-        "--history",
-        default=None,
-        metavar="FILE",
-        help="CSV with time_s and, per component X in N, M, L, either strain_X (strain-controlled) "
-        "or stress_X_MPa (stress-controlled); the first row must be zero",
-    )
-    s.add_argument(
-        "--steps-per-segment", type=int, default=100, help="steps between consecutive rows of --history (default: 100)"
-    )
-    s.add_argument(
-        "--control",
-        default="strain,strain,strain",
-        metavar="N,M,L",
-        help="with --direction: 'strain' or 'stress' per component N,M,L; stress-controlled "
-        "components are held at zero stress, e.g. strain,stress,stress = tension with free "
-        "shear (default: strain,strain,strain)",
-    )
-    s.add_argument(
-        "--max-strain",
-        type=float,
-        default=protocols.DEFAULT_MAX_STRAIN,
-        metavar="X",
-        help=f"end effective strain, - (default: {protocols.DEFAULT_MAX_STRAIN:g})",
-    )
-    s.add_argument(
-        "--strain-step",
-        type=float,
-        default=protocols.DEFAULT_STRAIN_STEP,
-        metavar="X",
-        help=f"effective strain per step, - (default: {protocols.DEFAULT_STRAIN_STEP:g})",
-    )
-    _strut_options(s, strut_defaults)
+    add_test_options(s, STRUT, names)
+    _output_options(s)
     _refine_option(s)
     s.add_argument("--no-progress", action="store_true", help="never show a progress bar")
 
 
 def _compare_and_creep_commands(sub, names) -> None:
     """compare and creep: one strut under several laws or a held stress."""
-    from .. import constants as strut_defaults
-
     c = sub.add_parser(
         "compare",
         help="one strut protocol with several laws: one table, one overlay figure",
@@ -131,25 +77,8 @@ def _compare_and_creep_commands(sub, names) -> None:
         "builds its Kelvin chain for the protocol's time range. Writes DIR/results.csv (long format, column "
         "law, the strut columns of `cslbench strut`), DIR/summary.csv, DIR/meta.json, DIR/comparison.png.",
     )
-    c.add_argument(
-        "--laws",
-        default="csl-rate,maxwell,ms",
-        help="comma-separated law names (default: csl-rate,maxwell,ms); " + names.law_help,
-    )
-    c.add_argument("--direction", default="compression", help=DIRECTION_HELP + " (default: compression)")
-    c.add_argument(
-        "--rate",
-        type=float,
-        default=3.3e-5,
-        metavar="PER_S",
-        help="effective strain rate, 1/s (default: 3.3e-5, Dilger's slowest)",
-    )
-    c.add_argument("--max-strain", type=float, default=2e-3, metavar="X", help="end effective strain (default: 2e-3)")
-    c.add_argument(
-        "--strain-step", type=float, default=1e-5, metavar="X", help="effective strain per step (default: 1e-5)"
-    )
-    c.add_argument("--solver", default="exponential", choices=["exponential", "diffrax"], help="ms creep solver")
-    _strut_options(c, strut_defaults)
+    add_test_options(c, COMPARE, names)
+    _output_options(c)
     _refine_option(c)
 
     k = sub.add_parser(

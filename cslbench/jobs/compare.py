@@ -105,7 +105,8 @@ def run_compare_test(test, out, *, figure: bool = True):
 
     from .. import registry
     from ..io.output import staged
-    from .strut import direction_of, warn_coarse_step
+    from ..spec.build import direction_of
+    from .strut import warn_coarse_step
 
     ps = test.parameters
     pr = protocols.monotonic(

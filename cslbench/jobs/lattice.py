@@ -5,56 +5,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import equinox as eqx
 import numpy as np
 
 import materials
-from integrators import ConvergenceError, ExplicitDynamics, Newton, RunTooLong
+from integrators import ConvergenceError, ExplicitDynamics, RunTooLong
 from integrators.progress import status
 
-from .. import registry
 from ..constants import LATTICE_CREEP_FIRST_HELD_S, LATTICE_CREEP_RAMP_S
 from ..driver import run
 from ..io.results import Result
-from ..lattice.geometry import PlacementError
-from ..protocols.lattice import sustained, uniaxial
+from ..spec.build import aggregate_ratio
 from ..spec.creep import LatticeCreepTest
 from ..spec.lattice import LatticeTest
-from ..specimens import LatticeSpecimen, Prism
 from .strut_creep import DAY
-
-
-def placed_geometry(specimen: str, seed: int, particles_scale: float, *, mix=None):
-    """(``LatticeData``, the shape instance) of the registered ``specimen`` scaled by
-    ``particles_scale``; a mix whose particles cannot be placed in it is a ``ValueError`` that
-    names ``particles_scale`` (and, where one particle is wider than the specimen, the smallest
-    scale that takes it)."""
-    shape = registry.shape(specimen, "specimen").scaled(particles_scale)
-    size = shape.size_mm
-    status(f"building the {specimen} lattice ({' x '.join(f'{v:.4g}' for v in size)} mm, seed {seed})")
-    try:
-        return shape.build(seed, mix=mix), shape
-    except PlacementError as err:
-        if err.needed_mm is None:  # they fit one by one, not all together: a denser packing than the mix allows
-            raise ValueError(
-                f"particles_scale = {particles_scale:g} is too small for the mix: {err}; give a larger scale"
-            ) from None
-        # the sides scale as particles_scale^(1/3): the scale at which the narrowest fits
-        smallest = particles_scale * (err.needed_mm / min(size)) ** 3
-        raise ValueError(
-            f"particles_scale = {particles_scale:g} is too small for the mix: {err}; "
-            f"the {specimen} needs a scale above {smallest:.3g}"
-        ) from None
-
-
-def imported_geometry(prefix):
-    """(``LatticeData``, size mm, gauge length mm) of the Workbench geometry ``prefix``
-    (``io.workbench.read_workbench``): the gauge is half its height, as the notched specimen's."""
-    from ..io.workbench import read_workbench
-
-    status(f"reading the Workbench geometry {prefix}")
-    data = read_workbench(prefix)
-    return data, data.shape.size, 0.5 * data.shape.size[2]
 
 
 def lattice_run(*, out=None, keep_stopped=False, **options) -> Result:
@@ -109,41 +72,22 @@ def run_lattice_test(test: LatticeTest, *, out=None, keep_stopped=False) -> Resu
 
         claim(out, option="out")
     failure_dir = None if out is None else str(Path(out) / "failure")
-    integ = test.integrator_object(failure_dir=failure_dir)
-    if test.geometry is None:
-        data, shape = placed_geometry(test.specimen, test.seed, test.particles_scale)
-        size, gauge = shape.size_mm, shape.gauge_mm
-    else:  # a Workbench geometry is its own shape: no columns of a registered one
-        data, size, gauge = imported_geometry(test.geometry)
-        shape = None
-    spec = LatticeSpecimen.from_data(data)
-    loading = uniaxial(
-        data,
-        test.rate,
-        test.duration,
-        end=test.end,
-        gauge=gauge,
-        ramp=test.ramp_fraction * test.duration,
-        stop_fraction=test.stop_fraction,
-        jump=test.jump,
-        platen=test.platen,
-        control=test.control,
+    built = test.build(failure_dir=failure_dir)
+    data, shape, gauge, integ, law, ps = (
+        built.data,
+        built.shape,
+        built.gauge_mm,
+        built.integrator,
+        test.law,
+        test.parameters,
     )
-    # the loading duration sets the Maxwell parameters and the MS chain range
-    law, ps = test.law, test.parameters
-    material = registry.build_law(law, ps, loading)
-    if test.differentiate:
-        from materials.free import law_tangents
-
-        tangents = law_tangents(lambda p: registry.build_law(law, p, loading), ps, test.differentiate)
-        integ = test.integrator_object(failure_dir=failure_dir, material_tangents=tangents)
     stopped = None
     status(
-        f"{data.n_particles} particles, {spec.struts.n} struts; running {test.integrator} with {law} "
+        f"{data.n_particles} particles, {built.specimen.struts.n} struts; running {test.integrator} with {law} "
         "(the first steps compile)"
     )
     try:
-        result = run(spec, material, integ, loading, law_name=law)
+        result = run(*built, law_name=law)
     except RunTooLong as err:
         if not isinstance(integ, ExplicitDynamics):  # a relaxation names its own settings
             raise
@@ -191,24 +135,13 @@ RAMP_S = LATTICE_CREEP_RAMP_S
 FIRST_HELD_S = LATTICE_CREEP_FIRST_HELD_S
 
 
-def uniform_ratio(spec: LatticeSpecimen, ratio: float) -> LatticeSpecimen:
-    """The specimen with every strut's aggregate share l_a/l set to ``ratio`` (lengths and
-    areas kept).  Then every strut has the same creep function up to its elastic scale, and
-    aging linear viscoelasticity makes the lattice's compliance that function times the
-    elastic lattice's — exactly (the verification case of ``lattice_creep``)."""
-    if not 0 <= ratio < 1:
-        raise ValueError(f"ratio = {ratio!r} must lie in [0, 1)")
-    l = spec.struts.l
-    return eqx.tree_at(lambda s: (s.struts.l_a, s.struts.l_c), spec, (ratio * l, (1.0 - ratio) * l))
-
-
 def lattice_creep(*, out=None, **options) -> Result:
     """Hold the nominal stress ``stress_MPa`` (MPa, negative = compression) on the Dilger prism
     (``particles_scale`` X: dimensions × X^(1/3)) from age ``age_days`` for ``duration_days``,
     with the creep law ``law`` (default ``ms``, the full MS law), load applied over
     ``RAMP_S`` through the rigid top platen, step times log-spaced from ``FIRST_HELD_S``
     (``per_decade`` a decade).  ``uniform``: every strut gets the lattice's mean l_a/l
-    (see ``uniform_ratio``).
+    (see ``spec.build.uniform_ratio``).
 
     The options are ``spec.LatticeCreepTest``'s fields (``params``: a parameter set, a file or
     shipped name, a dict of overrides, as ``lattice_run``'s).  Returns the ``Result`` (and with
@@ -223,31 +156,14 @@ def run_lattice_creep_test(test: LatticeCreepTest, *, out=None) -> Result:
     """Run the lattice creep test ``test`` (``spec.LatticeCreepTest``); with ``out`` write its
     result and ``spec.toml`` there.  ``lattice_creep`` documents the rows."""
     law, ps, seed, particles_scale = test.law, test.parameters, test.seed, test.particles_scale
-    stress_MPa, per_decade, uniform, age_days = test.stress_MPa, test.per_decade, test.uniform, test.age_days
-    prism = Prism().scaled(particles_scale)
-    data, gauge = prism.build(seed), prism.gauge_mm
-    spec = LatticeSpecimen.from_data(data)
-    st = spec.struts
-    ratio = float(np.mean(np.asarray(st.l_a) / np.asarray(st.l)))
-    if uniform:
-        spec = uniform_ratio(spec, ratio)
-    duration = float(test.duration_days) * DAY
-    loading = sustained(
-        data,
-        float(stress_MPa),
-        duration,
-        ramp=RAMP_S,
-        start=FIRST_HELD_S,
-        per_decade=per_decade,
-        gauge=gauge,
-    )
-    # the law's time range: the ramp (the loading's shortest step) to the end
-    material = registry.build_law(law, ps, loading, solver=test.solver)
-    result = run(spec, material, Newton(), loading, law_name=law)
+    stress_MPa, uniform, age_days = test.stress_MPa, test.uniform, test.age_days
+    built = test.build()
+    ratio = aggregate_ratio(built.specimen)
+    result = run(*built, law_name=law)
     t = result.data["time_s"]
     df = result.data[["time_s", "sigma_A_MPa", "sigma_R_MPa", "gauge_strain", "nominal_strain", "iterations"]].copy()
     df.insert(1, "time_after_loading_d", t / DAY)
-    df["compliance_per_MPa"] = df["gauge_strain"] / stress_MPa
+    df["compliance_per_MPa"] = df["gauge_strain"] / stress_MPa + 0.0  # + 0.0: row 0 is 0, not -0
     held = df["time_s"] >= FIRST_HELD_S * (1 - 1e-9)
     j1 = float(df.loc[held, "compliance_per_MPa"].iloc[0])
     df["creep_coefficient"] = df["compliance_per_MPa"] / j1 - 1.0

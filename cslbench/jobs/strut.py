@@ -3,47 +3,21 @@ its rows, metadata, figure and spec written side by side."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pandas as pd
 
-from integrators import StrutControl
 from integrators.base import interruption_reason
 from integrators.progress import status
 
-from .. import protocols, registry
-from ..constants import DIRECTIONS
 from ..driver import run
 from ..io.output import staged
 from ..io.results import Result, write_json
 from ..spec import spec_text
 from ..spec.strut import StrutTest
-from ..specimens import SingleStrut
 
 COARSE_FRACTION = 0.2
 """A strain step above this fraction of the elastic limit strain σ_t/E0 does not resolve the
 peak (about five steps up to it): warned, not refused."""
-
-
-def _protocols(test: StrutTest):
-    """[(rate or None, protocol)]: one monotonic path per rate, or the history's."""
-    if test.history:
-        return [(None, protocols.from_csv(test.history, steps_per_segment=test.steps_per_segment))]
-    direction = direction_of(test.direction)
-    alpha = test.parameters.csl.alpha
-    return [
-        (r, protocols.hold_stress(
-            protocols.monotonic(direction, r, max_strain=test.max_strain, alpha=alpha, strain_step=test.strain_step),
-            test.components,
-        ))
-        for r in test.rate
-    ]  # fmt: skip
-
-
-def direction_of(text: str):
-    """A named direction (``constants.DIRECTIONS``) as is, degrees from the normal as radians."""
-    return text if text in DIRECTIONS else math.radians(float(text))
 
 
 def warn_coarse_step(strain_step: float, ps, law, specimen) -> None:
@@ -62,15 +36,14 @@ def run_strut_test(test: StrutTest, out, *, progress=None, figure: bool = True):
     rate_per_s), ``meta.json``, ``spec.toml`` and (``figure``) ``curves.png``.  Returns
     (rows, meta, the names written, the interruption's reason or None): an interrupt keeps
     the finished runs and the one under way up to where it stopped."""
-    specimen = SingleStrut(test.strut_length, *test.diameters)
-    runs = _protocols(test)
+    runs = test.build()
     frames, metas, interrupted = [], [], None
-    for i, (rate, pr) in enumerate(runs):
-        law = registry.build_law(test.law, test.parameters, pr, option="--law", solver=test.solver)
+    for i, built in enumerate(runs):
+        rate = built.rate
         if rate is not None and i == 0:
-            warn_coarse_step(test.strain_step, test.parameters, law, specimen)
+            warn_coarse_step(test.strain_step, test.parameters, built.material, built.specimen)
         try:
-            res = run(specimen, law, StrutControl(refine=test.refine), pr, progress=progress, law_name=test.law)
+            res = run(*built, progress=progress, law_name=test.law)
         except KeyboardInterrupt as exc:  # between the steps (a compile, the rows' assembly)
             if not frames:
                 raise
@@ -109,14 +82,14 @@ def _figure(test, runs, frames, metas, path):
     import matplotlib.pyplot as plt
 
     fig = None
-    for (rate, _), frame, m in zip(runs, frames, metas, strict=False):  # an interrupted job has fewer frames
+    for built, frame, m in zip(runs, frames, metas, strict=False):  # an interrupted job has fewer frames
         r = Result(frame, m)
         if fig is None:
             fig = r.plot()
         else:
             r.plot(fig.axes)
-        if rate is not None:
-            fig.axes[-1].lines[-1].set_label(f"{test.law} {rate:g}/s")
+        if built.rate is not None:
+            fig.axes[-1].lines[-1].set_label(f"{test.law} {built.rate:g}/s")
     fig.axes[-1].legend()
     fig.savefig(path, dpi=120)
     plt.close(fig)

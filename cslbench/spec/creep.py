@@ -113,7 +113,7 @@ class LatticeCreepTest(_AbstractHeldStress):
     ``ms.age_at_loading_days`` is ``age_days``): the load applied over
     ``constants.LATTICE_CREEP_RAMP_S`` through the rigid top platen, step times log-spaced from
     ``constants.LATTICE_CREEP_FIRST_HELD_S``, ``per_decade`` a decade; ``uniform``: every strut
-    gets the lattice's mean l_a/l (``jobs.lattice.uniform_ratio``); ``solver`` the ``ms`` law's
+    gets the lattice's mean l_a/l (``spec.build.uniform_ratio``); ``solver`` the ``ms`` law's
     creep ODE solver.  ``jobs.lattice.lattice_creep`` documents the rows."""
 
     law: str = "ms"
@@ -146,6 +146,12 @@ class LatticeCreepTest(_AbstractHeldStress):
         if not isinstance(self.uniform, bool):
             raise ValueError(f"uniform = {self.uniform!r} must be true or false")
         _check_law_and_steps(self)
+
+    def build(self):
+        """The run of this test (``spec.build.Built``): ``cslbench.run(*test.build())`` runs it."""
+        from .build import build_lattice_creep_test
+
+        return build_lattice_creep_test(self)
 
 
 def _check_law_and_steps(test) -> None:

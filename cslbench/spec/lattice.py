@@ -189,6 +189,13 @@ class LatticeTest(AbstractTest):
                 )
         return given
 
+    def build(self, *, failure_dir=None):
+        """The run of this test (``spec.build.Built``): ``cslbench.run(*test.build())`` runs
+        it.  ``failure_dir``: where a non-finite strut state writes its reproducer."""
+        from .build import build_lattice_test
+
+        return build_lattice_test(self, failure_dir=failure_dir)
+
     def integrator_object(self, *, failure_dir=None, material_tangents=None):
         """The integrator with this test's settings; one it does not have is refused, not
         ignored (a user who gave it expects it to act)."""

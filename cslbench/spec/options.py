@@ -8,6 +8,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
+from ..constants import DEFAULT_DIAMETER_MM, DEFAULT_LENGTH_MM, DEFAULT_STRAIN_STEP
+from ..constants import DEFAULT_MAX_STRAIN as STRUT_MAX_STRAIN
+
 MODES = {"compression": -1.0, "tension": 1.0}
 """Loading modes and the sign they give the strain rate."""
 DEFAULT_MAX_STRAIN = {"compression": 5e-3, "tension": 1e-3}
@@ -25,8 +28,10 @@ class Option:
     ``flag`` before it): ``default`` is both the field's and the option's; ``help`` the
     option's text, ``{default}`` in it replaced by the default; ``choices`` a tuple, or the
     name of a list the command resolves from the registry (``"laws"``, ``"specimens"``,
-    ``"lattice_integrators"``); ``kind`` the value's type where the default (None) does not
-    say it; ``resolved``: the option's default is None, which the spec's ``create`` resolves."""
+    ``"lattice_integrators"``), the laws' descriptions appended to the help (as ``{laws}`` in
+    it places them); ``kind`` the value's (or each value's) type where the default
+    does not say it; ``resolved``: the option's default is None, which the spec resolves;
+    ``nargs`` and ``required`` as argparse's."""
 
     default: object
     help: str
@@ -35,6 +40,8 @@ class Option:
     kind: type | None = None
     flag: tuple = ()
     resolved: bool = False
+    nargs: int | str | None = None
+    required: bool = False
 
     def field(self):
         """The spec's dataclass field of this option (its default, the option in its metadata)."""
@@ -148,3 +155,69 @@ CREEP = {
     "l_c": Option(4.0, "mortar length l_c, mm (default: {default})", metavar="MM"),
 }
 """``CreepTest``'s fields that ``creep`` offers."""
+
+DIRECTION_HELP = (
+    "loading direction: tension, shear, tension-shear, compression-shear, compression, or the "
+    "coupling angle omega in DEGREES from -90 (compression) through 0 (shear) to 90 (tension); "
+    "tan(omega) = eps_N / (sqrt(alpha) eps_T)"
+)
+
+STRUT_GEOMETRY = {
+    "strut_length": Option(DEFAULT_LENGTH_MM, "centre distance l, mm (default: {default})", metavar="MM"),
+    "diameters": Option(
+        (DEFAULT_DIAMETER_MM, DEFAULT_DIAMETER_MM),
+        f"particle diameters, mm (default: {DEFAULT_DIAMETER_MM:g} {DEFAULT_DIAMETER_MM:g}); l must exceed (D1+D2)/2",
+        metavar=("D1", "D2"),
+        kind=float,
+        nargs=2,
+    ),
+}
+"""The strut's geometry, which ``strut`` and ``compare`` share."""
+
+STRUT = {
+    "law": Option("csl-rate", "", choices="laws", required=True),
+    "solver": Option("exponential", "creep ODE solver of the ms law (default: {default})", choices=CREEP_SOLVERS),
+    "direction": Option(None, DIRECTION_HELP + " (required unless --history)", kind=str),
+    "rate": Option(
+        (),
+        "effective strain rate(s), 1/s; several give one run each (required unless --history)",
+        metavar="PER_S",
+        kind=float,
+        nargs="+",
+        resolved=True,
+    ),
+    "history": Option(
+        None,
+        _text(
+            "CSV with time_s and, per component X in N, M, L, either strain_X (strain-controlled)",
+            "or stress_X_MPa (stress-controlled); the first row must be zero",
+        ),
+        metavar="FILE",
+        kind=str,
+    ),
+    "steps_per_segment": Option(100, "steps between consecutive rows of --history (default: {default})"),
+    "control": Option(
+        "strain,strain,strain",
+        _text(
+            "with --direction: 'strain' or 'stress' per component N,M,L; stress-controlled",
+            "components are held at zero stress, e.g. strain,stress,stress = tension with free",
+            "shear (default: {default})",
+        ),
+        metavar="N,M,L",
+    ),
+    "max_strain": Option(STRUT_MAX_STRAIN, "end effective strain, - (default: {default})", metavar="X"),
+    "strain_step": Option(DEFAULT_STRAIN_STEP, "effective strain per step, - (default: {default})", metavar="X"),
+    **STRUT_GEOMETRY,
+}
+"""``StrutTest``'s fields that ``strut`` offers (``--refine`` and ``--params`` are every command's)."""
+
+COMPARE = {
+    "laws": Option("csl-rate,maxwell,ms", "comma-separated law names (default: {default}); {laws}"),
+    "direction": Option("compression", DIRECTION_HELP + " (default: {default})"),
+    "rate": Option(3.3e-5, "effective strain rate, 1/s (default: 3.3e-5, Dilger's slowest)", metavar="PER_S"),
+    "max_strain": Option(2e-3, "end effective strain (default: 2e-3)", metavar="X"),
+    "strain_step": Option(1e-5, "effective strain per step (default: 1e-5)", metavar="X"),
+    "solver": Option("exponential", "ms creep solver", choices=CREEP_SOLVERS),
+    **STRUT_GEOMETRY,
+}
+"""``CompareTest``'s fields that ``compare`` offers."""

@@ -9,9 +9,8 @@ from pathlib import Path
 import materials
 
 from .. import cli_checks, registry
-from ..constants import DEFAULT_DIAMETER_MM, DEFAULT_LENGTH_MM, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_STEP
 from .base import AbstractTest
-from .options import CREEP_SOLVERS
+from .options import COMPARE, CREEP_SOLVERS, STRUT
 
 SOLVERS = CREEP_SOLVERS
 
@@ -30,18 +29,18 @@ class StrutTest(AbstractTest):
     are the ``strut`` command's options, checked as it checks them (``ValueError`` naming the
     field)."""
 
-    law: str = "csl-rate"
+    law: str = STRUT["law"].field()
     parameters: materials.ParameterSet | None = None
-    strut_length: float = DEFAULT_LENGTH_MM
-    diameters: tuple = (DEFAULT_DIAMETER_MM, DEFAULT_DIAMETER_MM)
-    direction: str | None = None
-    rate: tuple = ()
-    control: str = "strain,strain,strain"
-    max_strain: float = DEFAULT_MAX_STRAIN
-    strain_step: float = DEFAULT_STRAIN_STEP
-    history: str | None = None
-    steps_per_segment: int = 100
-    solver: str = "exponential"
+    strut_length: float = STRUT["strut_length"].field()
+    diameters: tuple = STRUT["diameters"].field()
+    direction: str | None = STRUT["direction"].field()
+    rate: tuple = STRUT["rate"].field()
+    control: str = STRUT["control"].field()
+    max_strain: float = STRUT["max_strain"].field()
+    strain_step: float = STRUT["strain_step"].field()
+    history: str | None = STRUT["history"].field()
+    steps_per_segment: int = STRUT["steps_per_segment"].field()
+    solver: str = STRUT["solver"].field()
     refine: int = 1
 
     @classmethod
@@ -81,6 +80,13 @@ class StrutTest(AbstractTest):
         cli_checks.count("refine", self.refine)
         cli_checks.strut_test(self, opt=str)
 
+    def build(self):
+        """The runs of this test, one ``spec.build.Built`` per rate (or the history's one):
+        ``cslbench.run(*built)`` runs each."""
+        from .build import build_strut_test
+
+        return build_strut_test(self)
+
     @property
     def components(self) -> tuple[str, str, str]:
         """``control`` as its three components N, M, L."""
@@ -96,15 +102,15 @@ class CompareTest(AbstractTest):
     substeps per step.  The fields are the ``compare`` command's options, checked as it checks
     them (``ValueError`` naming the field)."""
 
-    laws: tuple = ("csl-rate", "maxwell", "ms")
+    laws: tuple = COMPARE["laws"].field()
     parameters: materials.ParameterSet | None = None
-    direction: str = "compression"
-    rate: float = 3.3e-5
-    max_strain: float = 2e-3
-    strain_step: float = 1e-5
-    solver: str = "exponential"
-    strut_length: float = DEFAULT_LENGTH_MM
-    diameters: tuple = (DEFAULT_DIAMETER_MM, DEFAULT_DIAMETER_MM)
+    direction: str = COMPARE["direction"].field()
+    rate: float = COMPARE["rate"].field()
+    max_strain: float = COMPARE["max_strain"].field()
+    strain_step: float = COMPARE["strain_step"].field()
+    solver: str = COMPARE["solver"].field()
+    strut_length: float = COMPARE["strut_length"].field()
+    diameters: tuple = COMPARE["diameters"].field()
     refine: int = 1
 
     @classmethod

@@ -12,9 +12,10 @@ import materials
 from cslbench.cli import main
 from cslbench.spec import LatticeTest, StrutTest, load_spec, spec_text
 
-# an elastic-branch Newton run on the 0.1-scale prism: three load steps, seconds
+# an elastic-branch run on the 0.1-scale prism (3e-5 in tension: half the strain at its tensile peak,
+# so no strut cracks and no step is cut): three load steps, seconds
 RUN = [
-    "lattice", "run", "--specimen", "prism", "--mode", "tension", "--rate", "1e-3", "--max-strain", "1e-4",
+    "lattice", "run", "--specimen", "prism", "--mode", "tension", "--rate", "1e-3", "--max-strain", "3e-5",
     "--integrator", "quasistatic", "--steps", "3", "--particles-scale", "0.1", "--snapshots", "0",
 ]  # fmt: skip
 
@@ -47,6 +48,43 @@ def test_compression_is_the_default_sign_and_end_strain():
     assert t.rate == -0.2 and t.max_strain == 5e-3
 
 
+def test_build_gives_the_four_objects_run_takes():
+    """``cslbench.run(*test.build())`` runs the test: the built protocol lasts max_strain/|rate|,
+    the integrator has the test's settings, and on the elastic branch the rows are linear (the
+    stress over the nominal strain the same at every row; no strut cracks at 3e-5)."""
+    import cslbench
+    from cslbench.specimens import LatticeSpecimen
+    from integrators.stepped_relaxation import Equilibrium
+
+    test = LatticeTest.create(
+        mode="tension", rate=1e-3, max_strain=3e-5, integrator="quasistatic", steps=3, particles_scale=0.1
+    )
+    built = test.build()
+    specimen, material, integrator, protocol = built
+    assert isinstance(specimen, LatticeSpecimen) and specimen.struts.n == built.data.struts().n
+    assert isinstance(integrator, Equilibrium) and integrator.steps == 3
+    assert float(protocol.duration) == pytest.approx(3e-5 / 1e-3, rel=1e-12)
+    assert built.gauge_mm == built.shape.gauge_mm and built.shape.size_mm[2] > built.gauge_mm
+    rows = cslbench.run(*built, progress=False).data.iloc[1:]
+    secant = rows["sigma_A_MPa"] / rows["nominal_strain"]
+    # every row an equilibrium to the integrator's rtol (1e-5 of the reaction)
+    assert secant.max() == pytest.approx(secant.min(), rel=1e-4) and secant.min() > 1e4  # MPa
+
+
+def test_a_strut_test_builds_one_run_per_rate():
+    """One ``Built`` per rate, in order, each with the strut of the test's length; the
+    elastic law's run gives sigma = E0 eps along the normal (its modulus, Eq 2)."""
+    import cslbench
+
+    test = StrutTest.create(law="elastic", direction="tension", rate=(1e-3, 1.0), max_strain=1e-4, strain_step=1e-5)
+    runs = test.build()
+    assert [b.rate for b in runs] == [1e-3, 1.0]
+    assert all(float(b.specimen.struts.l[0]) == pytest.approx(test.strut_length) for b in runs)
+    rows = cslbench.run(*runs[1], progress=False).data
+    E0 = float(np.asarray(runs[1].material.elastic_stiffness(runs[1].specimen.struts))[0, 0])
+    np.testing.assert_allclose(rows["stress_N_MPa"], E0 * rows["strain_N"], rtol=1e-12, atol=1e-12)
+
+
 def test_a_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):
     assert main([*RUN, "--out", str(tmp_path / "a")]) == 0
     spec = tmp_path / "a" / "spec.toml"
@@ -61,7 +99,7 @@ def test_a_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):
     assert meta[0] == meta[1] and meta[0]["E_c_source"].startswith("Maxwell-equivalent")
     # an edited spec runs as edited: twice the end strain, the same three steps
     edited = tmp_path / "edited.toml"
-    edited.write_text(spec.read_text().replace("max_strain = 0.0001", "max_strain = 0.0002"))
+    edited.write_text(spec.read_text().replace("max_strain = 3e-05", "max_strain = 6e-05"))
     assert main(["run", str(edited), "--out", str(tmp_path / "c")]) == 0
     import pandas as pd
 
@@ -273,8 +311,9 @@ def test_a_lattice_creep_test_reads_back_and_names_a_bad_field(tmp_path):
 
 
 def test_the_commands_options_are_the_specs_fields():
-    """``lattice run`` and ``creep`` with no option build the spec's default test, and each
-    declared field is an option whose default is the field's (None where create resolves it)."""
+    """``lattice run``, ``creep``, ``strut`` and ``compare`` with no option (but those a strut
+    requires) build the spec's default test, and each declared field is an option whose default
+    is the field's (None where create resolves it)."""
     import dataclasses
 
     from cslbench.cli import _parser
@@ -290,6 +329,25 @@ def test_the_commands_options_are_the_specs_fields():
         assert given[name] == (None if opt.resolved else opt.default)
     args = _parser().parse_args(["creep", "--out", "x"])
     assert CreepTest.create(**{name: getattr(args, name) for name in CREEP}) == CreepTest.create()
+    # strut (whose --law is required) and compare: the same, from their own tables
+    from cslbench.spec import CompareTest
+    from cslbench.spec.options import COMPARE, STRUT
+
+    for command, cls, table in (
+        (["strut", "--law", "csl", "--direction", "shear", "--rate", "1e-3", "2e-3"], StrutTest, STRUT),
+        (["compare"], CompareTest, COMPARE),
+    ):
+        args = _parser().parse_args([*command, "--out", "x"])
+        options = {name: getattr(args, name) for name in table}
+        assert set(table) == set(cls.option_names()) - {"refine"}
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        for name, opt in table.items():
+            assert fields[name].default == opt.default
+        if cls is StrutTest:
+            assert options["rate"] == [1e-3, 2e-3] and options["law"] == "csl"
+            assert StrutTest.create(**options) == StrutTest.create(law="csl", direction="shear", rate=(1e-3, 2e-3))
+        else:
+            assert CompareTest.create(**options) == CompareTest.create()
 
 
 def test_a_comparison_run_again_from_its_spec_gives_the_same_rows_byte_for_byte(tmp_path):

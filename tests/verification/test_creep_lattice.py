@@ -95,14 +95,16 @@ def test_parameter_set_accepts_overrides():
         materials.parameter_set(3.0)
 
 
-def test_each_run_of_the_creep_study_replays_from_its_spec(small_creep, tmp_path):
-    """The strength run and both creep runs, each run again from the spec.toml of its cache
-    entry by ``cslbench run``: the same rows, byte for byte (issue 29, one case of each study)."""
+def test_a_creep_run_of_the_creep_study_replays_from_its_spec(small_creep, tmp_path):
+    """A creep run of the study, run again from the spec.toml of its cache entry by ``cslbench
+    run``: the same rows, byte for byte (issue 29, one case of each study).  Its strength run is
+    a ``lattice`` spec, whose replay ``tests/unit/test_spec.py`` checks; the two creep runs
+    differ in ``uniform`` only (one field of one spec kind), so one of them is replayed."""
     from helpers import replays_byte_for_byte
 
     out, res = small_creep
     entries = sorted(p for p in (out / "cache").iterdir() if (p / "spec.toml").is_file())
-    kinds = sorted(tomllib.loads((e / "spec.toml").read_text())["test"]["kind"] for e in entries)
-    assert kinds == ["lattice", "lattice-creep", "lattice-creep"]
-    for i, entry in enumerate(entries):
-        assert replays_byte_for_byte(entry, tmp_path / f"replay{i}"), entry.name
+    kinds = {e: tomllib.loads((e / "spec.toml").read_text())["test"]["kind"] for e in entries}
+    assert sorted(kinds.values()) == ["lattice", "lattice-creep", "lattice-creep"]
+    entry = next(e for e in entries if kinds[e] == "lattice-creep")
+    assert replays_byte_for_byte(entry, tmp_path / "replay"), entry.name
