@@ -1,14 +1,16 @@
 """Laws, integrators and lattice specimens by name, from Python entry points.
 
-Every name the command line, the comparisons and the studies accept comes from one of
-three entry-point groups (``importlib.metadata``), read when first asked for:
+Every name the command line, the comparisons, the studies and the targets files accept comes from one of
+four entry-point groups (``importlib.metadata``), read when first asked for:
 
 - ``cslbench.laws``: ``NAME = "module:Class"``, a subclass of ``materials.AbstractMaterial``;
   built with ``Class.build(parameter_set, span, **options)``;
 - ``cslbench.integrators``: a subclass of ``integrators.AbstractIntegrator``;
 - ``cslbench.shapes``: a subclass of ``cslbench.specimens.AbstractLatticeShape``
   (a lattice specimen: its geometry, gauge and loaded face); the group's former name,
-  ``cslbench.specimens``, is still read, with a deprecation warning.
+  ``cslbench.specimens``, is still read, with a deprecation warning;
+- ``cslbench.quantities``: a subclass of ``cslbench.calibration.quantities.AbstractQuantity``
+  (what a calibration target measures).
 
 The built-in ones are registered the same way, in this distribution's ``pyproject.toml``,
 so a law from another package is used exactly like ``csl``.  Reading the names does not
@@ -147,6 +149,8 @@ integrators = _Group(
 shapes = _Group("cslbench.shapes", "specimen", "cslbench.specimens.AbstractLatticeShape", legacy="cslbench.specimens")
 specimens = shapes
 """The lattice shapes' group under its Python name of before (the group itself is ``cslbench.shapes``)."""
+quantities = _Group("cslbench.quantities", "quantity", "cslbench.calibration.quantities.AbstractQuantity")
+"""What a calibration target measures (``cslbench.calibration.quantities``)."""
 
 
 def shape(name: str, option: str | None = None):

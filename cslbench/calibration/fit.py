@@ -25,7 +25,7 @@ from materials.free import values, with_values
 from .. import registry
 from ..spec.free import check_free
 from .admissible import admissible_box
-from .quantities import ELASTIC_QUANTITIES, RunRows, derivative_caveat, measure
+from .quantities import RunRows, measure
 from .targets import Target, run_key
 
 METHODS = ("gradient", "nelder-mead")
@@ -192,10 +192,18 @@ class Problem:
 
     # --- evaluations -------------------------------------------------------------------
     def _test(self, inputs, ps, differentiate=()):
-        """The ``LatticeTest`` of one of the targets' runs (``Target.runs()``) with the set ``ps``."""
+        """The spec of one of the targets' runs (``Target.runs()``) with the set ``ps``: a
+        ``LatticeTest`` on the calibration's lattice (seed, scale) or a strut ``CreepTest``."""
+        inputs = dict(inputs)
+        kind = inputs.pop("kind", "lattice")
+        if kind == "creep":
+            from ..spec import CreepTest
+
+            # the test's one age at loading is the target's (the set's own is not freed)
+            aged = with_values(ps, ("ms.age_at_loading_days",), (inputs["age_days"],))
+            return CreepTest.create(params=aged, refine=self.refine, **inputs)
         from ..spec import LatticeTest
 
-        inputs = dict(inputs)
         scale = inputs.pop("particles_scale", None) or self.particles_scale
         kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0, refine=self.refine)
         return LatticeTest.create(differentiate=differentiate, **kw)
@@ -226,7 +234,9 @@ class Problem:
             "x": [float(f"{v:.15g}") for v in x],
             "kind": kind,
             **({"only": list(only)} if only is not None else {}),
-            "measured": [(t.quantity, t.runs()) for t in self.targets],
+            "measured": [
+                (t.quantity, [{k: v for k, v in r.items() if k != "kind"} for r in t.runs()]) for t in self.targets
+            ],
             "free": self.free,
             "start": {k: v for k, v in self.start.to_dict().items() if k != "source"},
             "particles_scale": self.particles_scale,
@@ -271,9 +281,15 @@ class Problem:
 
     def _run(self, inputs, ps, differentiate=()):
         from ..jobs.lattice import run_lattice_test
+        from ..spec import CreepTest
 
         self.lattice_runs += 1
         test = self._test(inputs, ps, differentiate)
+        if isinstance(test, CreepTest):
+            from ..jobs.strut_creep import run_creep_test
+
+            res = run_creep_test(test)
+            return RunRows.from_result(res, columns=("time_after_loading_d", "compliance_per_MPa"))
         try:
             res = run_lattice_test(test)
         except ConvergenceError as err:  # Newton's snap-back: the rows to there hold the peak
@@ -304,15 +320,9 @@ class Problem:
         for j in wanted:
             t = self.targets[j]
             runs = [rows[run_key(i)] for i in t.runs()]
-            vals[j] = measure(t.quantity, runs)[0]
-            caveats[j] = derivative_caveat(t.quantity, runs)
-        curves = {
-            k: {
-                "strain": np.abs(r.columns["gauge_strain"]).tolist(),
-                "stress": np.abs(r.columns["sigma_A_MPa"]).tolist(),
-            }
-            for k, r in rows.items()
-        }
+            vals[j] = measure(t.quantity, runs, t)[0]
+            caveats[j] = t.measured.derivative_caveat(runs)
+        curves = {k: _curve(r) for k, r in rows.items()}
         return Evaluation(np.asarray(x, float), vals, None, curves, caveats=caveats)
 
     def _jacobian(self, x, base: Evaluation, forward: bool = True):
@@ -332,8 +342,9 @@ class Problem:
             if not forward:
                 sources[i] = "secant: forward mode not tried (jacobian = broyden)"
                 continue
-            if t.quantity not in ELASTIC_QUANTITIES and not registry.load_stepped(t.integrator):
-                sources[i] = f"secant: {t.integrator} is not load-stepped (its tangents do not hold past cracking)"
+            why = t.measured.forward_mode(t)
+            if why is not None:
+                sources[i] = f"secant: {why}"
                 continue
             if caveats[i] is not None:
                 sources[i] = f"secant: {caveats[i]}"
@@ -343,9 +354,9 @@ class Problem:
                 if k not in diff:
                     diff[k] = self._run(inputs, ps, self.free)
             runs = [diff[run_key(r)] for r in t.runs()]
-            caveat = derivative_caveat(t.quantity, runs)
+            caveat = t.measured.derivative_caveat(runs)
             if caveat is None:
-                jac[i], sources[i] = measure(t.quantity, runs)[1], "jax"
+                jac[i], sources[i] = measure(t.quantity, runs, t)[1], "jax"
             else:
                 sources[i] = f"secant: {caveat}"
         rest = [i for i, src in enumerate(sources) if src != "jax"]
@@ -359,6 +370,18 @@ class Problem:
                     raise ValueError(f"the difference step of {self.free[j]} failed: {ev.error}")
                 jac[rest, j] = (ev.values[rest] - vals[rest]) / h
         return jac, sources
+
+
+def _curve(r: RunRows) -> dict:
+    """What the report draws of a run: |stress| against |strain| of a lattice run, the
+    compliance against the time after loading (days) of a creep run."""
+    c = r.columns
+    if "compliance_per_MPa" in c:
+        return {
+            "time_d": np.asarray(c["time_after_loading_d"]).tolist(),
+            "compliance": np.asarray(c["compliance_per_MPa"]).tolist(),
+        }
+    return {"strain": np.abs(c["gauge_strain"]).tolist(), "stress": np.abs(c["sigma_A_MPa"]).tolist()}
 
 
 def _report_line(problem: Problem, ev: Evaluation, n: int, kind: str) -> str:
@@ -505,7 +528,7 @@ def missed(problem: Problem, best: Evaluation, evals, reason: str) -> list[str]:
     if not why:
         why.append("the optimiser found no better point (the targets may be out of reach of these free parameters)")
     return [
-        f"{t.label} = {v:.4g} {t.unit}, goal {t.value:g} ± {t.tolerance:.0%}: " + "; ".join(why)
+        f"{t.label} = {v:.4g} {t.unit}, goal {t.value:g} ± {t.tolerance_text}: " + "; ".join(why)
         for t, v, ok in zip(problem.targets, best.values, problem.met_each(best.values))
         if not ok
     ]

@@ -71,6 +71,7 @@ def calibrate(
     lattices = [
         placed_geometry(specimen, seed, scale)[0].struts()
         for specimen, scale in sorted({(t.specimen, t.particles_scale or particles_scale) for t in target_list})
+        if specimen != "strut"  # a strut test's strut is its own (a creep target's l_a + l_c)
     ]
     try:
         problem = Problem(

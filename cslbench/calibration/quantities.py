@@ -1,10 +1,16 @@
-"""What a target measures on its runs' recorded rows, written once in ``jax.numpy`` so that
-its derivative with respect to the free parameters follows from the rows' derivatives by
-``jvp`` (the discrete choices, which rows, are taken on the values and held)."""
+"""What a calibration target measures: each quantity an ``AbstractQuantity`` (its unit, its
+specimen, the runs it needs, the measurement on their rows and when its forward-mode derivative
+holds), registered by name under the entry-point group ``cslbench.quantities``, the built-ins
+as a plugin's would be.  The measurements are written once in ``jax.numpy``, so that their
+derivatives with respect to the free parameters follow from the rows' derivatives by ``jvp``
+(the discrete choices, which rows, are taken on the values and held)."""
 
 from __future__ import annotations
 
+import abc
+import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -12,16 +18,24 @@ import numpy as np
 
 import materials  # noqa: F401  (float64 everywhere: importing materials switches JAX to x64)
 
+from ..constants import MAX_RATE_PER_S, NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
+from ..lattice.shapes import NOTCHED_SIZE_MM
+
 ELASTIC_BRANCH = (0.1, 0.4)
 """Rows whose |sigma_A| lies between these fractions of the peak, before it: the elastic
 branch the modulus and Poisson's ratio are fitted on (the 40 % chord of ASTM C469)."""
 COLUMNS = ("sigma_A_MPa", "gauge_strain", "lateral_strain")
-"""The observations a quantity reads."""
+"""The observations a lattice quantity reads."""
+QUASI_STATIC_PER_S = 3.3e-5
+"""Default strain rate of a prism target: Dilger's quasi-static rate (paper §6), 1/s."""
+NOTCHED_SLOW_MM_PER_S = 1e-4
+"""Default loading rate of a notched target: the paper's slow rate (§7), mm/s over the height."""
 
 
 @dataclass
 class RunRows:
-    """One run's rows as a quantity reads them: ``columns`` {name: (rows,)}, their
+    """One run's rows as a quantity reads them: ``columns`` {name: (rows,)} (the quantity's
+    ``columns``), their
     derivatives ``tangents`` {name: (rows, p)} (None without), and the specimen's ``area``
     (mm², of the loaded face), ``gauge`` (mm) and ``ligament`` (mm², the section a crack separates).  For a
     load-stepped run, ``residual_ratio`` (rows,) of its accepted steps and the ``rtol`` they
@@ -37,13 +51,15 @@ class RunRows:
     rtol: float | None = None
 
     @classmethod
-    def from_result(cls, res, area: float = 1.0, gauge: float = 1.0, ligament: float = float("nan")) -> RunRows:
-        """The rows of a ``lattice_run`` result: its ``COLUMNS``, their tangents, and for a
-        load-stepped run (the kind whose integrator has an ``rtol``) the residual ratios and
-        the ``rtol`` its integrator solved to."""
-        stepped = "rtol" in res.meta["integrator"]
+    def from_result(
+        cls, res, area: float = 1.0, gauge: float = 1.0, ligament: float = float("nan"), columns=COLUMNS
+    ) -> RunRows:
+        """The rows of a run's result: its ``columns``, their tangents, and for a load-stepped
+        run (the kind whose integrator has an ``rtol``) the residual ratios and the ``rtol`` its
+        integrator solved to."""
+        stepped = "rtol" in res.meta.get("integrator", {}) and "residual_ratio" in res.data
         return cls(
-            {k: res.data[k].to_numpy() for k in COLUMNS},
+            {k: res.data[k].to_numpy() for k in columns},
             res.tangents,
             area,
             gauge,
@@ -132,66 +148,452 @@ def _poisson(ch, c):
     return -_slope(c["gauge_strain"][rows], c["lateral_strain"][rows])
 
 
-_SINGLE = {"strength": _strength, "modulus": _modulus, "poisson": _poisson, "strain_at_peak": _strain_at_peak}
-"""The quantities of one prism run."""
-
-
-ELASTIC_QUANTITIES = ("modulus", "poisson")
-"""Quantities of the elastic branch, before the struts crack: their forward-mode derivative is
-that of the response through every integrator (tested against central differences)."""
 CONVERGED = 2.0
 """A step counts as converged when its ``residual_ratio`` is at most this many times the
 ``rtol`` it was solved to (the test is ``r <= rtol * reaction + 1e-9 N``, so a converged step
 can sit a little above ``rtol``)."""
 
 
-def derivative_caveat(quantity: str, runs: list[RunRows]) -> str | None:
-    """None where the forward-mode derivative of ``quantity`` on ``runs`` is the derivative of
-    the response; else why not, in words for the report.
+def _number(where, key, v, lo, hi, lo_open=True, hi_open=False):
+    """``v`` as a float in the interval (``ValueError`` naming ``where`` and ``key`` else)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ValueError(f"{where}: {key} = {v!r} must be a finite number")
+    if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
+        left, right = "(" if lo_open else "[", ")" if hi_open else "]"
+        raise ValueError(f"{where}: {key} = {v!r} must lie in {left}{lo:g}, {hi:g}{right}")
+    return float(v)
 
-    The derivative of a load-stepped run is exact for every converged step (direct
-    differentiation of its equilibrium).  A step accepted above its ``rtol`` is where struts
-    chatter or the lattice snaps back to another equilibrium: there, and for every row after
-    it, the derivative is that of a nearby equilibrium, not of the path.  So a peak quantity's
-    derivative holds when every step up to the row after the peak converged; the work of
-    fracture's, when every step did.  Through dynamic relaxation and explicit dynamics the
-    tangent of the damped pseudo-dynamics grows without bound once struts crack, so only the
-    elastic-branch quantities hold there."""
-    if quantity in ELASTIC_QUANTITIES:
+
+class AbstractQuantity(abc.ABC):
+    """What a target measures.  A subclass states its ``name`` (the targets file's
+    ``quantity``), ``unit``, ``specimen`` (``"prism"``, ``"notched"`` or ``"strut"``: what its
+    runs load), a one-line ``description``, the ``physical_range`` (lowest, highest) a goal may
+    have (outside it is a typo or a unit slip, refused before any run), the target ``fields`` it
+    reads beyond the common ones ({name: default}), the ``columns`` of the rows it reads and its
+    ``default_law``; and implements ``runs`` (the specs' inputs), ``value`` (the measurement, in
+    ``jax.numpy``) and, where it may be differentiated, ``forward_mode`` and
+    ``derivative_caveat``.  Register it under the entry-point group ``cslbench.quantities``
+    (docs/calibration.md, "A quantity of your own"); it is then a ``quantity`` of any targets
+    file."""
+
+    name: ClassVar[str]
+    unit: ClassVar[str]
+    specimen: ClassVar[str]
+    description: ClassVar[str]
+    physical_range: ClassVar[tuple[float, float]]
+    fields: ClassVar[dict] = {}
+    columns: ClassVar[tuple] = COLUMNS
+    default_law: ClassVar[str] = "csl-rate"
+
+    def expand(self, table: dict, where: str) -> list[dict]:
+        """The targets one ``[[target]]`` table stands for (one; a curve's several points)."""
+        return [table]
+
+    def check(self, t: dict, where: str) -> None:  # noqa: B027  (a quantity without fields checks nothing)
+        """Check and normalise the quantity's own fields of the target table ``t`` in place
+        (``ValueError`` naming ``where`` and the field)."""
+
+    @abc.abstractmethod
+    def runs(self, target) -> list[dict]:
+        """The inputs of the runs ``target`` needs, each a dict whose ``"kind"`` names the spec
+        (``"lattice"``: ``LatticeTest``'s options; ``"creep"``: ``CreepTest``'s), in order."""
+
+    @abc.abstractmethod
+    def value(self, ch, cols: list[dict], runs: list[RunRows], target):
+        """The measured value (a ``jax.numpy`` scalar) from the runs' columns ``cols``;
+        ``ch(choose, y)`` makes (and replays) a discrete choice on the values."""
+
+    def forward_mode(self, target) -> str | None:
+        """None where a forward-mode derivative run of ``target`` may hold (then
+        ``derivative_caveat`` judges its rows), else why not: the fit takes secants."""
+        return "its runs carry no tangents"
+
+    def derivative_caveat(self, runs: list[RunRows]) -> str | None:
+        """None where the forward-mode derivative on ``runs`` is the derivative of the response."""
+        return "its runs carry no tangents"
+
+    def describe_run(self, target) -> str:
+        """The report's one-line account of the runs."""
+        return ", ".join(f"{k} {v}" for k, v in self.runs(target)[0].items() if k != "kind")
+
+
+LATTICE_FIELDS = {
+    "mode": "compression",
+    "rate_per_s": QUASI_STATIC_PER_S,
+    "integrator": "quasistatic",
+    "max_strain": None,
+    "stop_fraction": None,
+    "particles_scale": None,
+}
+"""The target fields of a lattice quantity ({name: default}; ``Target`` documents each)."""
+
+
+class LatticeQuantity(AbstractQuantity):
+    """A quantity of uniaxial lattice runs (``LatticeTest``) on the prism: the target fields
+    ``LATTICE_FIELDS``, one run at ``rate_per_s`` (``rates``), its derivative through a
+    load-stepping integrator where every step to the measured rows converged.  A plugin's
+    prism quantity subclasses it and writes ``value``."""
+
+    specimen: ClassVar[str] = "prism"
+    fields: ClassVar[dict] = LATTICE_FIELDS
+    stop: ClassVar[float] = 0.8
+    """The runs end at this fraction of the peak, past it: far enough to see it."""
+
+    def check(self, t, where):
+        if "mode" in t and t["mode"] not in ("compression", "tension"):
+            raise ValueError(f"{where}: mode = {t['mode']!r} must be 'compression' or 'tension'")
+        for key in ("rate_per_s", "reference_rate_per_s"):
+            if key in t:
+                t[key] = _number(where, key, t[key], 0.0, MAX_RATE_PER_S)
+        if "max_strain" in t:
+            t["max_strain"] = _number(where, "max_strain", t["max_strain"], 0.0, 0.1)
+        if "particles_scale" in t:
+            t["particles_scale"] = _number(where, "particles_scale", t["particles_scale"], 1e-3, 1e3, lo_open=False)
+        if "stop_fraction" in t:
+            t["stop_fraction"] = _number(where, "stop_fraction", t["stop_fraction"], 0.0, 1.0, hi_open=True)
+        if "integrator" in t:
+            from .. import registry
+
+            names = registry.lattice_integrator_names()
+            if t["integrator"] not in names:
+                raise ValueError(f"{where}: integrator = {t['integrator']!r} must be one of {names}")
+
+    def rates(self, target) -> list[float]:
+        return [target.rate_per_s]
+
+    def runs(self, target) -> list[dict]:
+        stop = self.stop if target.stop_fraction is None else target.stop_fraction
+        return [
+            {
+                "kind": "lattice",
+                "specimen": self.specimen,
+                "mode": target.mode,
+                "rate": float(r),
+                "integrator": target.integrator,
+                "law": target.law,
+                "max_strain": target.max_strain,
+                "stop_fraction": stop,
+                "particles_scale": target.particles_scale,
+            }
+            for r in self.rates(target)
+        ]
+
+    def forward_mode(self, target) -> str | None:
+        from .. import registry
+
+        if not registry.load_stepped(target.integrator):
+            return f"{target.integrator} is not load-stepped (its tangents do not hold past cracking)"
         return None
-    for r in runs:
-        if r.rtol is None or r.residual_ratio is None:
-            return "not load-stepped: dynamic relaxation's tangents do not hold once struts crack"
-        y = np.abs(np.asarray(r.columns["sigma_A_MPa"]))
-        last = y.size if quantity == "work_of_fracture_N_per_m" else min(int(np.argmax(y)) + 2, y.size)
-        ratio = np.asarray(r.residual_ratio)[:last]
-        bad = np.flatnonzero(ratio > CONVERGED * r.rtol)
-        if bad.size:
-            return (
-                f"step {int(bad[0])} accepted at residual ratio {ratio[bad[0]]:.2g} > rtol {r.rtol:g} "
-                "(chattering struts or a snap-back) before the measured rows end"
+
+    def derivative_caveat(self, runs) -> str | None:
+        """The derivative of a load-stepped run is exact for every converged step (direct
+        differentiation of its equilibrium).  A step accepted above its ``rtol`` is where struts
+        chatter or the lattice snaps back to another equilibrium: there, and for every row after
+        it, the derivative is that of a nearby equilibrium, not of the path.  So a peak
+        quantity's derivative holds when every step up to the row after the peak converged (the
+        work of fracture's, when every step did).  Through dynamic relaxation and explicit
+        dynamics the tangent of the damped pseudo-dynamics grows without bound once struts crack."""
+        for r in runs:
+            if r.rtol is None or r.residual_ratio is None:
+                return "not load-stepped: dynamic relaxation's tangents do not hold once struts crack"
+            y = np.abs(np.asarray(r.columns["sigma_A_MPa"]))
+            last = self._last_row(y)
+            ratio = np.asarray(r.residual_ratio)[:last]
+            bad = np.flatnonzero(ratio > CONVERGED * r.rtol)
+            if bad.size:
+                return (
+                    f"step {int(bad[0])} accepted at residual ratio {ratio[bad[0]]:.2g} > rtol {r.rtol:g} "
+                    "(chattering struts or a snap-back) before the measured rows end"
+                )
+        return None
+
+    def _last_row(self, y) -> int:
+        """The rows the measurement reads end before this row (the row after the peak)."""
+        return min(int(np.argmax(y)) + 2, y.size)
+
+    def describe_run(self, target) -> str:
+        return (
+            f"{self.specimen} {self.runs(target)[0]['mode']} {target.rate_per_s:g}/s, {target.integrator}, {target.law}"
+        )
+
+
+class ElasticQuantity(LatticeQuantity):
+    """A quantity of the elastic branch, before the struts crack: its forward-mode derivative
+    is that of the response through every integrator (tested against central differences)."""
+
+    def forward_mode(self, target):
+        return None
+
+    def derivative_caveat(self, runs):
+        return None
+
+
+class Strength(LatticeQuantity):
+    name = "strength"
+    unit = "MPa"
+    description = "peak |sigma_A| (parabola through the three rows about the peak)"
+    physical_range = (0.1, 300.0)  # a weak mortar's tension to an ultra-high-performance concrete's compression
+
+    def value(self, ch, cols, runs, target):
+        return _strength(ch, cols[0])
+
+
+class Modulus(ElasticQuantity):
+    name = "modulus"
+    unit = "MPa"
+    description = "slope of sigma_A against the gauge strain, rows at 10-40 % of the peak"
+    physical_range = (1e3, 1e5)  # lightweight to ultra-high-performance concrete
+
+    def value(self, ch, cols, runs, target):
+        return _modulus(ch, cols[0])
+
+
+class Poisson(ElasticQuantity):
+    name = "poisson"
+    unit = "-"
+    description = "-(lateral strain)/(gauge strain) slope over the same rows"
+    physical_range = (0.0, 0.5)  # an isotropic solid's thermodynamic range
+
+    def value(self, ch, cols, runs, target):
+        return _poisson(ch, cols[0])
+
+
+class StrainAtPeak(LatticeQuantity):
+    name = "strain_at_peak"
+    unit = "-"
+    description = "|gauge strain| at the peak (same parabola)"
+    physical_range = (1e-5, 0.05)  # tension at the elastic limit to confined compression
+
+    def value(self, ch, cols, runs, target):
+        return _strain_at_peak(ch, cols[0])
+
+
+class DIF(LatticeQuantity):
+    name = "dif"
+    unit = "-"
+    description = "strength at rate_per_s / strength at reference_rate_per_s"
+    physical_range = (0.5, 20.0)  # the measured dynamic increase factors of concrete lie in 1-10
+    fields = {**LATTICE_FIELDS, "reference_rate_per_s": QUASI_STATIC_PER_S}
+
+    def check(self, t, where):
+        super().check(t, where)
+        # a DIF of a rate against itself is 1 whatever the parameters: it measures nothing
+        rate = t.get("rate_per_s", QUASI_STATIC_PER_S)
+        reference = t.get("reference_rate_per_s", QUASI_STATIC_PER_S)
+        if math.isclose(rate, reference, rel_tol=1e-9):
+            raise ValueError(
+                f"{where}: rate_per_s = {rate:g} equals reference_rate_per_s = {reference:g} 1/s: the DIF is 1 "
+                "by construction; give a rate away from the reference"
             )
-    return None
+
+    def rates(self, target):
+        return [target.rate_per_s, target.option("reference_rate_per_s")]
+
+    def value(self, ch, cols, runs, target):
+        return _strength(ch, cols[0]) / _strength(ch, cols[1])
+
+    def describe_run(self, target):
+        return super().describe_run(target) + f", reference {target.option('reference_rate_per_s'):g}/s"
 
 
-def measure(quantity: str, runs: list[RunRows]):
-    """(value, derivative (p,) with respect to the log-parameters, or None) of ``quantity``
-    (``targets.QUANTITIES``) on ``runs`` (two for ``dif``: at the rate, at the reference)."""
-    first = runs[0]
-    ch = _Choices()
+NOTCHED_FIELDS = LATTICE_FIELDS | {"mode": "tension", "platen": "hinged", "control": "opening"}
+"""A notched quantity's target fields: the lattice's, in tension only, with the driven
+``platen`` (``"hinged"`` as the paper loads it, §7, or ``"fixed"``) and ``control`` (what grows
+at the rate: ``"opening"`` across the notches, as a laboratory keeps the post-peak stable; its
+work of fracture moves 2 % under ``--refine 2`` where platen control's moves 4 %,
+docs/integrators.md; or ``"platen"``, which a dynamic integrator needs)."""
 
-    def f(*cols):
-        if quantity == "dif":
-            return _strength(ch, cols[0]) / _strength(ch, cols[1])
-        if quantity in _SINGLE:
-            return _SINGLE[quantity](ch, cols[0])
+
+class _Notched(LatticeQuantity):
+    specimen: ClassVar[str] = "notched"
+    fields: ClassVar[dict] = NOTCHED_FIELDS
+
+    def check(self, t, where):
+        from .. import registry
+
+        if t.get("mode", "tension") != "tension":
+            raise ValueError(f"{where}: the notched specimen is loaded in tension; mode = {t['mode']!r}")
+        t.pop("mode", None)
+        if t.get("platen", "hinged") not in ("hinged", "fixed"):
+            raise ValueError(f"{where}: platen = {t['platen']!r} must be 'hinged' or 'fixed'")
+        if t.get("control", "opening") not in ("opening", "platen"):
+            raise ValueError(f"{where}: control = {t['control']!r} must be 'opening' or 'platen'")
+        t.setdefault("rate_per_s", NOTCHED_SLOW_MM_PER_S / NOTCHED_SIZE_MM[2])
+        super().check(t, where)
+        if (
+            "integrator" in t
+            and t.get("control", "opening") == "opening"
+            and not registry.load_stepped(t["integrator"])
+        ):
+            raise ValueError(
+                f"{where}: control = 'opening' (the notched targets' default) needs a load-stepping "
+                f"integrator, not {t['integrator']!r}; set control = 'platen'"
+            )
+
+    def runs(self, target):
+        notched = {"mode": "tension", "platen": target.platen, "control": target.control}
+        if target.max_strain is None:
+            notched["max_strain"] = NOTCHED_MAX_STRAIN
+        return [{**r, **notched} for r in super().runs(target)]
+
+
+class NotchedPeakLoad(_Notched):
+    name = "notched_peak_load_N"
+    unit = "N"
+    description = "peak load of the notched tension specimen"
+    physical_range = (1.0, 1e6)  # the paper's 100 x 40 mm specimen carries about 5 kN
+
+    def value(self, ch, cols, runs, target):
+        return _peak(ch, cols[0]["sigma_A_MPa"] * runs[0].area)[0]
+
+
+class WorkOfFracture(_Notched):
+    name = "work_of_fracture_N_per_m"
+    unit = "N/m"
+    description = "integral of load d(opening over the gauge) to the end of the run / ligament area"
+    physical_range = (1.0, 1e3)  # concrete's fracture energies lie in 20-300
+    stop = WORK_OF_FRACTURE_END  # complete, to the notched study's end fraction of the peak
+
+    def value(self, ch, cols, runs, target):
+        first = runs[0]
         load = cols[0]["sigma_A_MPa"] * first.area
-        if quantity == "notched_peak_load_N":
-            return _peak(ch, load)[0]
         opening = cols[0]["gauge_strain"] * first.gauge
         return 1e3 * jnp.sum(0.5 * (load[1:] + load[:-1]) * jnp.diff(opening)) / first.ligament
 
-    cols = [{k: jnp.asarray(r.columns[k]) for k in COLUMNS if k in r.columns} for r in runs]
+    def _last_row(self, y):
+        return y.size
+
+
+CREEP_FIELDS = {
+    "time_days": None,
+    "duration_days": None,
+    "age_days": 28.0,
+    "stress_MPa": 2.0,
+    "l_a": 6.0,
+    "l_c": 4.0,
+    "per_decade": 20,
+    "solver": "exponential",
+}
+"""A creep compliance target's fields: ``time_days`` after loading (or ``times_days``, a list,
+with ``value`` a list: one target per point), the run's ``duration_days`` (default: the
+latest time), and the strut creep test's ``age_days`` (t0), ``stress_MPa`` (normal, in the
+elastic range), ``l_a``, ``l_c`` (mm), ``per_decade`` and ``solver`` (``spec.CreepTest``)."""
+
+
+class CreepCompliance(AbstractQuantity):
+    """J(t0 + t, t0): the normal strain per unit normal stress (1/MPa) of a strut under a
+    stress held from the age t0 (``age_days``), ``time_days`` after loading: the compliance
+    a creep test measures, log-interpolated between the run's rows (``per_decade`` a decade)."""
+
+    name = "creep_compliance"
+    unit = "1/MPa"
+    specimen = "strut"
+    description = "strain / held stress of a strut loaded at age_days, time_days after loading"
+    physical_range = (1e-7, 1e-2)  # 1/MPa: a stiff aggregate's elastic compliance to a young paste's creep
+    fields = {**CREEP_FIELDS, "times_days": None}
+    columns = ("time_after_loading_d", "compliance_per_MPa")
+    default_law = "ms"
+
+    def expand(self, table, where):
+        if "times_days" not in table:
+            if "time_days" not in table:
+                raise ValueError(f"{where}: a creep_compliance target needs time_days (or times_days, a list)")
+            return [table]
+        if "time_days" in table:
+            raise ValueError(f"{where}: give time_days or times_days, not both")
+        times, goals = table["times_days"], table["value"]
+        if not isinstance(times, list) or not times:
+            raise ValueError(f"{where}: times_days = {times!r} must be a non-empty list of days after loading")
+        if not isinstance(goals, list) or len(goals) != len(times):
+            raise ValueError(f"{where}: value must be a list as long as times_days ({len(times)}), not {goals!r}")
+        if len(set(times)) != len(times):
+            raise ValueError(f"{where}: times_days = {times!r} repeats a time")
+        base = {k: v for k, v in table.items() if k not in ("times_days", "value")}
+        label = table.get("name") or self.name
+        numeric = all(isinstance(t, (int, float)) and not isinstance(t, bool) for t in times)
+        base.setdefault("duration_days", max(times) if numeric else None)
+        return [{**base, "time_days": t, "value": v, "name": f"{label} at {t:g} d" if numeric else label}
+                for t, v in zip(times, goals)]  # fmt: skip
+
+    def check(self, t, where):
+        from ..constants import CREEP_FIRST_HELD_DAYS, MAX_PER_DECADE
+        from ..spec.options import CREEP_SOLVERS
+
+        t["time_days"] = _number(where, "time_days", t.get("time_days"), 0.0, 1e5)
+        if t["time_days"] < CREEP_FIRST_HELD_DAYS:
+            raise ValueError(
+                f"{where}: time_days = {t['time_days']!r} is before the creep run's first held time "
+                f"({CREEP_FIRST_HELD_DAYS:g} days after loading)"
+            )
+        t.setdefault("duration_days", t["time_days"])
+        t["duration_days"] = _number(where, "duration_days", t["duration_days"], CREEP_FIRST_HELD_DAYS, 1e5)
+        if t["time_days"] > t["duration_days"] * (1 + 1e-12):
+            raise ValueError(
+                f"{where}: time_days = {t['time_days']:g} is after the run's end, duration_days = {t['duration_days']:g}"
+            )
+        for key, lo, hi in (("age_days", 0.0, 1e5), ("l_a", 0.0, 1e3), ("l_c", 0.0, 1e3)):
+            if key in t:
+                t[key] = _number(where, key, t[key], lo, hi)
+        if "stress_MPa" in t:
+            t["stress_MPa"] = _number(where, "stress_MPa", t["stress_MPa"], -1e3, 1e3)
+            if t["stress_MPa"] == 0.0:
+                raise ValueError(f"{where}: stress_MPa = 0 holds no stress: a compliance needs one")
+        pd_ = t.get("per_decade", 20)
+        if isinstance(pd_, bool) or not isinstance(pd_, int) or not 1 <= pd_ <= MAX_PER_DECADE:
+            raise ValueError(f"{where}: per_decade = {pd_!r} must be an integer in [1, {MAX_PER_DECADE}]")
+        if t.get("solver", "exponential") not in CREEP_SOLVERS:
+            raise ValueError(f"{where}: solver = {t['solver']!r} must be one of {list(CREEP_SOLVERS)}")
+
+    def runs(self, target):
+        opts = {k: target.option(k) for k in CREEP_FIELDS if k != "time_days"}
+        return [{"kind": "creep", "law": target.law, **opts}]
+
+    def value(self, ch, cols, runs, target):
+        t = cols[0]["time_after_loading_d"]
+        J = cols[0]["compliance_per_MPa"]
+        held = ch(lambda v: np.flatnonzero(v > 0), t)
+        # J is close to linear in log t between rows a twentieth of a decade apart
+        return jnp.interp(jnp.log(target.option("time_days")), jnp.log(t[held]), J[held])
+
+    def describe_run(self, target):
+        o = {k: target.option(k) for k in CREEP_FIELDS}
+        return (
+            f"strut creep {o['stress_MPa']:g} MPa from {o['age_days']:g} d for {o['duration_days']:g} d "
+            f"(l_a {o['l_a']:g}, l_c {o['l_c']:g} mm), {target.law}"
+        )
+
+
+ELASTIC_QUANTITIES = ("modulus", "poisson")
+"""The built-in quantities of the elastic branch (``ElasticQuantity``s)."""
+
+
+def quantity(name) -> AbstractQuantity:
+    """The quantity registered as ``name`` (``cslbench.registry.quantities``), an instance; a
+    quantity instance is returned as is."""
+    if isinstance(name, AbstractQuantity):
+        return name
+    from .. import registry
+
+    return registry.quantities.get(name, "quantity")()
+
+
+def derivative_caveat(quantity_name, runs: list[RunRows]) -> str | None:
+    """None where the forward-mode derivative of the quantity on ``runs`` is the derivative of
+    the response; else why not, in words for the report (``AbstractQuantity.derivative_caveat``)."""
+    return quantity(quantity_name).derivative_caveat(runs)
+
+
+def measure(quantity_name, runs: list[RunRows], target=None):
+    """(value, derivative (p,) with respect to the log-parameters, or None) of the quantity (a
+    registered name or an instance) on ``runs`` (two for ``dif``: at the rate, at the
+    reference); ``target`` the target whose own fields the measurement reads (a creep time)."""
+    q = quantity(quantity_name)
+    ch = _Choices()
+
+    def f(*cols):
+        return q.value(ch, list(cols), runs, target)
+
+    cols = [{k: jnp.asarray(r.columns[k]) for k in r.columns} for r in runs]
     value = float(f(*cols))
     if any(r.tangents is None for r in runs):
         return value, None

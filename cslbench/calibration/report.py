@@ -88,7 +88,7 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
         "# Calibration report",
         "",
         f"Stop: **{reason.rstrip('.')}**. Method: {method}; {len(evals)} evaluations, "
-        f"{problem.lattice_runs} lattice runs computed in this session"
+        f"{problem.lattice_runs} runs computed in this session"
         + (" (the rest from the cache)" if problem.lattice_runs < len(evals) else "")
         + f", {wall_s:.0f} s.",
         f"Lattice: particles_scale {problem.particles_scale:g}, seed {problem.seed}. "
@@ -100,13 +100,11 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
         "|---|---|---|---|---|---|---|---|",
     ]
     for t, v0, v1 in zip(problem.targets, first.values, best.values):
-        run = f"{t.specimen} {t.runs()[0]['mode']} {t.rate_per_s:g}/s, {t.integrator}, {t.law}"
-        if t.quantity == "dif":
-            run += f", reference {t.reference_rate_per_s:g}/s"
+        run = t.measured.describe_run(t)
         dev = v1 / t.value - 1.0
         ok = "yes" if abs(dev) <= t.tolerance else "**no**"
         lines.append(
-            f"| {t.label} ({t.unit}) | {run} | {t.value:.4g} | {t.tolerance:.1%} | {v0:.4g} | {v1:.4g} | {dev:+.2%} | {ok} |"
+            f"| {t.label} ({t.unit}) | {run} | {t.value:.4g} | {t.tolerance_text} | {v0:.4g} | {v1:.4g} | {dev:+.2%} | {ok} |"
         )
     lines += [
         "",
@@ -209,12 +207,22 @@ def write_figures(problem: Problem, first: Evaluation, best: Evaluation, evals, 
         for ev, label, style in ((first, "before", "--"), (best, "after", "-")):
             if k in ev.curves:
                 c = ev.curves[k]
-                ax.plot(np.asarray(c["strain"]) * 1e3, c["stress"], style, label=label)
-        ax.set(
-            xlabel="|gauge strain| (‰)",
-            ylabel="|σ_A| (MPa)",
-            title=f"{inputs['specimen']} {inputs['mode']} {inputs['rate']:.3g}/s",
-        )
+                if "compliance" in c:  # a creep run: its compliance curve
+                    ax.semilogx(np.asarray(c["time_d"])[1:], np.asarray(c["compliance"])[1:] * 1e6, style, label=label)
+                else:
+                    ax.plot(np.asarray(c["strain"]) * 1e3, c["stress"], style, label=label)
+        if inputs["kind"] == "creep":
+            ax.set(
+                xlabel="time after loading (days)",
+                ylabel="J (1e-6/MPa)",
+                title=f"{inputs['law']} strut, loaded at {inputs['age_days']:g} d",
+            )
+        else:
+            ax.set(
+                xlabel="|gauge strain| (‰)",
+                ylabel="|σ_A| (MPa)",
+                title=f"{inputs['specimen']} {inputs['mode']} {inputs['rate']:.3g}/s",
+            )
         ax.legend()
     fig.tight_layout()
     fig.savefig(Path(out) / "curves.png", dpi=120)

@@ -1,13 +1,20 @@
-"""Calibration targets: what a lattice run must measure, read from a TOML file of
-``[[target]]`` tables and checked before any run.
+"""Calibration targets: what runs must measure, read from a TOML file of ``[[target]]``
+tables and checked before any run.  The fields beyond the common ones are the quantity's
+(``quantities.AbstractQuantity.fields``).
 
     [[target]]
-    quantity = "strength"          # one of QUANTITIES
+    quantity = "strength"          # a registered quantity (cslbench.registry.quantities)
     value = 22.0                   # the goal, in the quantity's unit
     tolerance = 0.05               # relative: met when |measured / value - 1| <= tolerance
     weight = 1.0                   # of its relative residual in the least squares
     mode = "compression"           # prism quantities: compression | tension
     rate_per_s = 3.3e-5            # nominal strain rate magnitude, 1/s
+
+    [[target]]                     # a creep curve: one target per time
+    quantity = "creep_compliance"
+    times_days = [1.0, 10.0, 100.0]   # after loading, at age_days
+    value = [4.1e-5, 4.6e-5, 5.2e-5]  # 1/MPa
+    age_days = 28.0
 
     [bounds]                       # optional: bounds of the free parameters
     "csl.G_s" = [0.05, 2.0]
@@ -15,6 +22,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -24,64 +32,18 @@ from pathlib import Path
 
 from materials.files import read_text
 
-from ..constants import MAX_RATE_PER_S, NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
-from ..lattice.shapes import NOTCHED_SIZE_MM
+from .quantities import QUASI_STATIC_PER_S, _number, quantity
 
-QUANTITIES = {
-    "strength": ("MPa", "prism", "peak |sigma_A| (parabola through the three rows about the peak)"),
-    "modulus": ("MPa", "prism", "slope of sigma_A against the gauge strain, rows at 10-40 % of the peak"),
-    "poisson": ("-", "prism", "-(lateral strain)/(gauge strain) slope over the same rows"),
-    "strain_at_peak": ("-", "prism", "|gauge strain| at the peak (same parabola)"),
-    "dif": ("-", "prism", "strength at rate_per_s / strength at reference_rate_per_s"),
-    "notched_peak_load_N": ("N", "notched", "peak load of the notched tension specimen"),
-    "work_of_fracture_N_per_m": (
-        "N/m",
-        "notched",
-        "integral of load d(opening over the gauge) to the end of the run / ligament area",
-    ),
-}
-"""Quantity -> (unit, specimen, how it is measured)."""
-
-PHYSICAL_RANGE = {
-    "strength": (0.1, 300.0),  # MPa: from a weak mortar's tension to an ultra-high-performance concrete's compression
-    "modulus": (1e3, 1e5),  # MPa: lightweight to ultra-high-performance concrete
-    "poisson": (0.0, 0.5),  # -: an isotropic solid's thermodynamic range
-    "strain_at_peak": (1e-5, 0.05),  # -: tension at the elastic limit to confined compression
-    "dif": (0.5, 20.0),  # -: the measured dynamic increase factors of concrete lie in 1-10
-    "notched_peak_load_N": (1.0, 1e6),  # N: the paper's 100 x 40 mm specimen carries about 5 kN
-    "work_of_fracture_N_per_m": (1.0, 1e3),  # N/m: concrete's fracture energies lie in 20-300
-}
-"""Quantity -> (lowest, highest) goal a target may have: a goal outside is a typo or a unit
-slip (1e6 MPa for 1 MPa, N/mm for N/m), refused before any run."""
-
-QUASI_STATIC_PER_S = 3.3e-5
-"""Default strain rate of a prism target: Dilger's quasi-static rate (paper §6), 1/s."""
-NOTCHED_SLOW_MM_PER_S = 1e-4
-"""Default loading rate of a notched target: the paper's slow rate (§7), mm/s over the height."""
-
-_FIELDS = {
-    "quantity",
-    "value",
-    "tolerance",
-    "weight",
-    "name",
-    "mode",
-    "rate_per_s",
-    "reference_rate_per_s",
-    "integrator",
-    "law",
-    "max_strain",
-    "stop_fraction",
-    "particles_scale",
-    "platen",
-    "control",
-}
+COMMON_FIELDS = ("quantity", "value", "tolerance", "weight", "name", "law")
+"""The fields every target has; a quantity adds its own (``AbstractQuantity.fields``)."""
 
 
 @dataclass(frozen=True)
 class Target:
-    """One target: ``quantity`` of a lattice run with these settings should be ``value``
-    (within ``tolerance``, relative); ``weight`` scales its relative residual."""
+    """One target: ``quantity`` (a registered quantity's name) of runs with these settings
+    should be ``value`` (within ``tolerance``, relative); ``weight`` scales its relative
+    residual.  The lattice quantities' settings are fields; another quantity's own fields
+    (a creep time) are in ``options``, read with ``option(name)``."""
 
     quantity: str
     value: float
@@ -104,43 +66,46 @@ class Target:
     particles_scale: float | None = None
     """The lattice of this target's runs, if not the calibration's (e.g. a notched specimen
     that needs more particles than the prism)."""
+    options: tuple = ()
+    """((field, value), ...): the quantity's own fields that are not attributes here."""
+
+    @property
+    def measured(self):
+        """The quantity, an ``AbstractQuantity`` instance (``cslbench.registry.quantities``)."""
+        return quantity(self.quantity)
 
     @property
     def unit(self) -> str:
-        return QUANTITIES[self.quantity][0]
+        return self.measured.unit
 
     @property
     def specimen(self) -> str:
-        return QUANTITIES[self.quantity][1]
+        return self.measured.specimen
 
     @property
     def label(self) -> str:
         return self.name or self.quantity
 
-    def runs(self) -> list[dict]:
-        """The ``lattice_run`` inputs this target needs (two for ``dif``: the rate, then the
-        reference rate)."""
-        rates = [self.rate_per_s] + ([self.reference_rate_per_s] if self.quantity == "dif" else [])
-        return [self._run(r) for r in rates]
+    @property
+    def tolerance_text(self) -> str:
+        """The tolerance as a percentage, to three digits (0.03 is "3%", 1e-4 "0.01%")."""
+        return f"{100 * self.tolerance:.3g}%"
 
-    def _run(self, rate: float) -> dict:
-        notched = self.specimen == "notched"
-        stop = self.stop_fraction
-        if stop is None:
-            # past the peak far enough to see it; the notched work of fracture complete, to
-            # the notched study's end fraction of it
-            stop = WORK_OF_FRACTURE_END if self.quantity == "work_of_fracture_N_per_m" else 0.8
-        return {
-            **({"platen": self.platen, "control": self.control} if notched else {}),
-            "specimen": self.specimen,
-            "mode": "tension" if notched else self.mode,
-            "rate": float(rate),
-            "integrator": self.integrator,
-            "law": self.law,
-            "max_strain": self.max_strain if self.max_strain is not None else (NOTCHED_MAX_STRAIN if notched else None),
-            "stop_fraction": stop,
-            "particles_scale": self.particles_scale,
-        }
+    def option(self, name: str):
+        """The field ``name`` of this target: an attribute, one of ``options``, or the
+        quantity's default for it."""
+        if name in _OWN:
+            return getattr(self, name)
+        given = dict(self.options)
+        return given[name] if name in given else self.measured.fields[name]
+
+    def runs(self) -> list[dict]:
+        """The inputs of the runs this target needs (``AbstractQuantity.runs``; two for
+        ``dif``: the rate, then the reference rate)."""
+        return self.measured.runs(self)
+
+
+_OWN = {f.name for f in dataclasses.fields(Target)} - {"options"}
 
 
 def run_key(inputs: dict) -> str:
@@ -148,83 +113,66 @@ def run_key(inputs: dict) -> str:
     return hashlib.sha256(json.dumps(inputs, sort_keys=True).encode()).hexdigest()[:12]
 
 
-def _number(where, key, v, lo, hi, lo_open=True, hi_open=False):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ValueError(f"{where}: {key} = {v!r} must be a finite number")
-    if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
-        left, right = "(" if lo_open else "[", ")" if hi_open else "]"
-        raise ValueError(f"{where}: {key} = {v!r} must lie in {left}{lo:g}, {hi:g}{right}")
-    return float(v)
+def _unknown(fields: list[str], name: str) -> str:
+    """Why the ``fields`` are not ``name``'s: the quantities they belong to, where some do."""
+    from .. import registry
+
+    owners = {}
+    for other in registry.quantities.names():
+        if other != name:
+            for f in set(fields) & set(quantity(other).fields):
+                owners.setdefault(f, []).append(other)
+    orphans = [f for f in fields if f not in owners]
+    parts = [f"unknown field(s) {orphans}"] if orphans else []
+    for f in fields:
+        who = owners.get(f)
+        if not who:
+            continue
+        if len(who) == 1:
+            parts.append(f"{f} belongs to quantity {who[0]!r} only")
+        else:
+            specimens = {quantity(o).specimen for o in who}
+            kind = f"the {specimens.pop()} quantities" if len(specimens) == 1 else "the quantities"
+            parts.append(f"{f} belongs to {kind} only ({', '.join(who)})")
+    return "; ".join(parts)
 
 
-def _target(i: int, table: dict, source: str) -> Target:
+def _targets(i: int, table: dict, source: str) -> list[Target]:
+    """The targets of the ``[[target]]`` table number ``i`` (several for a curve)."""
     from .. import registry
 
     where = f"{source}: target {i + 1}"
-    unknown = sorted(set(table) - _FIELDS)
-    if unknown:
-        raise ValueError(f"{where}: unknown field(s) {unknown}; valid: {sorted(_FIELDS)}")
+    if not isinstance(table, dict):
+        raise ValueError(f"{where}: a [[target]] must be a table, not {table!r}")
     for key in ("quantity", "value"):
         if key not in table:
             raise ValueError(f"{where}: missing field {key!r}")
     q = table["quantity"]
-    if q not in QUANTITIES:
-        raise ValueError(f"{where}: quantity = {q!r} must be one of {sorted(QUANTITIES)}")
-    where = f"{where} ({table.get('name') or q})"
-    t = dict(table)
-    t["value"] = _number(where, "value", t["value"], *PHYSICAL_RANGE[q], lo_open=False)
-    t["tolerance"] = _number(where, "tolerance", t.get("tolerance", 0.05), 0.0, 1.0, hi_open=True)
-    # weight 0 would be a target that measures nothing the fit sees
-    t["weight"] = _number(where, "weight", t.get("weight", 1.0), 0.0, math.inf)
-    if "mode" in t and t["mode"] not in ("compression", "tension"):
-        raise ValueError(f"{where}: mode = {t['mode']!r} must be 'compression' or 'tension'")
-    if QUANTITIES[q][1] == "notched":
-        if t.get("mode", "tension") != "tension":
-            raise ValueError(f"{where}: the notched specimen is loaded in tension; mode = {t['mode']!r}")
-        t.pop("mode", None)
-        if t.get("platen", "hinged") not in ("hinged", "fixed"):
-            raise ValueError(f"{where}: platen = {t['platen']!r} must be 'hinged' or 'fixed'")
-        if t.get("control", "opening") not in ("opening", "platen"):
-            raise ValueError(f"{where}: control = {t['control']!r} must be 'opening' or 'platen'")
-        t.setdefault("rate_per_s", NOTCHED_SLOW_MM_PER_S / NOTCHED_SIZE_MM[2])
-    else:
-        for key in ("platen", "control"):
-            if key in t:
-                raise ValueError(f"{where}: {key} belongs to the notched quantities only")
-    for key in ("rate_per_s", "reference_rate_per_s"):
-        if key in t:
-            t[key] = _number(where, key, t[key], 0.0, MAX_RATE_PER_S)
-    if "reference_rate_per_s" in t and q != "dif":
-        raise ValueError(f"{where}: reference_rate_per_s belongs to quantity 'dif' only")
-    if q == "dif":  # a DIF of a rate against itself is 1 whatever the parameters: it measures nothing
-        rate = t.get("rate_per_s", QUASI_STATIC_PER_S)
-        reference = t.get("reference_rate_per_s", QUASI_STATIC_PER_S)
-        if math.isclose(rate, reference, rel_tol=1e-9):
-            raise ValueError(
-                f"{where}: rate_per_s = {rate:g} equals reference_rate_per_s = {reference:g} 1/s: the DIF is 1 "
-                "by construction; give a rate away from the reference"
-            )
-    if "max_strain" in t:
-        t["max_strain"] = _number(where, "max_strain", t["max_strain"], 0.0, 0.1)
-    if "particles_scale" in t:
-        t["particles_scale"] = _number(where, "particles_scale", t["particles_scale"], 1e-3, 1e3, lo_open=False)
-    if "stop_fraction" in t:
-        t["stop_fraction"] = _number(where, "stop_fraction", t["stop_fraction"], 0.0, 1.0, hi_open=True)
-    if "integrator" in t:
-        names = registry.lattice_integrator_names()
-        if t["integrator"] not in names:
-            raise ValueError(f"{where}: integrator = {t['integrator']!r} must be one of {names}")
-        opening = QUANTITIES[q][1] == "notched" and t.get("control", "opening") == "opening"
-        if opening and not registry.load_stepped(t["integrator"]):
-            raise ValueError(
-                f"{where}: control = 'opening' (the notched targets' default) needs a load-stepping "
-                f"integrator, not {t['integrator']!r}; set control = 'platen'"
-            )
-    if "law" in t:
-        registry.laws.check(t["law"], f"{where}: law")
-    if "name" in t and not isinstance(t["name"], str):
-        raise ValueError(f"{where}: name = {t['name']!r} must be a string")
-    return Target(**t)
+    if not isinstance(q, str) or q not in registry.quantities.names():
+        raise ValueError(
+            f"{where}: quantity = {q!r} must be one of {registry.quantities.names()} "
+            "(the quantities registered under the entry-point group cslbench.quantities)"
+        )
+    measured = quantity(q)
+    valid = set(COMMON_FIELDS) | set(measured.fields)
+    unknown = sorted(set(table) - valid)
+    if unknown:
+        raise ValueError(f"{where}: {_unknown(unknown, q)}; the fields of quantity {q!r}: {sorted(valid)}")
+    if "name" in table and not isinstance(table["name"], str):
+        raise ValueError(f"{where}: name = {table['name']!r} must be a string")
+    out = []
+    for t in measured.expand(dict(table), f"{where} ({table.get('name') or q})"):
+        at = f"{where} ({t.get('name') or q})"
+        t["value"] = _number(at, "value", t["value"], *measured.physical_range, lo_open=False)
+        t["tolerance"] = _number(at, "tolerance", t.get("tolerance", 0.05), 0.0, 1.0, hi_open=True)
+        # weight 0 would be a target that measures nothing the fit sees
+        t["weight"] = _number(at, "weight", t.get("weight", 1.0), 0.0, math.inf)
+        measured.check(t, at)
+        t.setdefault("law", measured.default_law)
+        registry.laws.check(t["law"], f"{at}: law")
+        own = {k: v for k, v in t.items() if k in _OWN}
+        out.append(Target(**own, options=tuple(sorted((k, v) for k, v in t.items() if k not in _OWN))))
+    return out
 
 
 def load_targets(path) -> tuple[tuple[Target, ...], dict]:
@@ -242,10 +190,10 @@ def load_targets(path) -> tuple[tuple[Target, ...], dict]:
     tables = doc.get("target")
     if not isinstance(tables, list) or not tables:
         raise ValueError(f"{src}: no [[target]] table")
-    targets = tuple(_target(i, t, src) for i, t in enumerate(tables))
+    targets = tuple(t for i, table in enumerate(tables) for t in _targets(i, table, src))
     seen = {}
     for i, t in enumerate(targets):  # a report, a weight, a fit could not tell the two apart
-        key = json.dumps([t.quantity, t.runs()], sort_keys=True, default=str)
+        key = json.dumps([t.quantity, t.runs(), t.options], sort_keys=True, default=str)
         if key in seen:
             raise ValueError(
                 f"{src}: targets {seen[key] + 1} and {i + 1} measure the same {t.quantity} on the same runs; "

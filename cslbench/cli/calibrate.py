@@ -84,7 +84,7 @@ def _calibrate(args) -> int:
     )
     problem = res["problem"]
     for t, v in zip(problem.targets, res["best"].values):
-        print(f"{t.label}: {v:.4g} {t.unit} (goal {t.value:g} ± {t.tolerance:.0%})")
+        print(f"{t.label}: {v:.4g} {t.unit} (goal {t.value:g} ± {t.tolerance_text})")
     fitted = values(res["parameters"], problem.free)
     print("fitted: " + ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, fitted)))
     print(f"stop: {res['reason']}")

@@ -19,6 +19,25 @@ from cslbench.cli import main
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
+def _docs_hook():
+    """The docs' table hook (docs/hooks/parameter_tables.py), imported as mkdocs imports it."""
+    sys.path.insert(0, str(DOCS / "hooks"))
+    try:
+        import parameter_tables
+    finally:
+        sys.path.remove(str(DOCS / "hooks"))
+    return parameter_tables
+
+
+def _distribution(root, name: str, entry_points: str):
+    """A throwaway installed distribution ``name`` under ``root`` with these entry points, as pip
+    would leave it (a dist-info with METADATA and entry_points.txt)."""
+    dist = root / f"{name.replace('-', '_')}-0.1.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text(entry_points)
+
+
 @pytest.fixture(scope="module")
 def plugin(tmp_path_factory):
     root = tmp_path_factory.mktemp("site")
@@ -41,12 +60,11 @@ def plugin(tmp_path_factory):
     (root / "my_package").mkdir()
     (root / "my_package" / "__init__.py").write_text("")
     (root / "my_package" / "laws.py").write_text(code.group(1))
-    dist = root / "cslbench_test_plugin-0.1.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: cslbench-test-plugin\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text(
+    _distribution(
+        root,
+        "cslbench-test-plugin",
         "[cslbench.laws]\nmine = mine_pkg:MyElastic\nmine-rate = mine_pkg:MyRateCSL\n"
-        "linear-softening = my_package.laws:LinearSoftening\n"
+        "linear-softening = my_package.laws:LinearSoftening\n",
     )
     sys.path.insert(0, str(root))
     registry.refresh()
@@ -212,11 +230,7 @@ def test_a_plugin_laws_declared_parameters_can_be_freed_and_are_listed(plugin, c
     assert main(["laws", "--parameters"]) == 0
     line = next(x for x in capsys.readouterr().out.splitlines() if x.startswith("linear_softening.sigma_peak"))
     assert "MPa" in line and "peak stress" in line
-    sys.path.insert(0, str(DOCS / "hooks"))
-    try:
-        import parameter_tables
-    finally:
-        sys.path.remove(str(DOCS / "hooks"))
+    parameter_tables = _docs_hook()
     table = parameter_tables.on_page_markdown(f"x\n{parameter_tables.MARKER}\n", None, None, None)
     assert "| `linear_softening.eps_final` | (-) |" in table and "| `csl.long_strut_margin` |" in table
 
@@ -271,11 +285,10 @@ def bad_plugins(tmp_path):
     (root / "clash_pkg" / "__init__.py").write_text(
         "import materials\n\nclass Other(materials.Elastic):\n    pass\n\nclass NotALaw:\n    pass\n"
     )
-    dist = root / "cslbench_bad_plugins-0.1.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: cslbench-bad-plugins\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text(
-        "[cslbench.laws]\nbroken = broken_pkg:Law\ncsl = clash_pkg:Other\nnot-a-law = clash_pkg:NotALaw\n"
+    _distribution(
+        root,
+        "cslbench-bad-plugins",
+        "[cslbench.laws]\nbroken = broken_pkg:Law\ncsl = clash_pkg:Other\nnot-a-law = clash_pkg:NotALaw\n",
     )
     sys.path.insert(0, str(root))
     registry.refresh()
@@ -312,11 +325,10 @@ def test_a_shape_in_the_old_group_is_still_read_with_a_warning(tmp_path, capsys)
     ``cslbench.specimens`` is read (a warning says where to move it), and one that takes a
     built-in's name there is ignored."""
     root = tmp_path / "site"
-    dist = root / "cslbench_old_shapes-0.1.dist-info"
-    dist.mkdir(parents=True)
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: cslbench-old-shapes\nVersion: 0.1\n")
-    (dist / "entry_points.txt").write_text(
-        "[cslbench.specimens]\nsquat = cslbench.specimens.shapes:Prism\nprism = cslbench.specimens.shapes:Notched\n"
+    _distribution(
+        root,
+        "cslbench-old-shapes",
+        "[cslbench.specimens]\nsquat = cslbench.specimens.shapes:Prism\nprism = cslbench.specimens.shapes:Notched\n",
     )
     sys.path.insert(0, str(root))
     registry.refresh()
@@ -332,3 +344,51 @@ def test_a_shape_in_the_old_group_is_still_read_with_a_warning(tmp_path, capsys)
         sys.path.remove(str(root))
         registry.refresh()
         registry._said.clear()
+
+
+@pytest.fixture
+def quantity_plugin(tmp_path):
+    """The quantity of docs/calibration.md ("A quantity of your own"), as a reader would copy
+    it, installed as a throwaway distribution."""
+    code = re.search(r"```python\n# my_package/quantities.py\n(.*?)```", (DOCS / "calibration.md").read_text(), re.S)
+    (tmp_path / "my_quantities").mkdir()
+    (tmp_path / "my_quantities" / "__init__.py").write_text(code.group(1))
+    _distribution(
+        tmp_path,
+        "cslbench-quantity-plugin",
+        "[cslbench.quantities]\nsecant_modulus_at_peak = my_quantities:SecantModulusAtPeak\n",
+    )
+    sys.path.insert(0, str(tmp_path))
+    registry.refresh()
+    yield tmp_path
+    sys.path.remove(str(tmp_path))
+    sys.modules.pop("my_quantities", None)
+    registry.refresh()
+
+
+def test_a_plugin_quantity_is_a_quantity_of_any_targets_file(quantity_plugin):
+    """Registered by another package, the docs' quantity is accepted by a targets file with the
+    prism's run settings, measures sigma/eps at the peak row of rows with a closed form, and its
+    forward-mode derivative is the quotient rule's; the docs' generated table lists it."""
+    from cslbench.calibration.quantities import RunRows, measure
+    from cslbench.calibration.targets import load_targets
+
+    path = quantity_plugin / "t.toml"
+    path.write_text(
+        '[[target]]\nquantity = "secant_modulus_at_peak"\nvalue = 1e4\nmode = "tension"\nrate_per_s = 1e-3\n'
+    )
+    (target,), _ = load_targets(path)
+    assert target.unit == "MPa" and target.runs()[0]["mode"] == "tension" and target.runs()[0]["rate"] == 1e-3
+    eps = np.linspace(0.0, 4e-4, 41)
+    sigma = 3e4 * eps * np.exp(-eps / 2e-4)  # peak at eps = 2e-4
+    d_sigma, d_eps = (3.0 * sigma)[:, None], (0.5 * eps)[:, None]  # along one parameter
+    zero = np.zeros_like(d_eps)
+    cols = {"sigma_A_MPa": sigma, "gauge_strain": eps, "lateral_strain": 0 * eps}
+    rows = RunRows(cols, {"sigma_A_MPa": d_sigma, "gauge_strain": d_eps, "lateral_strain": zero}, 1.0, 1.0)
+    value, grad = measure("secant_modulus_at_peak", [rows], target)
+    k = int(np.argmax(sigma))
+    assert value == pytest.approx(sigma[k] / eps[k], rel=1e-12) and k == 20
+    assert grad[0] == pytest.approx(value * (3.0 - 0.5), rel=1e-12)  # d(s/e) = (ds/s - de/e) s/e
+    parameter_tables = _docs_hook()
+    table = parameter_tables.on_page_markdown(f"x\n{parameter_tables.QUANTITIES_MARKER}\n", None, None, None)
+    assert "| `secant_modulus_at_peak` | MPa | prism |" in table and "| `creep_compliance` | 1/MPa | strut |" in table
