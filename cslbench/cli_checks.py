@@ -311,6 +311,34 @@ def law_list(laws, opt=option_name) -> tuple[str, ...]:
     return tuple(names)
 
 
+MAX_SEEDS = 64
+"""Lattices a seed ensemble may have (each evaluation runs every one)."""
+
+
+def seeds(option: str, value) -> tuple[int, ...]:
+    """A seed ensemble: ``value`` (comma-separated, or a sequence) as a tuple of distinct
+    integers >= 0, at least one and at most ``MAX_SEEDS``."""
+    given = value
+    if isinstance(value, str):
+        parts = [p.strip() for p in value.split(",") if p.strip()]
+        try:
+            value = [int(p) for p in parts]
+        except ValueError:
+            raise ValueError(f"{option} = {given!r} must be comma-separated integers >= 0, e.g. 0,1,2,3") from None
+    if not isinstance(value, (list, tuple)) or any(isinstance(v, bool) or not isinstance(v, int) for v in value):
+        raise ValueError(f"{option} = {given!r} must be a list of integers >= 0, e.g. [0, 1, 2, 3]")
+    if not value:
+        raise ValueError(f"{option} = {given!r} names no seed; give at least one, e.g. 0,1,2,3")
+    if any(v < 0 for v in value):
+        raise ValueError(f"{option} = {given!r}: a seed must be an integer >= 0")
+    if len(set(value)) != len(value):
+        twice = sorted({v for v in value if value.count(v) > 1})
+        raise ValueError(f"{option} = {given!r} repeats seed {twice[0]}: each lattice once (a repeat is no new sample)")
+    if len(value) > MAX_SEEDS:
+        raise ValueError(f"{option} = {given!r} has {len(value)} seeds, more than {MAX_SEEDS}")
+    return tuple(value)
+
+
 def compare_test(args, opt=option_name) -> None:
     """The options of a comparison (the ``compare`` command's, a ``CompareTest``'s fields)."""
     law_list(args.laws, opt)
@@ -371,6 +399,8 @@ def check(args) -> None:
         existing_file("--targets", args.targets)
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)
         count("--seed", args.seed, 0)
+        if args.seeds is not None:
+            seeds("--seeds", args.seeds)
         count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
         if args.jacobian != "auto" and args.method != "gradient":
             raise ValueError(f"--jacobian {args.jacobian} applies to --method gradient only, not {args.method!r}")
@@ -383,7 +413,7 @@ def check(args) -> None:
             raise ValueError(f"--free {text[7:]}" if text.startswith("free = ") else f"--free: {text}") from None
     elif cmd == "study":
         count("--workers", args.workers)
-        from .studies.sweep import check_scheduler
+        from .jobs.sweep import check_scheduler
 
         check_scheduler(args.scheduler)  # at once, not after the first runs
         if args.study_command == "dif":

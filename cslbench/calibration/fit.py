@@ -22,9 +22,10 @@ from integrators.errors import ConvergenceError, IntegrationError
 from integrators.progress import status
 from materials.free import values, with_values
 
-from .. import registry
+from .. import cli_checks, registry
 from ..spec.free import check_free
 from .admissible import admissible_box
+from .ensemble import mean_and_error
 from .quantities import RunRows, measure
 from .targets import Target, run_key
 
@@ -62,6 +63,9 @@ class Evaluation:
     caveats: list | None = None
     """Per target, ``derivative_caveat`` read off this evaluation's own runs (None: not read):
     where it is a reason, a derivative run along the same path would not hold either."""
+    scatter: list | None = None
+    """Per target, the standard error of its mean over its seeds (0 for one seed; None: one
+    seed for every target)."""
 
     def to_json(self) -> dict:
         return {
@@ -73,6 +77,7 @@ class Evaluation:
             "wall_s": self.wall_s,
             "sources": self.sources,
             "caveats": self.caveats,
+            **({"scatter": self.scatter} if self.scatter is not None else {}),
         }
 
     @classmethod
@@ -87,6 +92,7 @@ class Evaluation:
             d["wall_s"],
             d.get("sources"),
             d.get("caveats"),
+            d.get("scatter"),
         )
 
 
@@ -127,14 +133,33 @@ class _Budget(Exception):
 
 class Problem:
     """The targets, the free parameters and their bounds, the start set and the lattice
-    (``particles_scale``, ``seed``) and the runs' ``refine``; evaluations are cached under ``cache``."""
+    (``particles_scale``, ``seed``, or the ensemble ``seeds``: each lattice target the mean over
+    them, their runs in parallel on the Dask sweep unless ``parallel`` is False) and the runs'
+    ``refine``; evaluations are cached under ``cache``."""
 
-    def __init__(self, targets, free, start, *, particles_scale, seed, bounds=None, cache=None, refine=1, lattices=()):
+    def __init__(
+        self,
+        targets,
+        free,
+        start,
+        *,
+        particles_scale,
+        seed=0,
+        seeds=None,
+        bounds=None,
+        cache=None,
+        refine=1,
+        lattices=(),
+        parallel=True,
+    ):
         self.targets: tuple[Target, ...] = tuple(targets)
+        self.parallel = bool(parallel)
         self.free = check_free(free)
         self.start = start
         self.particles_scale = float(particles_scale)
-        self.seed = int(seed)
+        self.seeds = (int(seed),) if seeds is None else cli_checks.seeds("seeds", seeds)
+        self.seed = self.seeds[0]
+        self.held_scatter = None
         check_count("refine", refine)
         self.refine = refine
         p0 = [float(v) for v in values(start, self.free)]
@@ -174,26 +199,53 @@ class Problem:
     def sqrt_weights(self) -> np.ndarray:
         return np.sqrt([t.weight for t in self.targets])
 
+    def seeds_of(self, t: Target) -> tuple:
+        """The seeds ``t`` is the mean over: its own, else the problem's; (None,) for a strut
+        target (no lattice)."""
+        if t.specimen == "strut":
+            return (None,)
+        return t.seeds or self.seeds
+
+    def scatter_of(self, ev: Evaluation) -> np.ndarray:
+        """Per target, the standard error of ``ev``'s mean over the seeds (0 where one seed)."""
+        if ev.scatter is None:
+            return np.zeros(len(self.targets))
+        return np.nan_to_num(np.asarray(ev.scatter, float))
+
+    def hold_scatter(self, ev: Evaluation) -> None:
+        """Take the weights' scatter from the first evaluation that has one (the start): held
+        fixed, so that the objective is one function of the parameters."""
+        if self.held_scatter is None and ev.error is None and ev.scatter is not None:
+            self.held_scatter = self.scatter_of(ev)
+
     def residuals(self, v) -> np.ndarray:
-        """Weighted relative residuals √w (v/V − 1); a failed evaluation counts as 10 per target."""
+        """Weighted relative residuals √w (v/V − 1) · tol/√(tol² + (se/V)²), se the held standard
+        error of a seed ensemble's mean (the factor is 1 for one seed: a target as noisy as its
+        tolerance counts half); a failed evaluation counts as 10 per target."""
         r = self.sqrt_weights * (np.asarray(v) / self.goals - 1.0)
+        if self.held_scatter is not None:
+            tol = np.array([t.tolerance for t in self.targets])
+            r = r * tol / np.sqrt(tol**2 + (self.held_scatter / np.abs(self.goals)) ** 2)
         return np.where(np.isfinite(r), r, 10.0)
 
-    def met_each(self, v) -> list[bool]:
-        """Per target, whether the value is within its tolerance of its goal (NaN: not met)."""
-        dev = np.abs(np.asarray(v, float) / self.goals - 1.0)
-        return [bool(d <= t.tolerance) for d, t in zip(dev, self.targets)]
+    def met_each(self, v, scatter=None) -> list[bool]:
+        """Per target, whether the value is within its tolerance of its goal, widened by its
+        standard error ``scatter`` where it is a seed ensemble's mean (NaN: not met)."""
+        se = np.zeros(len(self.targets)) if scatter is None else np.nan_to_num(np.asarray(scatter, float))
+        dev = np.abs(np.asarray(v, float) - self.goals)
+        return [bool(d <= t.tolerance * abs(t.value) + e) for d, e, t in zip(dev, se, self.targets)]
 
-    def met(self, v) -> bool:
-        return all(self.met_each(v))
+    def met(self, v, scatter=None) -> bool:
+        return all(self.met_each(v, scatter))
 
     def parameters(self, x):
         return with_values(self.start, self.free, [float(v) for v in np.exp(x)])
 
     # --- evaluations -------------------------------------------------------------------
-    def _test(self, inputs, ps, differentiate=()):
+    def _test(self, inputs, ps, differentiate=(), seed=None):
         """The spec of one of the targets' runs (``Target.runs()``) with the set ``ps``: a
-        ``LatticeTest`` on the calibration's lattice (seed, scale) or a strut ``CreepTest``."""
+        ``LatticeTest`` on the calibration's lattice (``seed``, default the first; its scale) or
+        a strut ``CreepTest``."""
         inputs = dict(inputs)
         kind = inputs.pop("kind", "lattice")
         if kind == "creep":
@@ -205,7 +257,8 @@ class Problem:
         from ..spec import LatticeTest
 
         scale = inputs.pop("particles_scale", None) or self.particles_scale
-        kw = dict(inputs, params=ps, particles_scale=scale, seed=self.seed, snapshots=0, refine=self.refine)
+        seed = self.seed if seed is None else seed
+        kw = dict(inputs, params=ps, particles_scale=scale, seed=seed, snapshots=0, refine=self.refine)
         return LatticeTest.create(differentiate=differentiate, **kw)
 
     def _key(self, x, kind, only=None, forward=True) -> str:
@@ -219,7 +272,15 @@ class Problem:
             "kind": kind,
             **({"only": list(only)} if only is not None else {}),
             "measured": [
-                (self.targets[j].quantity, [self._test(i, ps).toml() for i in self.targets[j].runs()]) for j in wanted
+                (
+                    self.targets[j].quantity,
+                    [
+                        self._test(i, ps, seed=k).toml()
+                        for k in self.seeds_of(self.targets[j])
+                        for i in self.targets[j].runs()
+                    ],
+                )
+                for j in wanted
             ],
         }
         if kind == "jacobian":  # with respect to what, and where each row comes from (derivative_caveat)
@@ -279,17 +340,16 @@ class Problem:
             _write_entry(path, ev)
         return ev
 
-    def _run(self, inputs, ps, differentiate=()):
+    def _run(self, inputs, ps, differentiate=(), seed=None):
         from ..jobs.lattice import run_lattice_test
         from ..spec import CreepTest
 
         self.lattice_runs += 1
-        test = self._test(inputs, ps, differentiate)
+        test = self._test(inputs, ps, differentiate, seed)
         if isinstance(test, CreepTest):
             from ..jobs.strut_creep import run_creep_test
 
-            res = run_creep_test(test)
-            return RunRows.from_result(res, columns=("time_after_loading_d", "compliance_per_MPa"))
+            return self._rows(test, run_creep_test(test))
         try:
             res = run_lattice_test(test)
         except ConvergenceError as err:  # Newton's snap-back: the rows to there hold the peak
@@ -300,8 +360,35 @@ class Problem:
             # an interrupted run's rows end where the interrupt fell: measured, they would be a
             # wrong evaluation that the cache keeps; the interrupt goes on to the fit's loop
             raise KeyboardInterrupt(res.meta.get("interrupted_reason") or "SIGINT")
+        return self._rows(test, res)
+
+    @staticmethod
+    def _rows(test, res) -> RunRows:
+        """What the quantities read of the result ``res`` of the spec ``test``."""
+        from ..spec import CreepTest
+
+        if isinstance(test, CreepTest):
+            return RunRows.from_result(res, columns=("time_after_loading_d", "compliance_per_MPa"))
         shape = registry.shape(test.specimen, "specimen").scaled(test.particles_scale)
         return RunRows.from_result(res, shape.loaded_area_mm2, shape.gauge_mm, shape.ligament_area_mm2)
+
+    def _run_all(self, needed, ps) -> dict:
+        """{(run key, seed): RunRows} of the values runs ``needed`` (pairs of a run key and a
+        seed): in this process for one seed, on the Dask sweep (parallel, cached under the
+        calibration's cache) for an ensemble."""
+        needed = sorted(needed, key=lambda ks: (ks[0], -1 if ks[1] is None else ks[1]))
+        if not self.parallel or len({k for _, k in needed}) <= 1:
+            return {(k, seed): self._run(self.runs[k], ps, seed=seed) for k, seed in needed}
+        import tempfile
+
+        from .ensemble import SWEEP_CACHE, sweep_results
+
+        tests = [self._test(self.runs[k], ps, seed=seed) for k, seed in needed]
+        with tempfile.TemporaryDirectory() as tmp:
+            where = Path(tmp) if self.cache is None else self.cache / SWEEP_CACHE
+            results, computed = sweep_results(tests, where)
+            self.lattice_runs += computed
+            return {ks: self._rows(t, r) for ks, t, r in zip(needed, tests, results)}
 
     def _compute(self, x, jacobian, only=None, forward=True) -> Evaluation:
         if jacobian:
@@ -310,20 +397,30 @@ class Problem:
             if base.error is not None:
                 return base
             jac, sources = self._jacobian(x, base, forward)
-            return Evaluation(base.x, base.values, jac, base.curves, sources=sources, caveats=base.caveats)
+            return Evaluation(
+                base.x, base.values, jac, base.curves, sources=sources, caveats=base.caveats, scatter=base.scatter
+            )
         ps = self.parameters(x)
         wanted = range(len(self.targets)) if only is None else only
-        needed = {run_key(i) for j in wanted for i in self.targets[j].runs()}
-        rows = {k: self._run(inputs, ps) for k, inputs in self.runs.items() if k in needed}
+        needed = {
+            (run_key(i), k) for j in wanted for k in self.seeds_of(self.targets[j]) for i in self.targets[j].runs()
+        }
+        rows = self._run_all(needed, ps)
         vals = np.full(len(self.targets), np.nan)
+        scatter = np.zeros(len(self.targets))
         caveats = [None] * len(self.targets)
         for j in wanted:
             t = self.targets[j]
-            runs = [rows[run_key(i)] for i in t.runs()]
-            vals[j] = measure(t.quantity, runs, t)[0]
-            caveats[j] = t.measured.derivative_caveat(runs)
-        curves = {k: _curve(r) for k, r in rows.items()}
-        return Evaluation(np.asarray(x, float), vals, None, curves, caveats=caveats)
+            per_seed = [[rows[run_key(i), k] for i in t.runs()] for k in self.seeds_of(t)]
+            vals[j], scatter[j] = mean_and_error([measure(t.quantity, runs, t)[0] for runs in per_seed])
+            caveats[j] = next((c for c in (t.measured.derivative_caveat(runs) for runs in per_seed) if c), None)
+        curves = {}
+        for (k, _), r in rows.items():  # in the order of the seeds: each run's first seed's curve
+            curves.setdefault(k, _curve(r))
+        ensemble = any(len(self.seeds_of(t)) > 1 for t in self.targets)
+        return Evaluation(
+            np.asarray(x, float), vals, None, curves, caveats=caveats, scatter=scatter.tolist() if ensemble else None
+        )
 
     def _jacobian(self, x, base: Evaluation, forward: bool = True):
         """(d target / d log p, and per target where its row came from): forward-mode JAX
@@ -349,14 +446,16 @@ class Problem:
             if caveats[i] is not None:
                 sources[i] = f"secant: {caveats[i]}"
                 continue
-            for inputs in t.runs():
-                k = run_key(inputs)
-                if k not in diff:
-                    diff[k] = self._run(inputs, ps, self.free)
-            runs = [diff[run_key(r)] for r in t.runs()]
-            caveat = t.measured.derivative_caveat(runs)
+            grads, caveat = [], None
+            for seed in self.seeds_of(t):  # the derivative of the ensemble's mean: the mean of theirs
+                for inputs in t.runs():
+                    if (run_key(inputs), seed) not in diff:
+                        diff[run_key(inputs), seed] = self._run(inputs, ps, self.free, seed)
+                runs = [diff[run_key(r), seed] for r in t.runs()]
+                caveat = caveat or t.measured.derivative_caveat(runs)
+                grads.append(measure(t.quantity, runs, t)[1])
             if caveat is None:
-                jac[i], sources[i] = measure(t.quantity, runs, t)[1], "jax"
+                jac[i], sources[i] = np.mean(grads, axis=0), "jax"
             else:
                 sources[i] = f"secant: {caveat}"
         rest = [i for i, src in enumerate(sources) if src != "jax"]
@@ -438,8 +537,9 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
         if sum(k == "values" for k, _ in evals) >= max_iter:
             raise _Budget
         ev = problem.evaluate(x)
+        problem.hold_scatter(ev)
         record("values", ev)
-        if ev.error is None and problem.met(ev.values):
+        if ev.error is None and problem.met(ev.values, ev.scatter):
             raise TargetsMet
         return problem.residuals(ev.values)
 
@@ -453,7 +553,7 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
                 jac = broyden_update(last.jacobian, np.asarray(x) - last.x, ev.values - last.values)
                 n = sum(k == "jacobian" for k, _ in evals)
                 why = f"broyden: the secants of the start, updated by {n} step(s)"
-                ev = Evaluation(ev.x, ev.values, jac, ev.curves, sources=[why] * len(ev.values))
+                ev = Evaluation(ev.x, ev.values, jac, ev.curves, sources=[why] * len(ev.values), scatter=ev.scatter)
         else:
             ev = problem.evaluate(x, jacobian=True, forward=jacobian != "broyden")
         held.append(ev)
@@ -529,7 +629,7 @@ def missed(problem: Problem, best: Evaluation, evals, reason: str) -> list[str]:
         why.append("the optimiser found no better point (the targets may be out of reach of these free parameters)")
     return [
         f"{t.label} = {v:.4g} {t.unit}, goal {t.value:g} ± {t.tolerance_text}: " + "; ".join(why)
-        for t, v, ok in zip(problem.targets, best.values, problem.met_each(best.values))
+        for t, v, ok in zip(problem.targets, best.values, problem.met_each(best.values, best.scatter))
         if not ok
     ]
 

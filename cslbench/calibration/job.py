@@ -10,7 +10,7 @@ from pathlib import Path
 import materials
 from materials.free import values
 
-from .. import registry
+from .. import cli_checks, registry
 from ..io.output import staged
 from ..spec.free import check_free
 from .fit import Problem, check_jacobian, fit, missed
@@ -24,6 +24,7 @@ def calibrate(
     free,
     particles_scale: float = 0.15,
     seed: int = 0,
+    seeds=None,
     params=None,
     method: str = "gradient",
     max_iter: int = 20,
@@ -35,7 +36,11 @@ def calibrate(
     ``cslbench.calibration.freeable()``) of the set ``params`` (file, shipped name or
     ``ParameterSet``; default the paper's) so that the ``targets`` (a TOML file,
     ``cslbench.calibration.targets``) measured on the lattice at ``particles_scale`` and
-    ``seed`` reach their goals.  ``method``: ``"gradient"`` (bounded least squares, scipy's
+    ``seed`` reach their goals; ``seeds`` (a list, or comma-separated): a seed ensemble
+    instead, each lattice target the mean over their lattices (a target's own ``seeds``
+    overrides it), with its standard error in the report and ``params.toml``'s header, the
+    weights scaled by it and a target within its tolerance plus one standard error met; the
+    seeds' runs go in parallel on the studies' Dask sweep, cached under ``cache/runs``.  ``method``: ``"gradient"`` (bounded least squares, scipy's
     trust-region reflective, on the targets' derivatives: forward-mode JAX for the elastic-branch
     targets and for peak targets of load-stepped runs whose every step to the peak converged,
     5 % secants elsewhere, ``calibration.fit``) or ``"nelder-mead"``;
@@ -54,6 +59,8 @@ def calibrate(
     check_jacobian(jacobian, method)
     if not isinstance(particles_scale, (int, float)) or not 1e-3 <= particles_scale <= 1e3:
         raise ValueError(f"particles_scale = {particles_scale!r} must lie in [1e-3, 1e3]")
+    if seeds is not None:
+        seeds = cli_checks.seeds("seeds", seeds)
     target_list, bounds = load_targets(targets)
     ps = materials.parameter_set(params, sections=registry.law_sections())
     free = check_free(free)  # before the lattices are placed
@@ -68,9 +75,12 @@ def calibrate(
     # give the law's admissible region (calibration.admissible)
     from ..spec.build import placed_geometry
 
+    every = (seed,) if seeds is None else seeds
     lattices = [
-        placed_geometry(specimen, seed, scale)[0].struts()
-        for specimen, scale in sorted({(t.specimen, t.particles_scale or particles_scale) for t in target_list})
+        placed_geometry(specimen, s, scale)[0].struts()
+        for specimen, scale, s in sorted(
+            {(t.specimen, t.particles_scale or particles_scale, s) for t in target_list for s in (t.seeds or every)}
+        )
         if specimen != "strut"  # a strut test's strut is its own (a creep target's l_a + l_c)
     ]
     try:
@@ -80,6 +90,7 @@ def calibrate(
             ps,
             particles_scale=particles_scale,
             seed=seed,
+            seeds=seeds,
             bounds=bounds,
             cache=out / "cache",
             refine=refine,
@@ -96,11 +107,29 @@ def calibrate(
     first = next(ev for kind, ev in evals if kind == "values")
     how = method if jacobian == "auto" or method != "gradient" else f"{method} (jacobian {jacobian})"
     fitted = problem.parameters(best.x)
+    scatter = problem.scatter_of(best)
+    lattice = (
+        f"seed {problem.seed}"
+        if len(problem.seeds) == 1
+        else f"the mean over seeds {', '.join(map(str, problem.seeds))}"
+    )
     header = "\n".join(
         [
             "Written by cslbench calibrate: a complete parameter set (--params FILE).",
             f"Start set: {ps.source}; targets: {Path(targets).name}; free: {', '.join(problem.free)};",
-            f"lattice particles_scale {problem.particles_scale:g}, seed {problem.seed}; method {how}; stop: {reason.rstrip('.')}.",
+            f"lattice particles_scale {problem.particles_scale:g}, {lattice}; method {how}; stop: {reason.rstrip('.')}.",
+            *(
+                [
+                    "Targets (mean ± standard error over the seeds): "
+                    + "; ".join(
+                        f"{t.label} {v:.4g} ± {e:.2g} {t.unit}"
+                        for t, v, e in zip(problem.targets, best.values, scatter)
+                    )
+                    + "."
+                ]
+                if best.scatter is not None
+                else []
+            ),
             "Every value not freed is the start set's (E_c written as the number it was).",
         ]
     )
@@ -118,8 +147,18 @@ def calibrate(
             "interrupted": reason.startswith("interrupted"),
             "evaluations": len(evals),
             "targets": [
-                {"target": t.label, "unit": t.unit, "goal": t.value, "value": float(v), "met": bool(m)}
-                for t, v, m in zip(problem.targets, best.values, problem.met_each(best.values))
+                {
+                    "target": t.label,
+                    "unit": t.unit,
+                    "goal": t.value,
+                    "value": float(v),
+                    "standard_error": float(e),
+                    "seeds": [s for s in problem.seeds_of(t) if s is not None],
+                    "met": bool(m),
+                }
+                for t, v, e, m in zip(
+                    problem.targets, best.values, scatter, problem.met_each(best.values, best.scatter)
+                )
             ],
             "fitted": dict(zip(problem.free, values(fitted, problem.free).tolist())),
         }

@@ -224,6 +224,7 @@ LATTICE_FIELDS = {
     "max_strain": None,
     "stop_fraction": None,
     "particles_scale": None,
+    "seeds": None,
 }
 """The target fields of a lattice quantity ({name: default}; ``Target`` documents each)."""
 
@@ -251,6 +252,12 @@ class LatticeQuantity(AbstractQuantity):
             t["particles_scale"] = _number(where, "particles_scale", t["particles_scale"], 1e-3, 1e3, lo_open=False)
         if "stop_fraction" in t:
             t["stop_fraction"] = _number(where, "stop_fraction", t["stop_fraction"], 0.0, 1.0, hi_open=True)
+        if "seeds" in t:
+            from ..cli_checks import seeds
+
+            if not isinstance(t["seeds"], list):
+                raise ValueError(f"{where}: seeds = {t['seeds']!r} must be a list of integers >= 0, e.g. [0, 1, 2, 3]")
+            t["seeds"] = seeds(f"{where}: seeds", t["seeds"])
         if "integrator" in t:
             from .. import registry
 

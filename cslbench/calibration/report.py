@@ -81,6 +81,12 @@ def _sensitivity_rows(problem, ev: Evaluation) -> list[str]:
     return rows
 
 
+def _seeds(problem: Problem) -> str:
+    if len(problem.seeds) == 1:
+        return f"seed {problem.seed}"
+    return f"seeds {', '.join(map(str, problem.seeds))} (each target their mean)"
+
+
 def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, reason, out, *, method, wall_s):
     """``report.md`` in ``out``."""
     free = problem.free
@@ -91,7 +97,7 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
         f"{problem.lattice_runs} runs computed in this session"
         + (" (the rest from the cache)" if problem.lattice_runs < len(evals) else "")
         + f", {wall_s:.0f} s.",
-        f"Lattice: particles_scale {problem.particles_scale:g}, seed {problem.seed}. "
+        f"Lattice: particles_scale {problem.particles_scale:g}, {_seeds(problem)}. "
         f"Start set: `{problem.start.source}`.",
         "",
         "## Targets",
@@ -99,13 +105,23 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
         "| target | run | goal | tolerance | before | after | after / goal − 1 | met |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for t, v0, v1 in zip(problem.targets, first.values, best.values):
+    se0, se1 = problem.scatter_of(first), problem.scatter_of(best)
+    met = problem.met_each(best.values, best.scatter)
+    for t, v0, v1, e0, e1, ok in zip(problem.targets, first.values, best.values, se0, se1, met):
         run = t.measured.describe_run(t)
         dev = v1 / t.value - 1.0
-        ok = "yes" if abs(dev) <= t.tolerance else "**no**"
+        before, after = (f"{v:.4g} ± {e:.2g}" if e > 0 else f"{v:.4g}" for v, e in ((v0, e0), (v1, e1)))
         lines.append(
-            f"| {t.label} ({t.unit}) | {run} | {t.value:.4g} | {t.tolerance_text} | {v0:.4g} | {v1:.4g} | {dev:+.2%} | {ok} |"
+            f"| {t.label} ({t.unit}) | {run} | {t.value:.4g} | {t.tolerance_text} | {before} | {after} | {dev:+.2%} | "
+            f"{'yes' if ok else '**no**'} |"
         )
+    if best.scatter is not None:
+        lines += [
+            "",
+            "Each lattice target is the mean over its seeds, ± its standard error (s/√n); a target within its "
+            "tolerance plus one standard error counts as met, and its residual is weighted by "
+            "tol/√(tol² + (se/goal)²) with the start's standard error.",
+        ]
     lines += [
         "",
         "## Parameters",

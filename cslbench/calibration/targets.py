@@ -66,6 +66,9 @@ class Target:
     particles_scale: float | None = None
     """The lattice of this target's runs, if not the calibration's (e.g. a notched specimen
     that needs more particles than the prism)."""
+    seeds: tuple | None = None
+    """The lattices (placement seeds) this target is the mean over, if not the calibration's
+    (``--seeds``, or its one ``--seed``)."""
     options: tuple = ()
     """((field, value), ...): the quantity's own fields that are not attributes here."""
 
@@ -193,7 +196,7 @@ def load_targets(path) -> tuple[tuple[Target, ...], dict]:
     targets = tuple(t for i, table in enumerate(tables) for t in _targets(i, table, src))
     seen = {}
     for i, t in enumerate(targets):  # a report, a weight, a fit could not tell the two apart
-        key = json.dumps([t.quantity, t.runs(), t.options], sort_keys=True, default=str)
+        key = json.dumps([t.quantity, t.runs(), t.options, t.seeds], sort_keys=True, default=str)
         if key in seen:
             raise ValueError(
                 f"{src}: targets {seen[key] + 1} and {i + 1} measure the same {t.quantity} on the same runs; "

@@ -37,6 +37,14 @@ def _calibrate_command(sub, names) -> None:
     )
     cal.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
     cal.add_argument(
+        "--seeds",
+        default=None,
+        metavar="S1,S2,...",
+        help="a seed ensemble instead of --seed: each target is the mean over the lattices of these seeds, "
+        "with its standard error; their runs go in parallel on a local Dask cluster (a target's own seeds = [...] "
+        "overrides it)",
+    )
+    cal.add_argument(
         "--method",
         default="gradient",
         choices=["gradient", "nelder-mead"],
@@ -75,6 +83,7 @@ def _calibrate(args) -> int:
         free=args.free,
         particles_scale=args.particles_scale,
         seed=args.seed,
+        seeds=args.seeds,
         params=_parameter_set(args),
         method=args.method,
         max_iter=args.max_iter,
@@ -83,8 +92,10 @@ def _calibrate(args) -> int:
         out=args.out,
     )
     problem = res["problem"]
-    for t, v in zip(problem.targets, res["best"].values):
-        print(f"{t.label}: {v:.4g} {t.unit} (goal {t.value:g} ± {t.tolerance_text})")
+    best = res["best"]
+    for t, v, se in zip(problem.targets, best.values, problem.scatter_of(best)):
+        scatter = f" ± {se:.2g} (standard error over {len(problem.seeds_of(t))} seeds)" if se > 0 else ""
+        print(f"{t.label}: {v:.4g}{scatter} {t.unit} (goal {t.value:g} ± {t.tolerance_text})")
     fitted = values(res["parameters"], problem.free)
     print("fitted: " + ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, fitted)))
     print(f"stop: {res['reason']}")

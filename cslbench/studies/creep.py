@@ -2,7 +2,7 @@
 strength, with the full MS law for 10³–10⁴ days; its macroscopic compliance against the
 strut-level B3 curve (docs/equations.md, Microprestress–Solidification creep).
 
-Three runs, each from the public pieces and cached by ``cslbench.studies.sweep``:
+Three runs, each from the public pieces and cached by ``cslbench.jobs.sweep``:
 
 1. the strength: ``lattice_run`` in compression at the Dilger slowest rate (3.3e-5/s,
    quasistatic) with the same law and age;
@@ -24,9 +24,9 @@ import pandas as pd
 from ..driver import versions
 from ..jobs.lattice import FIRST_HELD_S, RAMP_S
 from ..jobs.strut_creep import DAY
+from ..jobs.sweep import cache_size, refined, sweep_options
 from ..spec import LatticeCreepTest, LatticeTest
 from .dif import STATIC
-from .sweep import cache_size, refined, sweep_options
 
 SIZES = {"small": 0.15, "paper": 1.0}
 """particles_scale per size: small ≈ 900 particles; paper = the 60 x 60 x 240 mm prism (≈ 3 900)."""

@@ -3,7 +3,7 @@ log-spaced strain rates, with inertia (explicit dynamics) and without (the paper
 load-stepped relaxation, or dynamic relaxation), against the code reference curves.
 
 Built only from the public pieces (``lattice_run`` = specimen + law + integrator +
-uniaxial loading) and ``cslbench.studies.sweep`` (Dask, cache).  Copy it and change a piece.
+uniaxial loading) and ``cslbench.jobs.sweep`` (Dask, cache).  Copy it and change a piece.
 """
 
 from __future__ import annotations
@@ -17,9 +17,9 @@ import numpy as np
 import pandas as pd
 
 from ..driver import versions
+from ..jobs.sweep import cache_size, check_params, refined, sweep_options
 from ..spec import LatticeTest
 from . import references
-from .sweep import cache_size, check_params, refined, sweep_options
 
 RANGES = {"compression": (1e-6, 10.0), "tension": (1e-9, 10.0)}
 """The paper's rate ranges, 1/s."""

@@ -2,7 +2,7 @@
 and the two rate jumps (1000× up, 1000× down) on the descending branch.
 
 Built from ``lattice_run`` (notched specimen, quasistatic integrator, rate-dependent law)
-and ``cslbench.studies.sweep``.  Work of fracture = ∫ P dδ / ligament area, δ the opening over the
+and ``cslbench.jobs.sweep``.  Work of fracture = ∫ P dδ / ligament area, δ the opening over the
 50 mm gauge across the notches, integrated over the complete separation: each run goes on to
 1 % of its peak (``fracture_energy``), and the report breaks the work down into the struts'
 dissipation, the energy released at snap-backs and the elastic energy left.
@@ -19,9 +19,9 @@ import pandas as pd
 
 from ..constants import NOTCHED_MAX_STRAIN, WORK_OF_FRACTURE_END
 from ..driver import versions
+from ..jobs.sweep import cache_size, check_params, refined, sweep_options
 from ..spec import LatticeTest
 from ..specimens.shapes import Notched
-from .sweep import cache_size, check_params, refined, sweep_options
 
 SIZES = {"small": 0.3, "paper": 1.0}
 """particles_scale per size: small ≈ 800 particles; paper = 100 x 40 x 100 mm (≈ 2 000)."""

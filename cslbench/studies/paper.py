@@ -18,11 +18,11 @@ import numpy as np
 import pandas as pd
 
 from ..driver import versions
+from ..jobs.sweep import check_params
 from . import references
 from .dif import dif_study
 from .notched import PAPER as NOTCHED_PAPER
 from .notched import notched_study
-from .sweep import check_params
 
 RATES = (3.3e-5, 3.3e-3, 0.2, 1.0, 10.0)
 """Nominal strain rates (1/s): Dilger's three (3.3e-5 the quasi-static reference), then 1 and

@@ -140,7 +140,7 @@ class Parabolas(Problem):
 
     unconverged_row = None
 
-    def _run(self, inputs, ps, differentiate=()):
+    def _run(self, inputs, ps, differentiate=(), seed=None):
         self.ran = getattr(self, "ran", []) + [(inputs["integrator"], bool(differentiate))]
         e_a, g_s = (float(v) for v in values(ps, FREE))
         a, b = 2e4 * e_a / 3e4, 5e6 * 0.2 / g_s

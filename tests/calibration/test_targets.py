@@ -76,6 +76,9 @@ def test_dif_has_two_runs(tmp_path):
         (GOOD + "[extra]\n", r"unknown table\(s\) \['extra'\]"),
         ("[[target\n", r"is not valid TOML"),
         (GOOD + 'control = "opening"\n', r"control belongs to the notched quantities only"),
+        (GOOD + "seeds = [0, 2, 0]\n", r"target 1 \(strength\): seeds = \[0, 2, 0\] repeats seed 0"),
+        (GOOD + "seeds = []\n", r"seeds = \[\] names no seed"),
+        (GOOD + 'seeds = "0,1"\n', r"seeds = '0,1' must be a list of integers"),
         ('[[target]]\nquantity = "work_of_fracture_N_per_m"\nvalue = 47.5\ncontrol = "crack"\n', r"control = 'crack'"),
         (
             '[[target]]\nquantity = "work_of_fracture_N_per_m"\nvalue = 47.5\nintegrator = "dynamic-relaxation"\n',

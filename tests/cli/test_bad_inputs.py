@@ -135,6 +135,9 @@ CASES = [
     (["calibrate", "--targets", "nope.toml", "--free", "csl.G_s"], 2, "--targets"),
     ([*CAL, "--free", " , "], 2, "--free"),
     ([*CAL, "--free", "csl.G_s", "--max-iter", "0"], 2, "--max-iter"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", ","], 2, "--seeds = ',' names no seed"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", "0,1,0"], 2, "--seeds = '0,1,0' repeats seed 0"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", "0,one"], 2, "--seeds = '0,one' must be comma-separated integers"),
     ([*CAL, "--free", "csl.G_s", "--particles-scale", "0"], 2, "--particles-scale"),
     ([*CAL, "--free", "ms.q1c"], 2, "--free 'ms.q1c' is read by none of the targets' laws"),
     ([*CAL, "--free", "ms.q9"], 2, "the free-able fields of [ms]"),
@@ -391,7 +394,7 @@ def test_unreachable_scheduler_is_a_clear_error_at_once(tmp_path, capsys, monkey
     attempt itself is bounded by SCHEDULER_TIMEOUT_S = 10 s)."""
     import socket
 
-    import cslbench.studies.sweep as sweep
+    import cslbench.jobs.sweep as sweep
 
     def no_run(*args, **kwargs):
         raise AssertionError("a sweep started for an unreachable scheduler")

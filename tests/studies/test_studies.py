@@ -8,9 +8,9 @@ import pytest
 from helpers import tiny_lattice_run
 
 import materials
+from cslbench.jobs.sweep import cache_key, run_sweep, sweep_options
 from cslbench.spec import LatticeTest
 from cslbench.studies import dif
-from cslbench.studies.sweep import cache_key, run_sweep, sweep_options
 
 
 @pytest.fixture(scope="module")
@@ -214,7 +214,7 @@ def test_a_failed_slowest_rate_moves_the_dif_denominator_up(tmp_path, monkeypatc
 
 def test_a_damaged_cache_entry_is_computed_again(tmp_path):
     """A truncated or corrupted file in a cache entry fails its checksum: the entry is run again."""
-    from cslbench.studies.sweep import entry_is_complete
+    from cslbench.jobs.sweep import entry_is_complete
 
     run = tiny_lattice_run(rate=5.0)
     (rec,) = run_sweep([LatticeTest.create(**run)], tmp_path / "cache", processes=False)

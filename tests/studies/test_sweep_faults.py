@@ -9,8 +9,8 @@ import time
 import pytest
 from helpers import tiny_lattice_run
 
+from cslbench.jobs.sweep import entry_is_complete, sweep_options
 from cslbench.spec import LatticeTest
-from cslbench.studies.sweep import entry_is_complete, sweep_options
 
 
 @pytest.mark.slow  # two worker processes, each importing JAX: about a minute

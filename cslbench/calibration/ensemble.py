@@ -1,0 +1,44 @@
+"""Seed ensembles: a target measured on the lattices of several placement seeds is their mean,
+with its standard error; the seeds' runs go in parallel on the studies' Dask sweep, whose
+cache keeps every run (``jobs.sweep.run_sweep``)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+SWEEP_CACHE = "runs"
+"""The folder, under the calibration's cache, of the ensemble runs' sweep entries."""
+
+
+def mean_and_error(values) -> tuple[float, float]:
+    """(mean, standard error of the mean) of one target's per-seed values: s/√n with the sample
+    standard deviation s (n − 1 in its denominator); 0 for a single seed."""
+    v = np.asarray(values, float)
+    if v.size < 2:
+        return float(v.mean()), 0.0
+    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size))
+
+
+def workers_for(count: int) -> int:
+    """Dask workers for ``count`` runs: one a run, at most one a core."""
+    return max(1, min(count, os.cpu_count() or 1))
+
+
+def sweep_results(tests: list, cache: Path) -> tuple[list, int]:
+    """Run the specs ``tests`` on a local Dask cluster (``run_sweep``, its entries under
+    ``cache``); returns (a ``Result`` per test, in order, the number computed rather than read
+    from the cache).  A failed run is a ``ValueError`` naming it (the evaluation's error)."""
+    from ..io.results import Result
+    from ..jobs.sweep import run_sweep
+
+    records = run_sweep(tests, cache, workers=workers_for(len(tests)))
+    failed = [r for r in records if r.get("status") == "failed"]
+    if failed:
+        test = failed[0]["test"]
+        where = f"seed {test.seed}" if hasattr(test, "seed") else "a run"
+        raise ValueError(f"the run of {where} failed: {failed[0]['error']}")
+    computed = sum(r.get("status") != "cached" for r in records)
+    return [Result.load(r["directory"]) for r in records], computed
