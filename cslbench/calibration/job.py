@@ -107,33 +107,8 @@ def calibrate(
     first = next(ev for kind, ev in evals if kind == "values")
     how = method if jacobian == "auto" or method != "gradient" else f"{method} (jacobian {jacobian})"
     fitted = problem.parameters(best.x)
-    scatter = problem.scatter_of(best)
-    lattice = (
-        f"seed {problem.seed}"
-        if len(problem.seeds) == 1
-        else f"the mean over seeds {', '.join(map(str, problem.seeds))}"
-    )
-    header = "\n".join(
-        [
-            "Written by cslbench calibrate: a complete parameter set (--params FILE).",
-            f"Start set: {ps.source}; targets: {Path(targets).name}; free: {', '.join(problem.free)};",
-            f"lattice particles_scale {problem.particles_scale:g}, {lattice}; method {how}; stop: {reason.rstrip('.')}.",
-            *(
-                [
-                    "Targets (mean ± standard error over the seeds): "
-                    + "; ".join(
-                        f"{t.label} {v:.4g} ± {e:.2g} {t.unit}"
-                        for t, v, e in zip(problem.targets, best.values, scatter)
-                    )
-                    + "."
-                ]
-                if best.scatter is not None
-                else []
-            ),
-            "Every value not freed is the start set's (E_c written as the number it was).",
-        ]
-    )
     wall = time.perf_counter() - start
+    header = _header(problem, best, ps, targets, how, reason)
     # the final files all at once (a failing writer leaves the folder as it was)
     with staged(out) as d:
         materials.write_parameters(fitted, d / "params.toml", header)
@@ -141,27 +116,7 @@ def calibrate(
         write_report(problem, best, first, evals, reason, d, method=how, wall_s=wall)
         figures = write_figures(problem, first, best, evals, d)
         not_met = [] if reason.startswith("interrupted") else missed(problem, best, evals, reason)
-        summary = {
-            "stop": reason,
-            "not_met": not_met,
-            "interrupted": reason.startswith("interrupted"),
-            "evaluations": len(evals),
-            "targets": [
-                {
-                    "target": t.label,
-                    "unit": t.unit,
-                    "goal": t.value,
-                    "value": float(v),
-                    "standard_error": float(e),
-                    "seeds": [s for s in problem.seeds_of(t) if s is not None],
-                    "met": bool(m),
-                }
-                for t, v, e, m in zip(
-                    problem.targets, best.values, scatter, problem.met_each(best.values, best.scatter)
-                )
-            ],
-            "fitted": dict(zip(problem.free, values(fitted, problem.free).tolist())),
-        }
+        summary = _summary(problem, best, fitted, evals, reason, not_met)
         (d / "fit.json").write_text(json.dumps(summary, indent=1) + "\n")
     result = {
         "parameters": fitted,
@@ -174,3 +129,51 @@ def calibrate(
         "problem": problem,
     }
     return result
+
+
+def _header(problem, best, start, targets, how: str, reason: str) -> str:
+    """``params.toml``'s header: where the set came from, the lattice, the stop, and for a seed
+    ensemble each target's mean ± standard error."""
+    if len(problem.seeds) == 1:
+        lattice = f"seed {problem.seed}"
+    else:
+        lattice = f"the mean over seeds {', '.join(map(str, problem.seeds))}"
+    lines = [
+        "Written by cslbench calibrate: a complete parameter set (--params FILE).",
+        f"Start set: {start.source}; targets: {Path(targets).name}; free: {', '.join(problem.free)};",
+        f"lattice particles_scale {problem.particles_scale:g}, {lattice}; method {how}; stop: {reason.rstrip('.')}.",
+    ]
+    if best.scatter is not None:
+        each = zip(problem.targets, best.values, problem.scatter_of(best))
+        lines.append(
+            "Targets (mean ± standard error over the seeds): "
+            + "; ".join(f"{t.label} {v:.4g} ± {e:.2g} {t.unit}" for t, v, e in each)
+            + "."
+        )
+    lines.append("Every value not freed is the start set's (E_c written as the number it was).")
+    return "\n".join(lines)
+
+
+def _summary(problem, best, fitted, evals, reason: str, not_met) -> dict:
+    """``fit.json``: the stop, each target's value (and standard error, seeds) and whether it is
+    met, the fitted values."""
+    met = problem.met_each(best.values, best.scatter)
+    return {
+        "stop": reason,
+        "not_met": not_met,
+        "interrupted": reason.startswith("interrupted"),
+        "evaluations": len(evals),
+        "targets": [
+            {
+                "target": t.label,
+                "unit": t.unit,
+                "goal": t.value,
+                "value": float(v),
+                "standard_error": float(e),
+                "seeds": [s for s in problem.seeds_of(t) if s is not None],
+                "met": bool(m),
+            }
+            for t, v, e, m in zip(problem.targets, best.values, problem.scatter_of(best), met)
+        ],
+        "fitted": dict(zip(problem.free, values(fitted, problem.free).tolist())),
+    }

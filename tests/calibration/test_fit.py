@@ -353,11 +353,11 @@ def test_the_cache_key_is_the_runs_specs(tmp_path):
 def test_an_entry_under_the_former_key_is_read_and_written_again(tmp_path):
     """A cache an earlier version wrote (keyed by the options and the start's values) is read,
     not computed again, and the entry is written under the spec key."""
-    from cslbench.calibration.fit import _write_entry
+    from cslbench.calibration.fit import write_entry
 
     p = _problem(tmp_path)
     v = C * np.exp(A @ (p.x0 - REF))
-    _write_entry(tmp_path / "cache" / f"values-{p._legacy_key(p.x0, 'values')}.json", Evaluation(p.x0, v))
+    write_entry(tmp_path / "cache" / f"values-{p._legacy_key(p.x0, 'values')}.json", Evaluation(p.x0, v))
     ev = p.evaluate(p.x0)
     assert getattr(p, "computed", 0) == 0
     np.testing.assert_array_equal(ev.values, v)

@@ -152,3 +152,23 @@ def test_dotted_references_resolve():
             if not resolves(name):
                 stale.setdefault(name, str(path.relative_to(ROOT)))
     assert not stale, stale
+
+
+def test_product_functions_and_modules_are_short():
+    """Issue 29: no function of the product packages longer than 120 lines, no module longer
+    than 600 (a longer one is two concepts, or a loop that wants its pieces named)."""
+    import ast
+
+    root = ROOT
+    long = []
+    for package in ("cslbench", "materials", "integrators"):
+        for path in sorted((root / package).rglob("*.py")):
+            text = path.read_text()
+            if text.count("\n") > 600:
+                long.append(f"{path.relative_to(root)}: {text.count(chr(10))} lines")
+            for node in ast.walk(ast.parse(text)):
+                if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    n = node.end_lineno - node.lineno + 1
+                    if n > 120:
+                        long.append(f"{path.relative_to(root)}:{node.lineno} {node.name}: {n} lines")
+    assert not long, long
