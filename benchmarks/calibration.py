@@ -1,11 +1,13 @@
 """What a calibration costs at 0.15 scale (the Dilger prism, ~900 particles, compression at
 the quasi-static rate to 80 % past the peak): a forward run of each inertia-free integrator and
 the same run with the derivatives along p = 3 parameters (forward-mode JAX through every chunk
-or load step), their ratio (goal <= 1 + p), and, with ``--whole``, a whole 3-parameter
+or load step), their ratio (goal <= 1 + p), an evaluation of one strength target against its
+run alone (a short explicit run in tension, so that the set-up, spec, lattice, protocol, law and
+measurement, weighs the most it can; goal <= 1.3), and, with ``--whole``, a whole 3-parameter
 calibration against the paper's targets of ``dilger-calibrated`` (free G_s, G_t, c0 from
 ``cusatis2011-si``; the shipped set frees four, docs/calibration.md) (goal <= 15 min on 2 cores).
 
-    python benchmarks/calibration.py [--particles-scale 0.15] [--whole] [--json FILE]
+    python benchmarks/calibration.py [--particles-scale 0.15] [--whole] [--evaluation-only] [--json FILE]
 """
 
 from __future__ import annotations
@@ -30,15 +32,52 @@ def _timed(**kw) -> float:
     return time.perf_counter() - start
 
 
+def evaluation_overhead(s: float) -> dict:
+    """An evaluation (``Problem.evaluate``) of one strength target at a new point, the steps
+    already compiled, against the integrator's run alone inside it (``driver.run``'s
+    ``wall_time_s``): what the evaluation spends beyond the run."""
+    import materials
+    from cslbench.calibration.fit import Problem
+    from cslbench.calibration.targets import Target
+    from cslbench.jobs import lattice as jobs
+
+    walls, real = [], jobs.run_lattice_test
+
+    def timed(test, **kw):
+        res = real(test, **kw)
+        walls.append(res.meta["wall_time_s"])
+        return res
+
+    jobs.run_lattice_test = timed
+    try:
+        ps = materials.parameter_set("cusatis2011-si")
+        # a short run (explicit, tension at 1/s: seconds), so that the set-up weighs the most it can
+        target = Target("strength", 5.0, mode="tension", rate_per_s=1.0, integrator="explicit")
+        problem = Problem([target], ("csl.G_s",), ps, particles_scale=s, seed=0)
+        problem.evaluate(problem.x0)  # compiles
+        ev = problem.evaluate(problem.x0 + 0.05)  # another G_s: computed, the compiled steps reused
+    finally:
+        jobs.run_lattice_test = real
+    return {
+        "case": "evaluation of one strength target / its run alone",
+        "particles_scale": s,
+        "seconds": ev.wall_s,
+        "run_seconds": walls[-1],
+        "ratio_to_run": ev.wall_s / walls[-1],
+        "goal_ratio": 1.3,
+    }
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles-scale", type=float, default=0.15)
     ap.add_argument("--whole", action="store_true", help="also time the whole calibration (about 15 min)")
+    ap.add_argument("--evaluation-only", action="store_true", help="only the evaluation against its run alone")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     s = args.particles_scale
-    records = []
-    for integrator in ("dynamic-relaxation", "stepped-relaxation"):
+    records = [evaluation_overhead(s)]
+    for integrator in () if args.evaluation_only else ("dynamic-relaxation", "stepped-relaxation"):
         # a first run of each kind compiles; the timed ones reuse the compiled steps
         _timed(integrator=integrator, particles_scale=s)
         _timed(integrator=integrator, particles_scale=s, differentiate=FREE)
@@ -78,7 +117,8 @@ def main(argv=None):
             )
     print(f"{'case':<52}{'seconds':>10}{'ratio':>8}")
     for r in records:
-        print(f"{r['case']:<52}{r['seconds']:>10.1f}{r.get('ratio_to_forward', float('nan')):>8.2f}")
+        ratio = r.get("ratio_to_forward", r.get("ratio_to_run", float("nan")))
+        print(f"{r['case']:<52}{r['seconds']:>10.1f}{ratio:>8.2f}")
     if args.json:
         records = record.write(args.json, records)
     return records

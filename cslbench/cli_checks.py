@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from pathlib import Path
 
 from .constants import (
@@ -321,10 +322,9 @@ def seeds(option: str, value) -> tuple[int, ...]:
     given = value
     if isinstance(value, str):
         parts = [p.strip() for p in value.split(",") if p.strip()]
-        try:
-            value = [int(p) for p in parts]
-        except ValueError:
-            raise ValueError(f"{option} = {given!r} must be comma-separated integers >= 0, e.g. 0,1,2,3") from None
+        if not all(re.fullmatch(r"-?[0-9]+", p) for p in parts):
+            raise ValueError(f"{option} = {given!r} must be comma-separated integers >= 0, e.g. 0,1,2,3")
+        value = [int(p) for p in parts]
     if not isinstance(value, (list, tuple)) or any(isinstance(v, bool) or not isinstance(v, int) for v in value):
         raise ValueError(f"{option} = {given!r} must be a list of integers >= 0, e.g. [0, 1, 2, 3]")
     if not value:
@@ -398,9 +398,12 @@ def check(args) -> None:
     elif cmd == "calibrate":
         existing_file("--targets", args.targets)
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)
-        count("--seed", args.seed, 0)
+        if args.seed is not None:
+            count("--seed", args.seed, 0)
         if args.seeds is not None:
             seeds("--seeds", args.seeds)
+            if args.seed is not None:
+                raise ValueError(f"--seed {args.seed} and --seeds {args.seeds}: give one (--seeds is the ensemble)")
         count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
         if args.jacobian != "auto" and args.method != "gradient":
             raise ValueError(f"--jacobian {args.jacobian} applies to --method gradient only, not {args.method!r}")

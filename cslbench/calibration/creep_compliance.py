@@ -51,14 +51,15 @@ class CreepCompliance(AbstractQuantity):
             raise ValueError(f"{where}: times_days = {times!r} must be a non-empty list of days after loading")
         if not isinstance(goals, list) or len(goals) != len(times):
             raise ValueError(f"{where}: value must be a list as long as times_days ({len(times)}), not {goals!r}")
+        for i, t in enumerate(times):
+            if isinstance(t, bool) or not isinstance(t, (int, float)):
+                raise ValueError(f"{where}: times_days[{i}] = {t!r} must be a number of days after loading")
         if len(set(times)) != len(times):
             raise ValueError(f"{where}: times_days = {times!r} repeats a time")
         base = {k: v for k, v in table.items() if k not in ("times_days", "value")}
         label = table.get("name") or self.name
-        numeric = all(isinstance(t, (int, float)) and not isinstance(t, bool) for t in times)
-        base.setdefault("duration_days", max(times) if numeric else None)
-        return [{**base, "time_days": t, "value": v, "name": f"{label} at {t:g} d" if numeric else label}
-                for t, v in zip(times, goals)]  # fmt: skip
+        base.setdefault("duration_days", max(times))
+        return [{**base, "time_days": t, "value": v, "name": f"{label} at {t:.10g} d"} for t, v in zip(times, goals)]
 
     def check(self, t, where):
         from ..constants import CREEP_FIRST_HELD_DAYS, MAX_PER_DECADE

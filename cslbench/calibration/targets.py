@@ -172,6 +172,10 @@ def _targets(i: int, table: dict, source: str) -> list[Target]:
         t["weight"] = _number(at, "weight", t.get("weight", 1.0), 0.0, math.inf)
         measured.check(t, at)
         t.setdefault("law", measured.default_law)
+        if not isinstance(t["law"], str):
+            raise ValueError(
+                f"{at}: law = {t['law']!r} must be a law's name (a string), one of {registry.laws.names()}"
+            )
         registry.laws.check(t["law"], f"{at}: law")
         own = {k: v for k, v in t.items() if k in _OWN}
         out.append(Target(**own, options=tuple(sorted((k, v) for k, v in t.items() if k not in _OWN))))
@@ -206,6 +210,8 @@ def load_targets(path) -> tuple[tuple[Target, ...], dict]:
         if t.label in {u.label for u in targets[:i]}:
             raise ValueError(f"{src}: two targets are named {t.label!r}; give each its own name")
     bounds = {}
+    if not isinstance(doc.get("bounds", {}), dict):
+        raise ValueError(f"{src}: [bounds] must be one table of name = [lower, upper] (not [[bounds]])")
     for name, pair in doc.get("bounds", {}).items():
         ok = isinstance(pair, list) and len(pair) == 2
         ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in pair)

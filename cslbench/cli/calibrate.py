@@ -35,14 +35,15 @@ def _calibrate_command(sub, names) -> None:
         metavar="X",
         help="lattice size: about X times the paper specimen's particles (default: 0.15)",
     )
-    cal.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
+    cal.add_argument("--seed", type=int, default=None, help="placement seed (default: 0)")
     cal.add_argument(
         "--seeds",
         default=None,
         metavar="S1,S2,...",
-        help="a seed ensemble instead of --seed: each target is the mean over the lattices of these seeds, "
-        "with its standard error; their runs go in parallel on a local Dask cluster (a target's own seeds = [...] "
-        "overrides it)",
+        help="a seed ensemble instead of --seed: distinct integers >= 0, comma-separated (at most 64); each "
+        "lattice target is the mean over the lattices of these seeds, with its standard error (a strut target, "
+        "creep_compliance, runs once); their runs go in parallel on a local Dask cluster; a target's own "
+        "seeds = [...] overrides it",
     )
     cal.add_argument(
         "--method",
@@ -82,7 +83,7 @@ def _calibrate(args) -> int:
         targets=args.targets,
         free=args.free,
         particles_scale=args.particles_scale,
-        seed=args.seed,
+        seed=0 if args.seed is None else args.seed,
         seeds=args.seeds,
         params=_parameter_set(args),
         method=args.method,

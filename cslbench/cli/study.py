@@ -200,8 +200,8 @@ def _run_study(args) -> int:
 
 def _resumable_job(args) -> dict | None:
     """What a resumable job's folder is the folder of (its manifest's ``job``): a study by its
-    name, a fit by its targets file, free parameters, start set and lattice (the method and the
-    budget may change on a resume); None for the other commands, whose folder must be new or
+    name, a fit by its targets file's path, free parameters, start set and lattice (the method, the
+    budget and the targets' goals may change on a resume); None for the other commands, whose folder must be new or
     empty."""
     if args.command == "study":
         # every option that changes what the study computes or writes (not where, nor on what)
@@ -211,16 +211,16 @@ def _resumable_job(args) -> dict | None:
             **{k: v for k, v in sorted(vars(args).items()) if k not in where},
         }
     if args.command == "calibrate":
-        import hashlib
-
-        targets = Path(args.targets).read_bytes() if Path(args.targets).is_file() else b""
+        # the targets file by its path, not its text: a new goal, tolerance or weight resumes
+        # the fit in its folder and reuses the cached runs (keyed by what they run)
         return {
             "command": f"calibrate --free {args.free}",
-            "targets_sha256": hashlib.sha256(targets).hexdigest(),
+            "targets": str(Path(args.targets).resolve()),
             "params": args.params,
             "set": sorted(args.overrides or []),
             "particles_scale": args.particles_scale,
-            "seed": args.seed,
+            "seed": 0 if args.seed is None else args.seed,
+            "seeds": args.seeds,
             "refine": args.refine,
         }
     return None

@@ -90,7 +90,11 @@ def check_output(path, *, overwrite: bool = False, option: str = "--out", job: d
             ours = set(manifest["files"]) | {MANIFEST, "failure/"}  # failure/: an integrator's reproducer
             theirs = [n for n in held if n not in ours and not any(f.startswith(n + "/") for f in ours)]
             if manifest["job"] is not None:  # a study's, a fit's: its cache is its own
-                what = f"another job's results ({manifest['job'].get('command', 'a job')})"
+                what = f"another job's results ({manifest['job'].get('command', 'a job')}"
+                if job is not None and manifest["job"].get("command") == job.get("command"):
+                    differ = sorted(k for k in set(job) | set(manifest["job"]) if job.get(k) != manifest["job"].get(k))
+                    what += f", with other {', '.join(differ)}"
+                what += ")"
             elif theirs:
                 what = f"files cslbench did not write ({', '.join(theirs[:3])}{', ...' if len(theirs) > 3 else ''})"
             else:

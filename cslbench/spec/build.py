@@ -5,6 +5,7 @@ return and add the rows' columns and ``meta.json``."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import equinox as eqx
@@ -41,7 +42,24 @@ def placed_geometry(specimen: str, seed: int, particles_scale: float, *, mix=Non
     """(``LatticeData``, the shape instance) of the registered ``specimen`` scaled by
     ``particles_scale``; a mix whose particles cannot be placed in it is a ``ValueError`` that
     names ``particles_scale`` (and, where one particle is wider than the specimen, the smallest
-    scale that takes it)."""
+    scale that takes it).  With the default mix the last ``PLACED_KEPT`` lattices are kept: a
+    calibration's evaluations, a study's runs on one lattice, place it once (and, the lattice
+    being a static field of the specimen, reuse the steps compiled for it)."""
+    if mix is None:
+        return _placed(specimen, int(seed), float(particles_scale))
+    return _place(specimen, seed, particles_scale, mix)
+
+
+PLACED_KEPT = 4
+"""Lattices of the default mix kept in memory by ``placed_geometry``."""
+
+
+@functools.lru_cache(maxsize=PLACED_KEPT)
+def _placed(specimen: str, seed: int, particles_scale: float):
+    return _place(specimen, seed, particles_scale, None)
+
+
+def _place(specimen, seed, particles_scale, mix):
     from ..lattice.geometry import PlacementError
 
     shape = registry.shape(specimen, "specimen").scaled(particles_scale)

@@ -217,7 +217,7 @@ COMPARE = {
     "rate": Option(3.3e-5, "effective strain rate, 1/s (default: 3.3e-5, Dilger's slowest)", metavar="PER_S"),
     "max_strain": Option(2e-3, "end effective strain (default: 2e-3)", metavar="X"),
     "strain_step": Option(1e-5, "effective strain per step (default: 1e-5)", metavar="X"),
-    "solver": Option("exponential", "ms creep solver", choices=CREEP_SOLVERS),
+    "solver": Option("exponential", "ms creep solver (default: {default})", choices=CREEP_SOLVERS),
     **STRUT_GEOMETRY,
 }
 """``CompareTest``'s fields that ``compare`` offers."""

@@ -80,9 +80,12 @@ def test_the_compliance_is_read_at_its_time_between_rows(tmp_path):
         ("time_days = 1.0\nvalue = 1e-5\nper_decade = 0\n", "per_decade = 0 must be an integer"),
         ("time_days = 1.0\nvalue = 1e-5\nreference_rate_per_s = 1.0\n", "reference_rate_per_s belongs to quantity 'dif' only"),
         ("time_days = 1.0\nvalue = 1e-5\nlaw = \"nope\"\n", "law = 'nope' is not a registered law"),
+        ("time_days = 1.0\nvalue = 1e-5\nlaw = [\"ms\"]\n", r"law = \['ms'\] must be a law's name"),
+        ("times_days = [[1.0], [2.0]]\nvalue = [1e-5, 1e-5]\n", r"times_days\[0\] = \[1.0\] must be a number"),
+        ("time_days = 1.0\nvalue = 1e-5\n[[bounds]]\nx = 1\n", r"\[bounds\] must be one table"),
     ],
     ids=["no time", "both", "lengths", "empty", "repeat", "negative", "too early", "after end", "unit slip",
-         "no stress", "per_decade", "other quantity's field", "law"],
+         "no stress", "per_decade", "other quantity's field", "law", "law list", "nested times", "[[bounds]]"],
 )  # fmt: skip
 def test_a_bad_creep_target_is_refused_before_any_run(tmp_path, body, message):
     with pytest.raises(ValueError, match=message):

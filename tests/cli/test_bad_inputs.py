@@ -138,6 +138,8 @@ CASES = [
     ([*CAL, "--free", "csl.G_s", "--seeds", ","], 2, "--seeds = ',' names no seed"),
     ([*CAL, "--free", "csl.G_s", "--seeds", "0,1,0"], 2, "--seeds = '0,1,0' repeats seed 0"),
     ([*CAL, "--free", "csl.G_s", "--seeds", "0,one"], 2, "--seeds = '0,one' must be comma-separated integers"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", "1_0"], 2, "--seeds = '1_0' must be comma-separated integers"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", "0,1", "--seed", "3"], 2, "--seed 3 and --seeds 0,1: give one"),
     ([*CAL, "--free", "csl.G_s", "--particles-scale", "0"], 2, "--particles-scale"),
     ([*CAL, "--free", "ms.q1c"], 2, "--free 'ms.q1c' is read by none of the targets' laws"),
     ([*CAL, "--free", "ms.q9"], 2, "the free-able fields of [ms]"),

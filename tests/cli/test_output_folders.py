@@ -167,7 +167,7 @@ def test_a_study_folder_takes_only_the_same_study(tmp_path, capsys):
     write_manifest(out, [], job=_resumable_job(_parser().parse_args(tension)))
     (out / "dif.csv").write_text("the tension study's table\n")
     assert main(["study", "dif", "--mode", "compression", "--out", str(out)]) == 2
-    assert "another job's results (study dif)" in _one_line(capsys)
+    assert "another job's results (study dif, with other mode)" in _one_line(capsys)
     assert _resumable_job(_parser().parse_args(tension)) == read_manifest(out)["job"]
     assert (out / "dif.csv").read_text() == "the tension study's table\n"
 
