@@ -86,7 +86,7 @@ def check_output(path, *, overwrite: bool = False, option: str = "--out", job: d
     if p.is_dir() and not overwrite:
         held = sorted(q.name for q in p.iterdir() if q.name != LOCK and ".staging-" not in q.name)
         manifest = read_manifest(p)
-        if held and not (job is not None and manifest["job"] == job):
+        if held and not (job is not None and same_job(manifest["job"], job)):
             ours = set(manifest["files"]) | {MANIFEST, "failure/"}  # failure/: an integrator's reproducer
             theirs = [n for n in held if n not in ours and not any(f.startswith(n + "/") for f in ours)]
             if manifest["job"] is not None:  # a study's, a fit's: its cache is its own
@@ -104,6 +104,18 @@ def check_output(path, *, overwrite: bool = False, option: str = "--out", job: d
                 "into it (the files an earlier cslbench job wrote there are replaced, others kept)"
             )
     return p
+
+
+def same_job(recorded, job: dict) -> bool:
+    """Whether the folder's ``recorded`` job is ``job``.  A fit's folder from before its identity
+    named the targets file by path (it held the file's sha256, so a new goal was another job) is
+    the same fit where everything else agrees: its cache resumes rather than being cleared."""
+    if recorded == job:
+        return True
+    if not isinstance(recorded, dict) or "targets_sha256" not in recorded or "targets" not in job:
+        return False
+    legacy = {k: v for k, v in job.items() if k not in ("targets", "seeds")}
+    return job.get("seeds") is None and {k: v for k, v in recorded.items() if k != "targets_sha256"} == legacy
 
 
 def read_manifest(folder: Path) -> dict:

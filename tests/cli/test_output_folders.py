@@ -262,3 +262,25 @@ def test_a_study_lists_the_files_it_wrote(tmp_path, monkeypatch):
     monkeypatch.setattr(study_command, "_run_study", lambda args: study(args, True))
     assert cli.main(["study", "dif", "--mode", "tension", "--out", str(other)]) == 130
     assert read_manifest(other)["files"] == ["dif.csv"]
+
+
+def test_a_fit_folder_of_before_resumes_with_a_new_goal(tmp_path, capsys):
+    """A calibrate folder written when its identity held the targets file's sha256 is taken by
+    the same fit (another goal, the same path): it resumes from its cache instead of asking for
+    --overwrite, which would clear it; another start set is still another job."""
+    from cslbench.cli import _parser, _resumable_job
+    from cslbench.io.output import check_output, write_manifest
+
+    out = tmp_path / "fit"
+    out.mkdir()
+    (out / "cache").mkdir()
+    targets = tmp_path / "t.toml"
+    targets.write_text('[[target]]\nquantity = "strength"\nvalue = 30.0\n')
+    argv = ["calibrate", "--targets", str(targets), "--free", "csl.G_s", "--out", str(out)]
+    job = _resumable_job(_parser().parse_args(argv))
+    before = {k: v for k, v in job.items() if k not in ("targets", "seeds")} | {"targets_sha256": "0" * 64}
+    write_manifest(out, ["cache/"], job=before)
+    assert check_output(out, job=job) == out
+    other = _resumable_job(_parser().parse_args([*argv, "--params", "cusatis2011-si"]))
+    with pytest.raises(ValueError, match=r"another job's results \(calibrate --free csl.G_s, with other params"):
+        check_output(out, job=other)
