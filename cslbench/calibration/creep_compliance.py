@@ -54,6 +54,7 @@ class CreepCompliance(AbstractQuantity):
         for i, t in enumerate(times):
             if isinstance(t, bool) or not isinstance(t, (int, float)):
                 raise ValueError(f"{where}: times_days[{i}] = {t!r} must be a number of days after loading")
+            self._check_time(where, f"times_days[{i}]", t, table.get("duration_days", max(times)))
         if len(set(times)) != len(times):
             raise ValueError(f"{where}: times_days = {times!r} repeats a time")
         base = {k: v for k, v in table.items() if k not in ("times_days", "value")}
@@ -65,18 +66,10 @@ class CreepCompliance(AbstractQuantity):
         from ..constants import CREEP_FIRST_HELD_DAYS, MAX_PER_DECADE
         from ..spec.options import CREEP_SOLVERS
 
-        t["time_days"] = _number(where, "time_days", t.get("time_days"), 0.0, 1e5)
-        if t["time_days"] < CREEP_FIRST_HELD_DAYS:
-            raise ValueError(
-                f"{where}: time_days = {t['time_days']!r} is before the creep run's first held time "
-                f"({CREEP_FIRST_HELD_DAYS:g} days after loading)"
-            )
+        t["time_days"] = self._check_time(where, "time_days", t.get("time_days"), None)
         t.setdefault("duration_days", t["time_days"])
         t["duration_days"] = _number(where, "duration_days", t["duration_days"], CREEP_FIRST_HELD_DAYS, 1e5)
-        if t["time_days"] > t["duration_days"] * (1 + 1e-12):
-            raise ValueError(
-                f"{where}: time_days = {t['time_days']:g} is after the run's end, duration_days = {t['duration_days']:g}"
-            )
+        self._check_time(where, "time_days", t["time_days"], t["duration_days"])
         for key, lo, hi in (("age_days", 0.0, 1e5), ("l_a", 0.0, 1e3), ("l_c", 0.0, 1e3)):
             if key in t:
                 t[key] = _number(where, key, t[key], lo, hi)
@@ -89,6 +82,22 @@ class CreepCompliance(AbstractQuantity):
             raise ValueError(f"{where}: per_decade = {pd_!r} must be an integer in [1, {MAX_PER_DECADE}]")
         if t.get("solver", "exponential") not in CREEP_SOLVERS:
             raise ValueError(f"{where}: solver = {t['solver']!r} must be one of {list(CREEP_SOLVERS)}")
+
+    @staticmethod
+    def _check_time(where, key, t, duration):
+        """``t`` (days after loading) as a float within the run: after its first held time, by
+        its end ``duration`` (``ValueError`` naming ``key`` else)."""
+        from ..constants import CREEP_FIRST_HELD_DAYS
+
+        t = _number(where, key, t, 0.0, 1e5)
+        if t < CREEP_FIRST_HELD_DAYS:
+            raise ValueError(
+                f"{where}: {key} = {t!r} is before the creep run's first held time "
+                f"({CREEP_FIRST_HELD_DAYS:g} days after loading)"
+            )
+        if isinstance(duration, (int, float)) and not isinstance(duration, bool) and t > duration * (1 + 1e-12):
+            raise ValueError(f"{where}: {key} = {t:g} is after the run's end, duration_days = {duration:g}")
+        return t
 
     def runs(self, target):
         opts = {k: target.option(k) for k in CREEP_FIELDS if k != "time_days"}

@@ -468,6 +468,8 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
     held: list[Evaluation] = []  # broyden: the Jacobian held from the last accepted point
 
     def jacobian_at(x):
+        if sum(k == "values" for k, _ in evals) >= max_iter:
+            raise _Budget  # no values evaluation may follow: a derivative here would be spent for nothing
         if jacobian == "broyden" and held and held[-1].jacobian is not None:
             ev = problem.evaluate(x)  # an accepted point: its values are cached
             if ev.error is None:

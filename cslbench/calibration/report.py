@@ -112,7 +112,7 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
         dev = v1 / t.value - 1.0
         before, after = (f"{v:.4g} ± {e:.2g}" if e > 0 else f"{v:.4g}" for v, e in ((v0, e0), (v1, e1)))
         lines.append(
-            f"| {t.label} ({t.unit}) | {run} | {t.value:.4g} | {t.tolerance_text} | {before} | {after} | {dev:+.2%} | "
+            f"| {t.label} ({t.unit}) | {run} | {t.value:.4g} | {t.tolerance_text} | {before} | {after} | {100 * dev:+.3g}% | "
             f"{'yes' if ok else '**no**'} |"
         )
     if best.scatter is not None:

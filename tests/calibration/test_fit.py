@@ -362,3 +362,14 @@ def test_an_entry_under_the_former_key_is_read_and_written_again(tmp_path):
     assert getattr(p, "computed", 0) == 0
     np.testing.assert_array_equal(ev.values, v)
     assert (tmp_path / "cache" / f"values-{p._key(p.x0, 'values')}.json").is_file()
+
+
+def test_no_derivative_is_spent_once_the_budget_is_reached(tmp_path):
+    """At the --max-iter stop the fit takes no derivative evaluation at the last point: no values
+    evaluation could follow it (one run per free parameter, spent for nothing)."""
+    problem = _problem(tmp_path)
+    best, evals, reason = fit(problem, max_iter=1)
+    assert reason.startswith("budget") and [k for k, _ in evals] == ["values"]
+    best, evals, reason = fit(_problem(tmp_path / "two"), max_iter=2)
+    kinds = [k for k, _ in evals]
+    assert kinds.count("values") == 2 and kinds[-1] == "values"
