@@ -41,6 +41,10 @@ forward-mode derivative is exact for the branch it is on but does not describe t
 over a step of the fit where a step snapped back or was accepted unconverged (measured: the
 wrong sign for the strength against G_s through stepped relaxation, 10^7 MPa through dynamic
 relaxation, docs/calibration.md).  The difference over 5 % is a secant across the failures."""
+AT_BOUND = 1e-3
+"""A free parameter within this of a bound, in log p (0.1 %), is at it: the trust-region
+reflective method keeps its iterates strictly inside the bounds, and stops (xtol) a few 1e-4
+short of one it is pressed against (measured: G_s 3.5e-4 above its long-strut bound)."""
 BOUND_FACTOR = 10.0
 """Default bounds of a free parameter: its start value divided and multiplied by this."""
 
@@ -536,7 +540,7 @@ def missed(problem: Problem, best: Evaluation, evals, reason: str) -> list[str]:
     law_bounds = {(b.name, b.side): b for b in problem.admissible}
     for name, x, lo, hi in zip(problem.free, best.x, problem.lower, problem.upper):
         for side, bound in (("lower", lo), ("upper", hi)):
-            if abs(x - bound) <= 1e-6:
+            if abs(x - bound) <= AT_BOUND:
                 law = law_bounds.get((name, side))
                 why.append(
                     law.sentence()

@@ -73,3 +73,17 @@ def test_the_stop_names_an_active_admissibility_bound():
     (sentence,) = missed(problem, best, [("values", best)], "optimiser converged")
     assert "csl.G_s at its lower bound" in sentence and "l_s = 2 α E0 G_s/σ_s²" in sentence
     assert "long_strut_margin=0.99" in sentence
+
+
+def test_a_fit_stopped_just_inside_the_bound_is_at_it():
+    """The trust-region method stops strictly inside a bound it is pressed against (measured on
+    the 30 MPa example: G_s 3.5e-4 above its long-strut bound): that is the bound, named; a
+    parameter 1 % inside is not."""
+    target = Target(quantity="strength", value=30.0, tolerance=0.03)
+    problem = Problem([target], ["csl.G_s"], PS, particles_scale=0.15, seed=0, lattices=[STRUT])
+    near = Evaluation(problem.lower + 3.5e-4, np.array([44.58]))
+    (sentence,) = missed(problem, near, [("values", near)], "optimiser stopped short")
+    assert "csl.G_s at its lower bound" in sentence
+    inside = Evaluation(problem.lower + 0.01, np.array([44.58]))
+    (sentence,) = missed(problem, inside, [("values", inside)], "optimiser stopped short")
+    assert "lower bound" not in sentence and "no better point" in sentence
