@@ -292,9 +292,10 @@ class Problem:
     def _rows(test, res) -> RunRows:
         """What the quantities read of the result ``res`` of the spec ``test``."""
         from ..spec import CreepTest
+        from .creep_compliance import CreepCompliance
 
         if isinstance(test, CreepTest):
-            return RunRows.from_result(res, columns=("time_after_loading_d", "compliance_per_MPa"))
+            return RunRows.from_result(res, columns=CreepCompliance.columns)
         shape = registry.shape(test.specimen, "specimen").scaled(test.particles_scale)
         return RunRows.from_result(res, shape.loaded_area_mm2, shape.gauge_mm, shape.ligament_area_mm2)
 
@@ -303,7 +304,7 @@ class Problem:
         seed): in this process for one seed, on the Dask sweep (parallel, cached under the
         calibration's cache) for an ensemble."""
         needed = sorted(needed, key=lambda ks: (ks[0], -1 if ks[1] is None else ks[1]))
-        if not self.parallel or len({k for _, k in needed}) <= 1:
+        if not self.parallel or len({k for _, k in needed if k is not None}) <= 1:  # None: a strut run
             return {(k, seed): self._run(self.runs[k], ps, seed=seed) for k, seed in needed}
         import tempfile
 

@@ -14,7 +14,7 @@ from .. import cli_checks, registry
 from ..io.output import staged
 from ..spec.free import check_free
 from .fit import Problem, check_jacobian, fit, missed
-from .report import write_figures, write_history, write_report
+from .report import seeds_text, write_figures, write_history, write_report
 from .targets import load_targets
 
 
@@ -134,14 +134,10 @@ def calibrate(
 def _header(problem, best, start, targets, how: str, reason: str) -> str:
     """``params.toml``'s header: where the set came from, the lattice, the stop, and for a seed
     ensemble each target's mean ± standard error."""
-    if len(problem.seeds) == 1:
-        lattice = f"seed {problem.seed}"
-    else:
-        lattice = f"the mean over seeds {', '.join(map(str, problem.seeds))}"
     lines = [
         "Written by cslbench calibrate: a complete parameter set (--params FILE).",
         f"Start set: {start.source}; targets: {Path(targets).name}; free: {', '.join(problem.free)};",
-        f"lattice particles_scale {problem.particles_scale:g}, {lattice}; method {how}; stop: {reason.rstrip('.')}.",
+        f"lattice particles_scale {problem.particles_scale:g}, {seeds_text(problem)}; method {how}; stop: {reason.rstrip('.')}.",
     ]
     if best.scatter is not None:
         each = zip(problem.targets, best.values, problem.scatter_of(best))

@@ -471,10 +471,6 @@ class WorkOfFracture(_Notched):
         return y.size
 
 
-ELASTIC_QUANTITIES = ("modulus", "poisson")
-"""The built-in quantities of the elastic branch (``ElasticQuantity``s)."""
-
-
 def quantity(name) -> AbstractQuantity:
     """The quantity registered as ``name`` (``cslbench.registry.quantities``), an instance; a
     quantity instance is returned as is."""

@@ -81,7 +81,8 @@ def _sensitivity_rows(problem, ev: Evaluation) -> list[str]:
     return rows
 
 
-def _seeds(problem: Problem) -> str:
+def seeds_text(problem: Problem) -> str:
+    """The lattices of a fit, in words: its seed, or its seeds and that each target is their mean."""
     if len(problem.seeds) == 1:
         return f"seed {problem.seed}"
     return f"seeds {', '.join(map(str, problem.seeds))} (each target their mean)"
@@ -97,7 +98,7 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
         f"{problem.lattice_runs} runs computed in this session"
         + (" (the rest from the cache)" if problem.lattice_runs < len(evals) else "")
         + f", {wall_s:.0f} s.",
-        f"Lattice: particles_scale {problem.particles_scale:g}, {_seeds(problem)}. "
+        f"Lattice: particles_scale {problem.particles_scale:g}, {seeds_text(problem)}. "
         f"Start set: `{problem.start.source}`.",
         "",
         "## Targets",

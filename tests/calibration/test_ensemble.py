@@ -107,7 +107,7 @@ def test_a_bad_seed_list_is_refused(seeds, message):
 def test_the_parallel_sweep_gives_the_runs_in_process(tmp_path):
     """Two seeds' explicit runs of the 0.15 prism on the Dask sweep measure what the same runs
     give in this process (to the 10 digits results.csv keeps), and a second evaluation reads
-    them from the sweep's cache (measured: 23 s on the sweep, 19 s in process, 2 cores)."""
+    them from the sweep's cache."""
     target = Target("modulus", 21000.0, 0.01, mode="tension", rate_per_s=1.0, integrator="explicit")
     ps = materials.parameter_set("cusatis2011-si")
     got = []
