@@ -3,7 +3,8 @@ the quasi-static rate to 80 % past the peak): a forward run of each inertia-free
 the same run with the derivatives along p = 3 parameters (forward-mode JAX through every chunk
 or load step), their ratio (goal <= 1 + p), an evaluation of one strength target against its
 run alone (a short explicit run in tension, so that the set-up, spec, lattice, protocol, law and
-measurement, weighs the most it can; goal <= 1.3), and, with ``--whole``, a whole 3-parameter
+measurement, weighs the most it can; goal <= 1.3), the same for a two-seed ensemble, whose runs
+go in parallel on the fit's Dask cluster, against its longest run (goal <= 1.3), and, with ``--whole``, a whole 3-parameter
 calibration against the paper's targets of ``dilger-calibrated`` (free G_s, G_t, c0 from
 ``cusatis2011-si``; the shipped set frees four, docs/calibration.md) (goal <= 15 min on 2 cores).
 
@@ -68,15 +69,52 @@ def evaluation_overhead(s: float) -> dict:
     }
 
 
+def ensemble_overhead(s: float, seeds=(0, 1), fresh: bool = False) -> dict:
+    """The same as ``evaluation_overhead`` for a seed ensemble, whose runs go in parallel on the
+    fit's Dask cluster: an evaluation at a new point, the cluster started and its workers'
+    steps compiled by a first one, against the longest of its runs alone (each run's
+    ``wall_time_s`` in its sweep entry's meta.json).  ``fresh``: the cluster closed before the
+    timed evaluation, which then starts one of its own, as each evaluation did before the fit
+    kept its cluster (the baseline, measured in the same run)."""
+    import json
+
+    import materials
+    from cslbench.calibration.fit import Problem
+    from cslbench.calibration.targets import Target
+
+    ps = materials.parameter_set("cusatis2011-si")
+    target = Target("strength", 5.0, mode="tension", rate_per_s=1.0, integrator="explicit")
+    with tempfile.TemporaryDirectory() as cache:
+        problem = Problem([target], ("csl.G_s",), ps, particles_scale=s, seeds=seeds, cache=cache)
+        try:
+            problem.evaluate(problem.x0)  # starts the cluster, compiles on each worker
+            entries = set((problem.cache / "runs").iterdir())
+            if fresh:
+                problem.close()
+            ev = problem.evaluate(problem.x0 + 0.05)
+            new = set((problem.cache / "runs").iterdir()) - entries
+            runs = [json.loads((d / "meta.json").read_text())["wall_time_s"] for d in new]
+        finally:
+            problem.close()
+    return {
+        "case": f"ensemble of {len(seeds)} seeds{', fresh cluster' if fresh else ''} / its longest run",
+        "particles_scale": s,
+        "seconds": ev.wall_s,
+        "run_seconds": max(runs),
+        "ratio_to_run": ev.wall_s / max(runs),
+        "goal_ratio": 1.3,
+    }
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles-scale", type=float, default=0.15)
     ap.add_argument("--whole", action="store_true", help="also time the whole calibration (about 15 min)")
-    ap.add_argument("--evaluation-only", action="store_true", help="only the evaluation against its run alone")
+    ap.add_argument("--evaluation-only", action="store_true", help="only the evaluations against their runs alone")
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     s = args.particles_scale
-    records = [evaluation_overhead(s)]
+    records = [evaluation_overhead(s), ensemble_overhead(s), ensemble_overhead(s, fresh=True)]
     for integrator in () if args.evaluation_only else ("dynamic-relaxation", "stepped-relaxation"):
         # a first run of each kind compiles; the timed ones reuse the compiled steps
         _timed(integrator=integrator, particles_scale=s)

@@ -132,6 +132,18 @@ TABLES = [
         ],
     ),
     (
+        "calibration_evaluation",
+        "Calibration: an evaluation at a new point against its runs alone (one seed; a two-seed ensemble on the fit's Dask cluster, and on a fresh cluster as before the fit kept one)",
+        "python benchmarks/calibration.py --evaluation-only --json benchmarks/results/calibration_evaluation.json",
+        [
+            ("case", "case", "{}"),
+            ("evaluation (s)", "seconds", "{:.1f}"),
+            ("run alone (s)", "run_seconds", "{:.1f}"),
+            ("ratio", "ratio_to_run", "{:.2f}"),
+            ("goal", "goal_ratio", "≤ {}"),
+        ],
+    ),
+    (
         "quasistatic",
         "Inertia-free runs: the converged equilibrium integrator against dynamic relaxation, same cases",
         "python benchmarks/quasistatic.py --json benchmarks/results/quasistatic.json",

@@ -67,6 +67,10 @@ class AbstractIntegrator(eqx.Module):
     ``interfaces.AbstractLatticeSpecimen`` for a lattice)."""
     protocol_type: ClassVar[type]
     """The protocol interface it reads."""
+    revision: ClassVar[int] = 1
+    """Bumped when a change of the integrator's code changes its results: the cache keys of
+    runs on it (a study's sweep, a calibration's evaluations) include a revision above 1, so
+    entries of an earlier revision are computed again (``spec.base.AbstractTest.revisions``)."""
 
     @classmethod
     def from_options(cls, **options) -> AbstractIntegrator:

@@ -33,7 +33,11 @@ def loading_frequency(specimen, material, protocol) -> float:
     if not np.any(u):
         raise ValueError("the protocol prescribes no motion: no loading mode to relax")
     u[free] = spla.splu(K[free][:, free].tocsc()).solve(-(K[free][:, pdof] @ u[pdof]))
-    return math.sqrt(float(u @ (K @ u)) / float(u @ (m * u)))
+    omega = math.sqrt(float(u @ (K @ u)) / float(u @ (m * u)))
+    # to 12 digits: the sparse solve's last digits change with the BLAS's thread count (a Dask
+    # worker runs with one), and a relaxation amplifies a change of ω in its 16th digit into
+    # 0.7 % of the 0.5 prism's peak; 12 digits are far finer than the drive needs
+    return float(f"{omega:.12g}")
 
 
 class DynamicRelaxation(AbstractIntegrator):
@@ -65,6 +69,8 @@ class DynamicRelaxation(AbstractIntegrator):
             derivatives are those of the relaxation with its settings held.
         refine: K drives the protocol over K × ``periods`` (default 1): K times less drag.
     """
+
+    revision: ClassVar[int] = 2  # 2: ω to 12 digits (loading_frequency)
 
     specimen_type: ClassVar[type] = AbstractLatticeSpecimen
     protocol_type: ClassVar[type] = AbstractLatticeProtocol

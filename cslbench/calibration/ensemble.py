@@ -27,14 +27,15 @@ def workers_for(count: int) -> int:
     return max(1, min(count, os.cpu_count() or 1))
 
 
-def sweep_results(tests: list, cache: Path) -> tuple[list, int]:
-    """Run the specs ``tests`` on a local Dask cluster (``run_sweep``, its entries under
-    ``cache``); returns (a ``Result`` per test, in order, the number computed rather than read
-    from the cache).  A failed run is a ``ValueError`` naming it (the evaluation's error)."""
+def sweep_results(tests: list, cache: Path, cluster) -> tuple[list, int]:
+    """Run the specs ``tests`` on ``cluster`` (a ``jobs.sweep.Cluster``, kept open across a
+    fit's evaluations) by ``run_sweep``, its entries under ``cache``; returns (a ``Result`` per
+    test, in order, the number computed rather than read from the cache).  A failed run is a
+    ``ValueError`` naming it (the evaluation's error)."""
     from ..io.results import Result
     from ..jobs.sweep import run_sweep
 
-    records = run_sweep(tests, cache, workers=workers_for(len(tests)))
+    records = run_sweep(tests, cache, cluster=cluster)
     failed = [r for r in records if r.get("status") == "failed"]
     if failed:
         test = failed[0]["test"]

@@ -116,6 +116,29 @@ class Problem:
             for inputs in t.runs():
                 self.runs.setdefault(run_key(inputs), inputs)
         self.lattice_runs = 0
+        # the revisions above 1 of the runs' integrators (spec.base.AbstractTest.revisions): in
+        # the cache keys, so that an evaluation of an earlier revision is computed again
+        self.revisions = {k: v for i in self.runs.values() for k, v in self._test(i, start).revisions().items()}
+        self._cluster = None  # the ensemble's Dask cluster, started by its first sweep
+
+    def check_runs(self) -> None:
+        """Every run of the targets built as its spec at the start set (so checked), and a creep
+        run's held stress checked against its strut's strength there: a target that cannot run
+        is the caller's ``ValueError`` naming it, before the first evaluation."""
+        from ..jobs.strut_creep import held_stress_refusal
+
+        for t in self.targets:
+            for inputs in t.runs():
+                test = self._test(inputs, self.start)
+                refusal = held_stress_refusal(test) if inputs.get("kind") == "creep" else None
+                if refusal is not None:
+                    raise ValueError(f"target {t.label!r}: {refusal} (at the start set)")
+
+    def close(self) -> None:
+        """Close the ensemble's Dask cluster, if one was started (``calibrate`` does, at the end)."""
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
 
     @property
     def goals(self) -> np.ndarray:
@@ -144,14 +167,20 @@ class Problem:
         if self.held_scatter is None and ev.error is None and ev.scatter is not None:
             self.held_scatter = self.scatter_of(ev)
 
-    def residuals(self, v) -> np.ndarray:
-        """Weighted relative residuals √w (v/V − 1) · tol/√(tol² + (se/V)²), se the held standard
+    def residual_scale(self) -> np.ndarray:
+        """d residual / d value per target: √w / V · tol/√(tol² + (se/V)²), se the held standard
         error of a seed ensemble's mean (the factor is 1 for one seed: a target as noisy as its
-        tolerance counts half); a failed evaluation counts as 10 per target."""
-        r = self.sqrt_weights * (np.asarray(v) / self.goals - 1.0)
+        tolerance counts half).  The Jacobian of the residuals is this times the targets'."""
+        scale = self.sqrt_weights / self.goals
         if self.held_scatter is not None:
             tol = np.array([t.tolerance for t in self.targets])
-            r = r * tol / np.sqrt(tol**2 + (self.held_scatter / np.abs(self.goals)) ** 2)
+            scale = scale * tol / np.sqrt(tol**2 + (self.held_scatter / np.abs(self.goals)) ** 2)
+        return scale
+
+    def residuals(self, v) -> np.ndarray:
+        """Weighted relative residuals (v − V) · ``residual_scale()``, √w (v/V − 1) for one
+        seed; a failed evaluation counts as 10 per target."""
+        r = self.residual_scale() * (np.asarray(v) - self.goals)
         return np.where(np.isfinite(r), r, 10.0)
 
     def met_each(self, v, scatter=None) -> list[bool]:
@@ -209,6 +238,8 @@ class Problem:
                 for j in wanted
             ],
         }
+        if self.revisions:  # only where an integrator's revision is above 1: other keys stay as they were
+            d["revisions"] = self.revisions
         if kind == "jacobian":  # with respect to what, and where each row comes from (derivative_caveat)
             d["free"] = list(self.free)
             d["derivatives"] = "jax where the steps converged, else secants" if forward else "secants only"
@@ -252,7 +283,8 @@ class Problem:
             if cached is not None:
                 return cached
             legacy = self.cache / f"{kind}-{self._legacy_key(x, kind, only, forward)}.json"
-            cached = read_entry(legacy) if legacy.is_file() else None
+            # an entry from before the spec keys knows no revision: not read where one is above 1
+            cached = read_entry(legacy) if legacy.is_file() and not self.revisions else None
             if cached is not None:
                 write_entry(path, cached)
                 return cached
@@ -308,12 +340,15 @@ class Problem:
             return {(k, seed): self._run(self.runs[k], ps, seed=seed) for k, seed in needed}
         import tempfile
 
-        from .ensemble import SWEEP_CACHE, sweep_results
+        from ..jobs.sweep import Cluster
+        from .ensemble import SWEEP_CACHE, sweep_results, workers_for
 
         tests = [self._test(self.runs[k], ps, seed=seed) for k, seed in needed]
+        if self._cluster is None:  # one for the fit: its workers keep their compiled steps and lattices
+            self._cluster = Cluster(workers=workers_for(len(tests)))
         with tempfile.TemporaryDirectory() as tmp:
             where = Path(tmp) if self.cache is None else self.cache / SWEEP_CACHE
-            results, computed = sweep_results(tests, where)
+            results, computed = sweep_results(tests, where, self._cluster)
             self.lattice_runs += computed
             return {ks: self._rows(t, r) for ks, t, r in zip(needed, tests, results)}
 
@@ -442,9 +477,11 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
 
     ``max_iter`` bounds the evaluations of the targets (each one lattice run per target's run;
     with derivatives, one more per run).  ``jacobian`` (``JACOBIANS``, gradient method only):
-    ``"auto"`` or ``"broyden"``.  The stop reason is ``"targets met"``, ``"budget"``
-    (``max_iter`` evaluations), the optimiser's own convergence message, or
-    ``"interrupted"``.  ``history(evaluations)`` is called after every evaluation."""
+    ``"auto"`` or ``"broyden"``.  The stop reason is ``"targets met"`` (each within its
+    tolerance), ``"budget"`` (``max_iter`` evaluations), the optimiser's own convergence
+    message, or ``"interrupted"``; where the fit ends otherwise with every target within its
+    tolerance plus its seeds' standard error, it starts "targets met within their standard
+    errors".  ``history(evaluations)`` is called after every evaluation."""
     import scipy.optimize as so
 
     if method not in METHODS:
@@ -466,7 +503,9 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
         ev = problem.evaluate(x)
         problem.hold_scatter(ev)
         record("values", ev)
-        if ev.error is None and problem.met(ev.values, ev.scatter):
+        # the fit goes on while a target is outside its own tolerance; within it plus a seed
+        # ensemble's standard error counts as met only where the fit ends (below)
+        if ev.error is None and problem.met(ev.values):
             raise TargetsMet
         return problem.residuals(ev.values)
 
@@ -489,9 +528,11 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
         record("jacobian", ev)
         if ev.jacobian is None:
             at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, np.exp(x)))
-            what = "runs" if jacobian == "broyden" else "derivative runs"
+            # where the values' own runs failed at x, those are what failed, not their derivatives
+            values_failed = any(k == "values" and e.error and np.array_equal(e.x, x) for k, e in evals)
+            what = "runs" if jacobian == "broyden" or values_failed else "derivative runs"
             raise ValueError(f"the {what} failed at {at}: {ev.error}")
-        return (problem.sqrt_weights / problem.goals)[:, None] * ev.jacobian
+        return problem.residual_scale()[:, None] * ev.jacobian  # the residuals' own weighting
 
     reason = None
     try:
@@ -530,37 +571,9 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
     if not vals:
         raise RuntimeError("no evaluation of the targets succeeded: " + (evals[-1][1].error if evals else "none ran"))
     best = min(vals, key=lambda ev: float(np.sum(problem.residuals(ev.values) ** 2)))
+    if reason != "targets met" and not reason.startswith("interrupted") and problem.met(best.values, best.scatter):
+        reason = f"targets met within their standard errors over the seeds (the fit stopped: {reason})"
     return best, evals, reason
-
-
-def missed(problem: Problem, best: Evaluation, evals, reason: str) -> list[str]:
-    """One sentence per target the fit did not meet: its value against the goal and why the
-    fit stopped there (a free parameter at a bound, evaluations the law refused, the budget,
-    or none of these: the optimiser found no better point)."""
-    why = []
-    law_bounds = {(b.name, b.side): b for b in problem.admissible}
-    for name, x, lo, hi in zip(problem.free, best.x, problem.lower, problem.upper):
-        for side, bound in (("lower", lo), ("upper", hi)):
-            if abs(x - bound) <= AT_BOUND:
-                law = law_bounds.get((name, side))
-                why.append(
-                    law.sentence()
-                    if law is not None
-                    else f"{name} at its {side} bound {math.exp(bound):.4g} (the targets file's [bounds])"
-                )
-    refused = [ev.error for _, ev in evals if ev.error]
-    if refused:
-        hint = "; set csl.long_strut_margin to admit them" if any("long_strut_margin" in e for e in refused) else ""
-        why.append(f"{len(refused)} evaluation(s) refused by the runs, the first: {refused[0][:160]}{hint}")
-    if reason.startswith("budget"):
-        why.append("the iteration limit (--max-iter)")
-    if not why:
-        why.append("the optimiser found no better point (the targets may be out of reach of these free parameters)")
-    return [
-        f"{t.label} = {v:.4g} {t.unit}, goal {t.value:g} ± {t.tolerance_text}: " + "; ".join(why)
-        for t, v, ok in zip(problem.targets, best.values, problem.met_each(best.values, best.scatter))
-        if not ok
-    ]
 
 
 def _simplex(problem: Problem) -> np.ndarray:

@@ -13,8 +13,8 @@ from materials.free import values
 from .. import cli_checks, registry
 from ..io.output import staged
 from ..spec.free import check_free
-from .fit import Problem, check_jacobian, fit, missed
-from .report import seeds_text, write_figures, write_history, write_report
+from .fit import Problem, check_jacobian, fit
+from .report import missed, seeds_text, write_figures, write_history, write_report
 from .targets import load_targets
 
 
@@ -53,7 +53,7 @@ def calibrate(
     interrupted, each target's value and whether it is met, the fitted values), and ``cache/``
     (every complete evaluation, checksummed: the same call resumes from it).  Returns {"parameters", "best", "evaluations", "reason",
     "wall_time_s", "files", "problem", "missed"}; "missed" has a sentence per target not met
-    (``calibration.fit.missed``: why), empty when every target is met.  An interrupt stops the
+    (``calibration.report.missed``: why), empty when every target is met.  An interrupt stops the
     fit: the files are written for the best point so far and "reason" starts with "interrupted"."""
     start = time.perf_counter()
     check_jacobian(jacobian, method)
@@ -70,19 +70,7 @@ def calibrate(
     if unread:  # its column of the Jacobian would be zero: a fit that cannot move it
         raise ValueError(f"free = {unread[0]!r} is read by none of the targets' laws {laws}: freeing it moves nothing")
     out = Path(out)
-    # each target's lattice placed once before any evaluation: a scale too small for the mix
-    # is refused here, naming particles_scale, not scored as failed evaluations; their struts
-    # give the law's admissible region (calibration.admissible)
-    from ..spec.build import placed_geometry
-
-    every = (seed,) if seeds is None else seeds
-    lattices = [
-        placed_geometry(specimen, s, scale)[0].struts()
-        for specimen, scale, s in sorted(
-            {(t.specimen, t.particles_scale or particles_scale, s) for t in target_list for s in (t.seeds or every)}
-        )
-        if specimen != "strut"  # a strut test's strut is its own (a creep target's l_a + l_c)
-    ]
+    lattices = _placed_lattices(target_list, particles_scale, (seed,) if seeds is None else seeds)
     try:
         problem = Problem(
             target_list,
@@ -100,10 +88,26 @@ def calibrate(
         if "[bounds]" not in str(err):
             raise
         raise ValueError(f"targets = {str(Path(targets))!r}: {err}") from None  # the file that gave the bounds
+    try:
+        problem.check_runs()
+    except ValueError as err:
+        raise ValueError(f"targets = {str(Path(targets))!r}: {err}") from None
     out.mkdir(parents=True, exist_ok=True)
-    best, evals, reason = fit(
-        problem, method=method, max_iter=max_iter, jacobian=jacobian, history=lambda e: write_history(problem, e, out)
-    )
+    try:
+        best, evals, reason = fit(
+            problem,
+            method=method,
+            max_iter=max_iter,
+            jacobian=jacobian,
+            history=lambda e: write_history(problem, e, out),
+        )
+    finally:
+        try:
+            problem.close()
+        except KeyboardInterrupt:
+            # during the cluster's shutdown, after the fit stopped: what it found is written
+            # all the same (a second interrupt stops that too)
+            pass
     first = next(ev for kind, ev in evals if kind == "values")
     how = method if jacobian == "auto" or method != "gradient" else f"{method} (jacobian {jacobian})"
     fitted = problem.parameters(best.x)
@@ -129,6 +133,22 @@ def calibrate(
         "problem": problem,
     }
     return result
+
+
+def _placed_lattices(targets, particles_scale, seeds) -> list:
+    """The struts (``StrutGeometry``) of each lattice the ``targets`` run on (their own
+    ``particles_scale`` and ``seeds``, else these), each placed once before any evaluation: a
+    scale too small for the mix is refused here, naming particles_scale, not scored as failed
+    evaluations; their struts give the law's admissible region (calibration.admissible)."""
+    from ..spec.build import placed_geometry
+
+    return [
+        placed_geometry(specimen, s, scale)[0].struts()
+        for specimen, scale, s in sorted(
+            {(t.specimen, t.particles_scale or particles_scale, s) for t in targets for s in (t.seeds or seeds)}
+        )
+        if specimen != "strut"  # a strut test's strut is its own (a creep target's l_a + l_c)
+    ]
 
 
 def _header(problem, best, start, targets, how: str, reason: str) -> str:

@@ -4,12 +4,13 @@ derivatives predicted each step) and the figures."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .fit import Evaluation, Problem
+from .fit import AT_BOUND, Evaluation, Problem
 
 PINNED = 1e-2
 """A direction in log-parameter space whose singular value is below this fraction of the
@@ -157,7 +158,7 @@ def write_report(problem: Problem, best: Evaluation, first: Evaluation, evals, r
                 f"| target | {head} | derivative |",
             ]
             lines += ["|---|" + "---|" * (len(free) + 1)] + _sensitivity_rows(problem, ev) + [""]
-        jac_r = (problem.sqrt_weights / problem.goals)[:, None] * last.jacobian
+        jac_r = problem.residual_scale()[:, None] * last.jacobian
         cond, notes = unpinned(problem, jac_r)
         lines += [f"Condition number of the weighted residuals' Jacobian (log-parameters): {cond:.3g}."]
         lines += (
@@ -245,3 +246,33 @@ def write_figures(problem: Problem, first: Evaluation, best: Evaluation, evals, 
     fig.savefig(Path(out) / "curves.png", dpi=120)
     plt.close(fig)
     return ["convergence.png", "curves.png"]
+
+
+def missed(problem: Problem, best: Evaluation, evals, reason: str) -> list[str]:
+    """One sentence per target the fit did not meet: its value against the goal and why the
+    fit stopped there (a free parameter at a bound, evaluations the law refused, the budget,
+    or none of these: the optimiser found no better point)."""
+    why = []
+    law_bounds = {(b.name, b.side): b for b in problem.admissible}
+    for name, x, lo, hi in zip(problem.free, best.x, problem.lower, problem.upper):
+        for side, bound in (("lower", lo), ("upper", hi)):
+            if abs(x - bound) <= AT_BOUND:
+                law = law_bounds.get((name, side))
+                why.append(
+                    law.sentence()
+                    if law is not None
+                    else f"{name} at its {side} bound {math.exp(bound):.4g} (the targets file's [bounds])"
+                )
+    refused = [ev.error for _, ev in evals if ev.error]
+    if refused:
+        hint = "; set csl.long_strut_margin to admit them" if any("long_strut_margin" in e for e in refused) else ""
+        why.append(f"{len(refused)} evaluation(s) refused by the runs, the first: {refused[0][:160]}{hint}")
+    if reason.startswith("budget"):
+        why.append("the iteration limit (--max-iter)")
+    if not why:
+        why.append("the optimiser found no better point (the targets may be out of reach of these free parameters)")
+    return [
+        f"{t.label} = {v:.4g} {t.unit}, goal {t.value:g} ± {t.tolerance_text}: " + "; ".join(why)
+        for t, v, ok in zip(problem.targets, best.values, problem.met_each(best.values, best.scatter))
+        if not ok
+    ]

@@ -100,7 +100,8 @@ def _calibrate(args) -> int:
     fitted = values(res["parameters"], problem.free)
     print("fitted: " + ", ".join(f"{n} = {v:.6g}" for n, v in zip(problem.free, fitted)))
     print(f"stop: {res['reason']}")
-    print(f"wrote {args.out}/: " + ", ".join(res["files"]) + f" ({len(res['evaluations'])} evaluations)")
+    n = len(res["evaluations"])
+    print(f"wrote {args.out}/: " + ", ".join(res["files"]) + f" ({n} evaluation{'' if n == 1 else 's'})")
     if res["reason"].startswith("interrupted"):
         print(
             f"cslbench calibrate: {res['reason']}; the best point so far is in {args.out}, a rerun resumes",

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 import materials
 from integrators import StrutControl
 
@@ -29,34 +27,53 @@ def creep_test(law="ms", **options) -> Result:
     return run_creep_test(CreepTest.create(law=law, **options))
 
 
-def run_creep_test(test) -> Result:
-    """The creep test ``test`` (``spec.CreepTest``) run; its result carries the test (its
-    ``save`` writes ``spec.toml``)."""
-    law, stress_MPa, age_days, l_a, l_c = test.law, test.stress_MPa, test.age_days, test.l_a, test.l_c
-    solver, per_decade, duration_days = test.solver, test.per_decade, test.duration_days
-    ps = test.parameters
+def held_stress_refusal(test) -> str | None:
+    """Why the strut of the creep test ``test`` (``spec.CreepTest``) cannot hold its
+    ``stress_MPa`` (at or beyond its compressive strength σ_c, or its tensile strength σ_t), or
+    None where it can.  ``run_creep_test`` refuses such a test; a calibration asks before its
+    first run."""
+    ps, stress_MPa = test.parameters, test.stress_MPa
     if stress_MPa < 0 and -stress_MPa >= ps.csl.sigma_c:
         # under compression the boundary hardens (K_c > 0), so the run would go on, to tens of per cent
         # of strain, instead of failing as a tensile over-strength load does
-        raise PhysicsRefused(
+        return (
             f"stress_MPa = {stress_MPa:g} MPa is beyond the strut's compressive "
             f"strength sigma_c = {ps.csl.sigma_c:g} MPa: a creep test holds a stress below it"
         )
-    pr = protocols.creep(stress_MPa, duration_days * DAY, per_decade=per_decade)
-    material = registry.build_law(law, ps, pr, solver=solver)
-    strut = SingleStrut(l_a + l_c, l_a, l_a)
-    if stress_MPa > 0:
-        # an upper bound of the strut's tensile strength: σ_t raised by the rate factor at the
-        # loading ramp's rate (Eq 10); above it the ramp itself breaks the strut
-        E0 = float(np.asarray(material.elastic_stiffness(strut.struts))[0, 0])
-        ramp_rate = stress_MPa / E0 / float(pr.time[1] - pr.time[0])
-        ceiling = ps.csl.sigma_t * float(materials.strength.rate_factor(ramp_rate, l_a + l_c, ps.csl.c0, ps.csl.c1))
-        if stress_MPa >= ceiling:
-            raise PhysicsRefused(
-                f"stress_MPa = {stress_MPa:g} MPa is beyond the strut's tensile strength "
-                f"sigma_t = {ps.csl.sigma_t:g} MPa, {ceiling:.3g} MPa even at the loading ramp's rate "
-                f"({ramp_rate:.3g} 1/s): a creep test holds a stress below it"
-            )
+    if stress_MPa >= ps.csl.sigma_t:
+        # the loading ramp's rate raises the strength (Eq 10) and may carry the stress, but held
+        # the strain rate falls, the rate factor with it to 1, and the strut fails in the hold
+        return (
+            f"stress_MPa = {stress_MPa:g} MPa is beyond the strut's tensile strength sigma_t = "
+            f"{ps.csl.sigma_t:g} MPa, to which its strength falls once the stress is held: a creep "
+            "test holds a stress below it"
+        )
+    return None
+
+
+def _setup(test):
+    """(protocol, law, strut) of the creep test ``test``."""
+    pr = protocols.creep(test.stress_MPa, test.duration_days * DAY, per_decade=test.per_decade)
+    material = registry.build_law(test.law, test.parameters, pr, solver=test.solver)
+    return pr, material, SingleStrut(test.l_a + test.l_c, test.l_a, test.l_a)
+
+
+def run_creep_test(test) -> Result:
+    """The creep test ``test`` (``spec.CreepTest``) run; its result carries the test (its
+    ``save`` writes ``spec.toml``)."""
+    law, stress_MPa, age_days, l_a, l_c, solver = (
+        test.law,
+        test.stress_MPa,
+        test.age_days,
+        test.l_a,
+        test.l_c,
+        test.solver,
+    )
+    ps = test.parameters
+    refusal = held_stress_refusal(test)
+    if refusal is not None:
+        raise PhysicsRefused(refusal)
+    pr, material, strut = _setup(test)
     res = run(strut, material, StrutControl(refine=test.refine), pr, law_name=law)
     d = res.data.iloc[2:].reset_index(drop=True)  # drop the virgin row and the loading ramp
     t = d["time_s"].to_numpy() / DAY

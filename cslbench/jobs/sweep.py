@@ -25,20 +25,30 @@ RETRIES = 2
 """Times a run is tried again after its worker died (a run that raises is reported, not retried)."""
 
 
-def cache_key(test) -> str:
-    """sha256 (16 hex digits) of the test's spec text (``test.toml()``) and ``CACHE_VERSION``."""
-    return _key_of(test.toml())
+def cache_key(test, keep_stopped: bool = False) -> str:
+    """sha256 (16 hex digits) of the test's spec text (``test.toml()``) and ``CACHE_VERSION``,
+    of its integrator's revision where above 1 (``test.revisions()``) and of ``keep_stopped``
+    where it is set (``run_sweep``)."""
+    return _key_of(test.toml(), keep_stopped, test.revisions())
 
 
-def _key_of(spec: str) -> str:
-    text = json.dumps({"spec": spec, "version": CACHE_VERSION}, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+def _key_of(spec: str, keep_stopped: bool = False, revisions=None) -> str:
+    # each only where set: the keys of every other sweep stay as they were
+    body = {
+        "spec": spec,
+        "version": CACHE_VERSION,
+        **({"keep_stopped": True} if keep_stopped else {}),
+        **({"revisions": revisions} if revisions else {}),
+    }
+    return hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _call(text: str, directory: str) -> dict:
+def _call(text: str, directory: str, keep_stopped: bool = False) -> dict:
     """Run the test of the spec ``text`` into ``directory`` (written atomically: a temporary
     dir renamed at the end, so a killed run leaves no half entry).  Runs on a worker: the spec
-    travels as its text, which is what the key hashes."""
+    travels as its text, which is what the key hashes.  ``keep_stopped``: a lattice run that
+    finds no equilibrium within its cut-backs is kept with its rows so far (``meta.json``'s
+    "stopped" says why), not reported as failed."""
     from ..jobs.tests import run_test
     from ..spec import spec_from_text
 
@@ -46,7 +56,8 @@ def _call(text: str, directory: str) -> dict:
     tmp = final.with_name(final.name + ".partial")
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        run_test(spec_from_text(text, f"the cached spec {final.name}"), out=tmp)
+        test = spec_from_text(text, f"the cached spec {final.name}")
+        run_test(test, out=tmp, **({"keep_stopped": True} if keep_stopped else {}))
     except Exception as err:  # reported per run, the sweep goes on
         shutil.rmtree(tmp, ignore_errors=True)
         return {"status": "failed", "error": f"{type(err).__name__}: {err}", "traceback": traceback.format_exc()}
@@ -125,6 +136,75 @@ def check_params(params) -> None:
     materials.parameter_set(params, sections=registry.law_sections())
 
 
+class Cluster:
+    """A Dask client kept for several sweeps (a calibration's evaluations): its workers, their
+    compiled steps and their placed lattices are paid for once, not per sweep.  Started at the
+    first sweep that has work (``client()``), closed by ``close()`` or on leaving a ``with``
+    block, after which it cannot be used again.  ``scheduler``: address of a running Dask scheduler (``tcp://host:8786``); None
+    starts a local cluster of ``workers`` single-threaded workers (``processes=False``: threads
+    in this process, cheaper to start, for small sweeps and tests)."""
+
+    def __init__(self, *, scheduler: str | None = None, workers: int = 1, processes: bool = True):
+        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+            raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+        self.scheduler, self.workers, self.processes = scheduler, workers, processes
+        self._cluster = self._client = None
+        self._closed = False
+
+    def client(self):
+        """The client, the cluster started on the first call."""
+        if self._closed:
+            raise RuntimeError("this Cluster was closed: start another (Cluster(...)) for more sweeps")
+        if self._client is None:
+            from dask.distributed import Client, LocalCluster
+
+            # the workers' semaphores are the resource tracker's to clean, not the user's to read of
+            os.environ.setdefault("PYTHONWARNINGS", "ignore::UserWarning:multiprocessing.resource_tracker")
+            check_scheduler(self.scheduler)
+            if self.scheduler is None:
+                # ":0": the scheduler's HTTP server on a free port (with None it still takes 8787,
+                # and a second cluster, a study beside a calibration, warns that it is in use)
+                self._cluster = LocalCluster(
+                    n_workers=self.workers, threads_per_worker=1, processes=self.processes, dashboard_address=":0"
+                )
+            self._client = Client(self.scheduler or self._cluster, timeout=SCHEDULER_TIMEOUT_S)
+            if self._cluster is not None:  # our own workers: a task cancelled by an interrupt is no news
+                self._client.run(_quiet_cancellations)
+                if self.processes:
+                    # a Ctrl-C reaches the whole process group; this process stops the runs and
+                    # says what was kept, each worker would print a traceback of its own
+                    self._client.run(_ignore_interrupts)
+        return self._client
+
+    @property
+    def started(self) -> bool:
+        return self._client is not None
+
+    def close(self) -> None:
+        self._closed = True
+        client, cluster, self._client, self._cluster = self._client, self._cluster, None, None
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            import logging
+
+            # workers that hold their compiled steps may outlast the nanny's grace period: they
+            # are ours, closed on purpose, and killing them is no news
+            nanny = logging.getLogger("distributed.nanny")
+            level = nanny.level
+            nanny.setLevel(logging.ERROR)
+            try:
+                cluster.close()
+            finally:
+                nanny.setLevel(level)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def run_sweep(
     tests: list,
     cache: str | Path,
@@ -132,26 +212,39 @@ def run_sweep(
     scheduler: str | None = None,
     workers: int = 1,
     processes: bool = True,
+    cluster: Cluster | None = None,
+    keep_stopped: bool = False,
 ) -> list[dict]:
     """Compute the ``tests`` (specs, ``cslbench.spec``) that ``cache`` lacks, on Dask; return a
     record per test, in order.
 
-    ``scheduler``: address of a running Dask scheduler (``tcp://host:8786``); None starts a
-    local cluster of ``workers`` single-threaded workers (``processes=False``: threads in
-    this process, cheaper to start, for small sweeps and tests)."""
+    ``cluster``: a ``Cluster`` to run on, left open for the next sweep; without it one is
+    started for this sweep (``scheduler``, ``workers``, ``processes`` as ``Cluster``'s) and
+    closed at its end.  ``keep_stopped``: lattice runs that stop where they find no equilibrium
+    keep their rows so far (``_call``; part of the cache key)."""
+    from ..spec import LatticeTest
     from ..spec.base import AbstractTest
 
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+    if cluster is not None:
+        if not isinstance(cluster, Cluster):
+            raise TypeError(f"cluster = {cluster!r} must be a cslbench.jobs.sweep.Cluster")
+        if scheduler is not None or workers != 1 or processes is not True:
+            raise ValueError(
+                "scheduler, workers and processes are the cluster's: give them to Cluster(...), not with it"
+            )
+    own = cluster is None
+    cluster = Cluster(scheduler=scheduler, workers=workers, processes=processes) if own else cluster
     for i, test in enumerate(tests):
         if not isinstance(test, AbstractTest):
             raise TypeError(f"tests[{i}] = {test!r} must be a test spec (cslbench.spec), e.g. LatticeTest.create(...)")
+        if keep_stopped and not isinstance(test, LatticeTest):
+            raise ValueError(f"keep_stopped applies to lattice tests only; tests[{i}] is a {type(test).__name__}")
     cache = Path(cache)
     cache.mkdir(parents=True, exist_ok=True)
     records, todo = [], []
     for test in tests:
         text = test.toml()  # the key's and the worker's: written once
-        key = _key_of(text)
+        key = _key_of(text, keep_stopped, test.revisions())
         rec = {"test": test, "key": key, "directory": str(cache / key)}
         if entry_is_complete(cache / key):
             rec["status"] = "cached"
@@ -159,26 +252,17 @@ def run_sweep(
             shutil.rmtree(cache / key, ignore_errors=True)
             todo.append((rec, text))
         records.append(rec)
-    if todo:
-        from dask.distributed import Client, LocalCluster
-
-        # the workers' semaphores are the resource tracker's to clean, not the user's to read of
-        os.environ.setdefault("PYTHONWARNINGS", "ignore::UserWarning:multiprocessing.resource_tracker")
-
-        check_scheduler(scheduler)
-
-        cluster = (
-            None
-            if scheduler
-            else LocalCluster(n_workers=workers, threads_per_worker=1, processes=processes, dashboard_address=None)
-        )
-        client = Client(scheduler or cluster, timeout=SCHEDULER_TIMEOUT_S)
+    if not todo:
+        return records
+    try:
+        client = cluster.client()
         futures = []
-        if cluster is not None:  # our own workers: a task cancelled by an interrupt is no news
-            client.run(_quiet_cancellations)
         try:
             # a run on a worker that dies is given to another (the cache entry is written atomically)
-            futures = [client.submit(_call, text, rec["directory"], pure=False, retries=RETRIES) for rec, text in todo]
+            futures = [
+                client.submit(_call, text, rec["directory"], keep_stopped, pure=False, retries=RETRIES)
+                for rec, text in todo
+            ]
             for (rec, _), fut in zip(todo, futures):
                 try:
                     rec.update(fut.result())
@@ -187,11 +271,16 @@ def run_sweep(
         except KeyboardInterrupt:
             _quiet_shutdown(client, futures)
             raise
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    finally:
+        if own:
+            cluster.close()
     return records
+
+
+def _ignore_interrupts() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _quiet_cancellations() -> None:

@@ -5,13 +5,16 @@ from __future__ import annotations
 from ..spec import CompareTest, CreepTest, LatticeCreepTest, LatticeTest, StrutTest
 
 
-def run_test(test, *, out):
+def run_test(test, *, out, keep_stopped: bool = False):
     """Run ``test`` (a spec of ``spec.files.KINDS``) into the folder ``out``, writing its
-    ``results.csv``, ``meta.json`` and ``spec.toml``; returns what its job returns."""
+    ``results.csv``, ``meta.json`` and ``spec.toml``; returns what its job returns.
+    ``keep_stopped``: a lattice test's ``run_lattice_test(keep_stopped=...)``."""
     if isinstance(test, LatticeTest):
         from .lattice import run_lattice_test
 
-        return run_lattice_test(test, out=out)
+        return run_lattice_test(test, out=out, keep_stopped=keep_stopped)
+    if keep_stopped:
+        raise ValueError(f"keep_stopped applies to lattice tests only, not to {type(test).__name__}")
     if isinstance(test, LatticeCreepTest):
         from .lattice import run_lattice_creep_test
 

@@ -28,6 +28,12 @@ class AbstractTest:
         out = {name: getattr(self, name) for name in self.option_names()}
         return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
 
+    def revisions(self) -> dict:
+        """{integrator name: revision} of the integrators this test runs on whose revision is
+        above 1 (``AbstractIntegrator.revision``): part of its cache keys, empty for most tests,
+        so that their keys stay as they were."""
+        return {}
+
     def toml(self) -> str:
         """The test as the text of ``spec.toml`` (``files.spec_text``): what a result writes
         beside ``results.csv`` and ``cslbench run`` reads back."""

@@ -189,6 +189,10 @@ class LatticeTest(AbstractTest):
                 )
         return given
 
+    def revisions(self) -> dict:
+        revision = registry.integrators.get(self.integrator, "integrator").revision
+        return {self.integrator: revision} if revision > 1 else {}
+
     def build(self, *, failure_dir=None):
         """The run of this test (``spec.build.Built``): ``cslbench.run(*test.build())`` runs
         it.  ``failure_dir``: where a non-finite strut state writes its reproducer."""

@@ -52,9 +52,6 @@ def _cases(scale, law, params=None, platen="fixed", refine=1):
         "max_strain": MAX_STRAIN,
         "stop_fraction": END_FRACTION,
         "snapshots": 2,
-        # a step that finds no equilibrium far down the tail keeps the rows to there: the work
-        # of fracture's tail is then extrapolated and marked (fracture_energy)
-        "keep_stopped": True,
     }
     # only when not the defaults, so that the caches of earlier studies stay valid
     if params is not None:
@@ -103,6 +100,9 @@ def notched_study(
         scheduler=scheduler,
         workers=workers,
         processes=processes,
+        # a step that finds no equilibrium far down the tail keeps the rows to there: the work
+        # of fracture's tail is then extrapolated and marked (fracture_energy)
+        keep_stopped=True,
     )
     shape = Notched().scaled(scale)
     area = shape.ligament_area_mm2

@@ -106,3 +106,31 @@ def test_a_curve_is_one_target_per_time_sharing_one_run(tmp_path):
     assert [t.label for t in targets] == ["creep_compliance at 1 d", "creep_compliance at 10 d"]
     assert targets[0].runs() == targets[1].runs() and targets[0].runs()[0]["duration_days"] == 10.0
     assert targets[0].law == "ms" and targets[0].unit == "1/MPa"
+
+
+@pytest.mark.parametrize(
+    "stress, message",
+    [
+        (50.0, "beyond the strut's tensile strength sigma_t = 6 MPa"),
+        # above σ_t but below what the loading ramp's rate raises it to: the hold breaks the strut
+        (7.0, "beyond the strut's tensile strength sigma_t = 6 MPa, to which its strength falls"),
+        (-500.0, "beyond the strut's compressive"),
+    ],
+    ids=["tension", "tension below the ramp's strength", "compression"],
+)
+def test_a_held_stress_beyond_the_struts_strength_is_refused_before_any_run(tmp_path, monkeypatch, stress, message):
+    """The strut's strength (σ_t, to which it falls once the stress is held and the rate factor
+    with the strain rate to 1, or σ_c) is checked at the start set when the fit is set up: exit 2
+    naming the targets file and the target, no evaluation made (a run would stop in its hold)."""
+    from cslbench.calibration import calibrate
+    from cslbench.calibration import fit as fit_module
+
+    def no_evaluation(*a, **k):
+        raise AssertionError("an evaluation ran")
+
+    monkeypatch.setattr(fit_module.Problem, "evaluate", no_evaluation)
+    body = f'[[target]]\nquantity = "creep_compliance"\ntime_days = 10.0\nvalue = 5e-5\nstress_MPa = {stress}\n'
+    path = _write(tmp_path, body)
+    with pytest.raises(ValueError, match=f"targets = '{path}': target 'creep_compliance': stress_MPa = .*{message}"):
+        calibrate(targets=path, free="ms.q2", out=tmp_path / "out")
+    assert not (tmp_path / "out").exists()

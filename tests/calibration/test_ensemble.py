@@ -79,6 +79,9 @@ def test_an_ensemble_fit_stops_within_the_tolerance_plus_the_standard_error():
     problem = Lattices([Target("strength", 24.0, 0.005)], ("csl.E_a",), START, particles_scale=0.15, seeds=(0, 1, 2, 3))
     best, evals, reason = fit(problem, max_iter=20)
     assert reason == "targets met"
+    # Gauss-Newton steps on S ∝ E_a²: a few evaluations (a Jacobian without the residuals'
+    # weighting by the standard error made each step 7 times too short: 20 did not reach 0.5 %)
+    assert len(evals) <= 8
     s = _strengths((0, 1, 2, 3), e_a=float(np.exp(best.x[0])))
     se = np.std(s, ddof=1) / 2.0
     assert best.values[0] == pytest.approx(s.mean(), rel=1e-12) and best.scatter[0] == pytest.approx(se, rel=1e-9)
@@ -86,6 +89,26 @@ def test_an_ensemble_fit_stops_within_the_tolerance_plus_the_standard_error():
     # the start was outside that band: the fit moved
     s0 = _strengths((0, 1, 2, 3))
     assert abs(s0.mean() - 24.0) > 0.005 * 24.0 + np.std(s0, ddof=1) / 2.0
+
+
+def test_an_ensemble_fit_goes_on_to_the_tolerance_and_counts_the_standard_error_only_where_it_ends():
+    """A mean within its tolerance plus its standard error does not stop the fit while the
+    tolerance itself can still be reached; where it cannot (E_a held at its start by its upper
+    bound, the goal 2 % above the start's mean, the standard error 3.4 % of it), the fit ends
+    there and the target counts as met within its standard error, and the stop says so."""
+    goal = 1.02 * _strengths((0, 1, 2, 3)).mean()
+    e_a = START.csl.E_a
+    # reachable: a goal within the band at the start is still fitted to its tolerance
+    free = Lattices([Target("strength", goal, 0.005)], ("csl.E_a",), START, particles_scale=0.15, seeds=(0, 1, 2, 3))
+    best, evals, reason = fit(free, max_iter=20)
+    s = _strengths((0, 1, 2, 3), e_a=float(np.exp(best.x[0])))
+    assert reason == "targets met" and abs(s.mean() - goal) <= 0.005 * goal and len(evals) > 1
+    # out of reach: E_a may not rise above its start
+    held = Lattices([Target("strength", goal, 0.005)], ("csl.E_a",), START, particles_scale=0.15, seeds=(0, 1, 2, 3),
+                    bounds={"csl.E_a": (e_a / 2, e_a)})  # fmt: skip
+    best, evals, reason = fit(held, max_iter=20)
+    assert reason.startswith("targets met within their standard errors over the seeds (the fit stopped: ")
+    assert held.met_each(best.values, best.scatter) == [True] and held.met_each(best.values) == [False]
 
 
 @pytest.mark.parametrize(
@@ -116,9 +139,16 @@ def test_the_parallel_sweep_gives_the_runs_in_process(tmp_path):
                     cache=tmp_path / str(parallel))  # fmt: skip
         got.append(p.evaluate(p.x0))
         assert p.lattice_runs == 2
+        if parallel:  # a second point runs on the same cluster, which the fit closes at its end
+            cluster = p._cluster
+            p.evaluate(p.x0 + 0.01)
+            assert p._cluster is cluster and cluster.started and p.lattice_runs == 4
+        p.close()
+        assert p._cluster is None
     np.testing.assert_allclose(got[0].values, got[1].values, rtol=1e-9)
     np.testing.assert_allclose(got[0].scatter, got[1].scatter, rtol=1e-6)
     again = Problem([target], ("csl.E_a",), ps, particles_scale=0.15, seeds=(0, 1), cache=tmp_path / "True")
     (tmp_path / "True" / next(p.name for p in (tmp_path / "True").glob("values-*.json"))).unlink()
     assert again.evaluate(again.x0).values[0] == pytest.approx(got[0].values[0], rel=1e-12)
     assert again.lattice_runs == 0  # both runs read from the sweep's cache
+    assert again._cluster is None or not again._cluster.started  # no run: no cluster started

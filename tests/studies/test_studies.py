@@ -265,3 +265,53 @@ def test_a_case_of_the_notched_study_replays_from_its_spec(tmp_path):
     (rec,) = sweep_options(LatticeTest, [case], tmp_path / "cache", processes=False)
     assert rec["status"] == "done", rec.get("error")
     assert replays_byte_for_byte(rec["directory"], tmp_path / "replay")
+
+
+def test_every_case_of_the_notched_study_is_a_spec_and_its_sweep_keeps_stopped_runs_apart():
+    """Each of the notched study's cases builds its spec (an option that is not a spec field, as
+    ``keep_stopped`` once was, fails here before any run), and a sweep that keeps stopped runs
+    caches them under keys of their own: a stopped run's rows are never read back as a complete
+    run by a sweep that did not ask for them."""
+    from cslbench.studies import notched
+
+    cases = notched._cases(notched.SIZES["small"], "csl-rate", "dilger-calibrated", "hinged")
+    tests = [LatticeTest.create(**case) for case in cases.values()]
+    assert len({cache_key(t) for t in tests}) == 4
+    assert all(cache_key(t, keep_stopped=True) != cache_key(t) for t in tests)
+
+
+def test_a_revised_integrators_runs_have_keys_of_their_own():
+    """Runs on an integrator whose revision is above 1 (dynamic relaxation: its drive's ω
+    rounded to 12 digits) are keyed with it, so that entries of the earlier code are computed
+    again; the keys of runs on the other integrators are the spec's text alone, as before."""
+    from cslbench.jobs.sweep import _key_of
+    from integrators import DynamicRelaxation
+
+    assert DynamicRelaxation.revision == 2
+    relaxed = LatticeTest.create(rate=1e-3, integrator="dynamic-relaxation")
+    assert relaxed.revisions() == {"dynamic-relaxation": 2}
+    assert cache_key(relaxed) != _key_of(relaxed.toml())
+    stepped = LatticeTest.create(rate=1e-3, integrator="quasistatic")
+    assert stepped.revisions() == {} and cache_key(stepped) == _key_of(stepped.toml())
+
+
+def test_a_sweeps_cluster_and_its_options_are_checked_before_any_run(tmp_path):
+    """A cluster that is not a ``Cluster``, options that are the cluster's given beside it,
+    ``keep_stopped`` for a test that is not a lattice test, and a closed cluster: each refused
+    naming what is wrong, before anything is submitted."""
+    from cslbench.jobs.sweep import Cluster
+    from cslbench.spec import CreepTest
+
+    test = LatticeTest.create(rate=1e-3)
+    with pytest.raises(TypeError, match="cluster = 'x' must be a cslbench.jobs.sweep.Cluster"):
+        run_sweep([test], tmp_path, cluster="x")
+    cluster = Cluster(workers=1, processes=False)
+    with pytest.raises(ValueError, match="scheduler, workers and processes are the cluster's"):
+        run_sweep([test], tmp_path, cluster=cluster, workers=2)
+    with pytest.raises(ValueError, match="keep_stopped applies to lattice tests only; tests\\[0\\] is a CreepTest"):
+        run_sweep([CreepTest.create()], tmp_path, keep_stopped=True)
+    cluster.close()
+    cluster.close()  # twice: harmless
+    with pytest.raises(RuntimeError, match="this Cluster was closed"):
+        cluster.client()
+    assert not cluster.started

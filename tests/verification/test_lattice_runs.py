@@ -32,6 +32,33 @@ def test_loading_frequency_is_the_rod_estimate(bar):
     assert loading_frequency(spec, law, _load(data)) == pytest.approx(np.sqrt(3) * c / 120.0, rel=0.05)
 
 
+@pytest.mark.slow  # two processes build the 0.5 prism (the 0.15 one's solve does not show it): 30 s
+def test_a_relaxation_is_the_same_whatever_the_blas_thread_count():
+    """The loading mode's ω, which sets a relaxation's drive, is the same in a process whose
+    BLAS runs on one thread (as a Dask worker's does) to the last bit: the sparse solve's last
+    digits change with the thread count, and a relaxation amplified a change in ω's 16th digit
+    into 2.4 % of the 0.5 prism's peak.  On a one-core machine the two processes agree anyway."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "from cslbench.spec import LatticeTest\n"
+        "from integrators import loading_frequency\n"
+        "b = LatticeTest.create(specimen='prism', mode='compression', rate=3.3e-5, integrator='dynamic-relaxation',"
+        " particles_scale=0.5, seed=0).build()\n"
+        "specimen, law, _, protocol = b\n"
+        "print(repr(loading_frequency(specimen, law, protocol)))\n"
+    )
+    threads = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+    base = {k: v for k, v in os.environ.items() if k not in threads}
+    got = [
+        subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, check=True).stdout
+        for env in (base, {**base, **threads})
+    ]
+    assert got[0] == got[1] and float(got[0]) > 0
+
+
 @pytest.fixture(scope="module")
 def rate_runs(bar):
     data, spec = bar
