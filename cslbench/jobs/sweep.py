@@ -164,16 +164,24 @@ class Cluster:
             if self.scheduler is None:
                 # ":0": the scheduler's HTTP server on a free port (with None it still takes 8787,
                 # and a second cluster, a study beside a calibration, warns that it is in use)
-                self._cluster = LocalCluster(
-                    n_workers=self.workers, threads_per_worker=1, processes=self.processes, dashboard_address=":0"
-                )
+                # worker processes ignore SIGINT from their start (the preload module's
+                # dask_setup): a Ctrl-C reaches the whole process group, and this process stops
+                # the runs and says what was kept, where each worker would print a traceback
+                preload = {"preload": ["cslbench.jobs.worker_setup"]} if self.processes else {}
+                try:
+                    self._cluster = LocalCluster(
+                        n_workers=self.workers,
+                        threads_per_worker=1,
+                        processes=self.processes,
+                        dashboard_address=":0",
+                        **preload,
+                    )
+                except BaseException:  # an interrupt while the workers start
+                    _close_half_started()
+                    raise
             self._client = Client(self.scheduler or self._cluster, timeout=SCHEDULER_TIMEOUT_S)
             if self._cluster is not None:  # our own workers: a task cancelled by an interrupt is no news
                 self._client.run(_quiet_cancellations)
-                if self.processes:
-                    # a Ctrl-C reaches the whole process group; this process stops the runs and
-                    # says what was kept, each worker would print a traceback of its own
-                    self._client.run(_ignore_interrupts)
         return self._client
 
     @property
@@ -277,10 +285,21 @@ def run_sweep(
     return records
 
 
-def _ignore_interrupts() -> None:
-    import signal
+def _close_half_started() -> None:
+    """Close, quietly, the local clusters of this process whose start was interrupted: Dask
+    would close them at exit with a traceback each (workers that never reached their start)."""
+    import logging
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    from distributed.deploy.spec import SpecCluster
+
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    for cluster in list(SpecCluster._instances):
+        try:
+            cluster.close(timeout=5)
+        except BaseException:  # half started: whatever it cannot close dies with this process
+            pass
+        SpecCluster._instances.discard(cluster)
 
 
 def _quiet_cancellations() -> None:
