@@ -119,7 +119,11 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as err:
         why = str(err) or "SIGINT"
-        print(f"{name}: interrupted ({why}) before any row was complete: nothing was written", file=sys.stderr)
+        if getattr(args, "command", None) == "calibrate":  # its finished runs are cached all the same
+            said = "before its first evaluation was complete: no fit was written, a rerun resumes"
+        else:
+            said = "before any row was complete: nothing was written"
+        print(f"{name}: interrupted ({why}) {said}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except BrokenPipeError:  # the reader went away (cslbench laws | head): nothing more to say
         import os
