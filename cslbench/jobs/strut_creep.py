@@ -51,41 +51,28 @@ def held_stress_refusal(test) -> str | None:
     return None
 
 
-def _setup(test):
-    """(protocol, law, strut) of the creep test ``test``."""
-    pr = protocols.creep(test.stress_MPa, test.duration_days * DAY, per_decade=test.per_decade)
-    material = registry.build_law(test.law, test.parameters, pr, solver=test.solver)
-    return pr, material, SingleStrut(test.l_a + test.l_c, test.l_a, test.l_a)
-
-
 def run_creep_test(test) -> Result:
     """The creep test ``test`` (``spec.CreepTest``) run; its result carries the test (its
     ``save`` writes ``spec.toml``)."""
-    law, stress_MPa, age_days, l_a, l_c, solver = (
-        test.law,
-        test.stress_MPa,
-        test.age_days,
-        test.l_a,
-        test.l_c,
-        test.solver,
-    )
     ps = test.parameters
     refusal = held_stress_refusal(test)
     if refusal is not None:
         raise PhysicsRefused(refusal)
-    pr, material, strut = _setup(test)
-    res = run(strut, material, StrutControl(refine=test.refine), pr, law_name=law)
+    pr = protocols.creep(test.stress_MPa, test.duration_days * DAY, per_decade=test.per_decade)
+    material = registry.build_law(test.law, ps, pr, solver=test.solver)
+    strut = SingleStrut(test.l_a + test.l_c, test.l_a, test.l_a)
+    res = run(strut, material, StrutControl(refine=test.refine), pr, law_name=test.law)
     d = res.data.iloc[2:].reset_index(drop=True)  # drop the virgin row and the loading ramp
     t = d["time_s"].to_numpy() / DAY
     d.insert(0, "time_after_loading_d", d["time_s"] / DAY)
-    d["compliance_per_MPa"] = d["strain_N"] / stress_MPa
-    d["b3_compliance_per_MPa"] = materials.strut_creep_compliance(t, ps.ms, ps.csl.E_a, l_a, l_c)
+    d["compliance_per_MPa"] = d["strain_N"] / test.stress_MPa
+    d["b3_compliance_per_MPa"] = materials.strut_creep_compliance(t, ps.ms, ps.csl.E_a, test.l_a, test.l_c)
     res.meta["creep"] = {
-        "stress_MPa": stress_MPa,
-        "age_at_loading_days": age_days,
-        "l_a_mm": l_a,
-        "l_c_mm": l_c,
-        "solver": solver if law == "ms" else None,
+        "stress_MPa": test.stress_MPa,
+        "age_at_loading_days": test.age_days,
+        "l_a_mm": test.l_a,
+        "l_c_mm": test.l_c,
+        "solver": test.solver if test.law == "ms" else None,
     }
     return Result(d, res.meta, spec=test)
 

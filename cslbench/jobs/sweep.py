@@ -56,8 +56,7 @@ def _call(text: str, directory: str, keep_stopped: bool = False) -> dict:
     tmp = final.with_name(final.name + ".partial")
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        test = spec_from_text(text, f"the cached spec {final.name}")
-        run_test(test, out=tmp, **({"keep_stopped": True} if keep_stopped else {}))
+        run_test(spec_from_text(text, f"the cached spec {final.name}"), out=tmp, keep_stopped=keep_stopped)
     except Exception as err:  # reported per run, the sweep goes on
         shutil.rmtree(tmp, ignore_errors=True)
         return {"status": "failed", "error": f"{type(err).__name__}: {err}", "traceback": traceback.format_exc()}
@@ -140,9 +139,10 @@ class Cluster:
     """A Dask client kept for several sweeps (a calibration's evaluations): its workers, their
     compiled steps and their placed lattices are paid for once, not per sweep.  Started at the
     first sweep that has work (``client()``), closed by ``close()`` or on leaving a ``with``
-    block, after which it cannot be used again.  ``scheduler``: address of a running Dask scheduler (``tcp://host:8786``); None
-    starts a local cluster of ``workers`` single-threaded workers (``processes=False``: threads
-    in this process, cheaper to start, for small sweeps and tests)."""
+    block, after which it cannot be used again.  ``scheduler``: address of a running Dask
+    scheduler (``tcp://host:8786``); None starts a local cluster of ``workers`` single-threaded
+    workers (``processes=False``: threads in this process, cheaper to start, for small sweeps
+    and tests)."""
 
     def __init__(self, *, scheduler: str | None = None, workers: int = 1, processes: bool = True):
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -162,17 +162,15 @@ class Cluster:
             os.environ.setdefault("PYTHONWARNINGS", "ignore::UserWarning:multiprocessing.resource_tracker")
             check_scheduler(self.scheduler)
             if self.scheduler is None:
-                # ":0": the scheduler's HTTP server on a free port (with None it still takes 8787,
-                # and a second cluster, a study beside a calibration, warns that it is in use)
-                # worker processes ignore SIGINT from their start (the preload module's
-                # dask_setup): a Ctrl-C reaches the whole process group, and this process stops
-                # the runs and says what was kept, where each worker would print a traceback
+                # worker processes ignore SIGINT from their start (jobs.worker_setup)
                 preload = {"preload": ["cslbench.jobs.worker_setup"]} if self.processes else {}
                 try:
                     self._cluster = LocalCluster(
                         n_workers=self.workers,
                         threads_per_worker=1,
                         processes=self.processes,
+                        # the scheduler's HTTP server on a free port (with None it still takes
+                        # 8787, and a second cluster, a study beside a calibration, warns)
                         dashboard_address=":0",
                         **preload,
                     )

@@ -32,7 +32,7 @@ def test_loading_frequency_is_the_rod_estimate(bar):
     assert loading_frequency(spec, law, _load(data)) == pytest.approx(np.sqrt(3) * c / 120.0, rel=0.05)
 
 
-@pytest.mark.slow  # two processes build the 0.5 prism (the 0.15 one's solve does not show it): 30 s
+@pytest.mark.slow  # two processes build the 0.5 prism (the 0.15 one's solve does not show it)
 def test_a_relaxation_is_the_same_whatever_the_blas_thread_count():
     """The loading mode's ω, which sets a relaxation's drive, is the same in a process whose
     BLAS runs on one thread (as a Dask worker's does) to the last bit: the sparse solve's last
