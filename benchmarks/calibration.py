@@ -38,7 +38,7 @@ def evaluation_overhead(s: float) -> dict:
     already compiled, against the integrator's run alone inside it (``driver.run``'s
     ``wall_time_s``): what the evaluation spends beyond the run."""
     import materials
-    from cslbench.calibration.fit import Problem
+    from cslbench.calibration.problem import Problem
     from cslbench.calibration.targets import Target
     from cslbench.jobs import lattice as jobs
 
@@ -79,7 +79,7 @@ def ensemble_overhead(s: float, seeds=(0, 1), fresh: bool = False) -> dict:
     import json
 
     import materials
-    from cslbench.calibration.fit import Problem
+    from cslbench.calibration.problem import Problem
     from cslbench.calibration.targets import Target
 
     ps = materials.parameter_set("cusatis2011-si")

@@ -25,6 +25,7 @@ from .constants import (
     MAX_STRAIN,
     MAX_STRUT_STEPS,
     MAX_STUDY_RUNS,
+    MAX_WORKERS,
 )
 
 LOAD_STEPPERS = ("quasistatic", "equilibrium", "stepped-relaxation", "newton")
@@ -405,6 +406,8 @@ def check(args) -> None:
             if args.seed is not None:
                 raise ValueError(f"--seed {args.seed} and --seeds {args.seeds}: give one (--seeds is the ensemble)")
         count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
+        if args.workers is not None:
+            count("--workers", args.workers, maximum=MAX_WORKERS)
         if args.jacobian != "auto" and args.method != "gradient":
             raise ValueError(f"--jacobian {args.jacobian} applies to --method gradient only, not {args.method!r}")
         from .spec.free import check_free_syntax
@@ -415,7 +418,7 @@ def check(args) -> None:
             text = str(err)
             raise ValueError(f"--free {text[7:]}" if text.startswith("free = ") else f"--free: {text}") from None
     elif cmd == "study":
-        count("--workers", args.workers)
+        count("--workers", args.workers, maximum=MAX_WORKERS)
         from .jobs.sweep import check_scheduler
 
         check_scheduler(args.scheduler)  # at once, not after the first runs

@@ -54,6 +54,9 @@ hold its load longer (``--duration-days``)."""
 MAX_STUDY_RUNS = 1000
 """Most lattice runs a study may ask for (``--rates`` × ``--seeds``): each is seconds to hours, so
 more is a typo, not a study; a cluster's user splits a larger sweep into studies."""
+MAX_WORKERS = 256
+"""Most workers of a local Dask cluster (``--workers``): each a process with its own JAX, so more
+than a machine's cores is a typo; a bigger sweep goes to a running scheduler (``--scheduler``)."""
 MAX_FIT_ITERATIONS = 1000
 """Most evaluations of the targets a calibration may ask for (``--max-iter``): each is one or more
 lattice runs, and a fit that has not met its targets in 1000 will not."""

@@ -27,19 +27,21 @@ def workers_for(count: int) -> int:
     return max(1, min(count, os.cpu_count() or 1))
 
 
-def sweep_results(tests: list, cache: Path, cluster) -> tuple[list, int]:
+def sweep_results(tests: list, cache: Path, cluster, keep_stopped: bool = False) -> tuple[list, int]:
     """Run the specs ``tests`` on ``cluster`` (a ``jobs.sweep.Cluster``, kept open across a
-    fit's evaluations) by ``run_sweep``, its entries under ``cache``; returns (a ``Result`` per
-    test, in order, the number computed rather than read from the cache).  A failed run is a
-    ``ValueError`` naming it (the evaluation's error)."""
+    fit's evaluations) by ``run_sweep`` (``keep_stopped`` as its), its entries under ``cache``;
+    returns (per test, in order, its ``Result``, or for a failed run a ``ValueError`` naming it
+    (its evaluation's error); the number computed rather than read from the cache)."""
     from ..io.results import Result
     from ..jobs.sweep import run_sweep
 
-    records = run_sweep(tests, cache, cluster=cluster)
-    failed = [r for r in records if r.get("status") == "failed"]
-    if failed:
-        test = failed[0]["test"]
-        where = f"seed {test.seed}" if hasattr(test, "seed") else "a run"
-        raise ValueError(f"the run of {where} failed: {failed[0]['error']}")
+    records = run_sweep(tests, cache, cluster=cluster, keep_stopped=keep_stopped)
+    out = []
+    for r in records:
+        if r.get("status") == "failed":
+            where = f"seed {r['test'].seed}" if hasattr(r["test"], "seed") else "a run"
+            out.append(ValueError(f"the run of {where} failed: {r['error']}"))
+        else:
+            out.append(Result.load(r["directory"]))
     computed = sum(r.get("status") != "cached" for r in records)
-    return [Result.load(r["directory"]) for r in records], computed
+    return out, computed

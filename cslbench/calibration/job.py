@@ -13,7 +13,8 @@ from materials.free import values
 from .. import cli_checks, registry
 from ..io.output import staged
 from ..spec.free import check_free
-from .fit import Problem, check_jacobian, fit
+from .fit import check_jacobian, fit
+from .problem import Problem
 from .report import missed, seeds_text, write_figures, write_history, write_report
 from .targets import load_targets
 
@@ -30,6 +31,7 @@ def calibrate(
     max_iter: int = 20,
     jacobian: str = "auto",
     refine: int = 1,
+    workers=None,
     out,
 ) -> dict:
     """Fit the parameters ``free`` (``"csl.G_s,ms.q2"`` or a sequence; any declared parameter,
@@ -46,7 +48,10 @@ def calibrate(
     5 % secants elsewhere, ``calibration.fit``) or ``"nelder-mead"``;
     ``max_iter``: at most this many evaluations of the targets; ``jacobian``: ``"auto"`` or
     ``"broyden"`` (``calibration.fit.JACOBIANS``: secants at the start, then rank-one updates
-    that cost no run); ``refine``: the runs' ``lattice_run(refine=...)``.
+    that cost no run); ``refine``: the runs' ``lattice_run(refine=...)``; ``workers``: the Dask
+    workers of the runs (default one a run, at most one a core, for an ensemble; for one seed
+    the runs stay in this process unless ``workers`` > 1, when an evaluation's runs and the
+    secant steps of a Jacobian run that many at a time, ``Problem``).
 
     Writes into ``out``: ``params.toml`` (the complete fitted set), ``report.md``,
     ``history.csv``, ``convergence.png``, ``curves.png``, ``fit.json`` (the stop, whether it was
@@ -83,6 +88,7 @@ def calibrate(
             cache=out / "cache",
             refine=refine,
             lattices=lattices,
+            workers=workers,
         )
     except ValueError as err:
         if "[bounds]" not in str(err):

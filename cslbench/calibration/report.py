@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .fit import AT_BOUND, Evaluation, Problem
+from .evaluation import Evaluation
+from .problem import AT_BOUND, Problem
 
 PINNED = 1e-2
 """A direction in log-parameter space whose singular value is below this fraction of the

@@ -68,6 +68,15 @@ def _calibrate_command(sub, names) -> None:
         "broyden (secants at the start only, then rank-one updates from each step, which cost no run: for "
         "runs too dear for a secant per free parameter per step) (default: auto)",
     )
+    cal.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="Dask workers of the runs (a local cluster): with N > 1 the runs of one evaluation, and the secant "
+        "steps of a Jacobian, run N at a time, also for one seed (default: one per core, at most one per run, "
+        "for --seeds; else the runs go one after another in this process)",
+    )
     _refine_option(cal)
     _params_options(cal)
     _out_option(cal)
@@ -90,6 +99,7 @@ def _calibrate(args) -> int:
         max_iter=args.max_iter,
         jacobian=args.jacobian,
         refine=args.refine,
+        workers=args.workers,
         out=args.out,
     )
     problem = res["problem"]

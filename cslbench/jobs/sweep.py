@@ -145,8 +145,10 @@ class Cluster:
     and tests)."""
 
     def __init__(self, *, scheduler: str | None = None, workers: int = 1, processes: bool = True):
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"workers = {workers!r} must be an integer >= 1")
+        from .. import cli_checks
+        from ..constants import MAX_WORKERS
+
+        cli_checks.count("workers", workers, maximum=MAX_WORKERS)
         self.scheduler, self.workers, self.processes = scheduler, workers, processes
         self._cluster = self._client = None
         self._closed = False

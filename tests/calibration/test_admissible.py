@@ -12,7 +12,8 @@ import pytest
 
 import materials
 from cslbench.calibration.admissible import SAFETY, admissible_box
-from cslbench.calibration.fit import Evaluation, Problem
+from cslbench.calibration.evaluation import Evaluation
+from cslbench.calibration.problem import Problem
 from cslbench.calibration.report import missed
 from cslbench.calibration.targets import Target
 from materials import StrutGeometry

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import materials
-from cslbench.calibration.fit import Evaluation, Problem, fit
+from cslbench.calibration.evaluation import Evaluation
+from cslbench.calibration.fit import fit
+from cslbench.calibration.problem import Problem
 from cslbench.calibration.quantities import RunRows
 from cslbench.calibration.targets import Target
 from materials.free import values

@@ -8,7 +8,9 @@ import pytest
 
 import materials
 from cslbench.calibration import values
-from cslbench.calibration.fit import Evaluation, Problem, broyden_update, fit
+from cslbench.calibration.evaluation import Evaluation
+from cslbench.calibration.fit import broyden_update, fit
+from cslbench.calibration.problem import Problem
 from cslbench.calibration.quantities import RunRows
 from cslbench.calibration.report import unpinned, write_history, write_report
 from cslbench.calibration.targets import Target
@@ -353,7 +355,7 @@ def test_the_cache_key_is_the_runs_specs(tmp_path):
 def test_an_entry_under_the_former_key_is_read_and_written_again(tmp_path):
     """A cache an earlier version wrote (keyed by the options and the start's values) is read,
     not computed again, and the entry is written under the spec key."""
-    from cslbench.calibration.fit import write_entry
+    from cslbench.calibration.evaluation import write_entry
 
     p = _problem(tmp_path)
     v = C * np.exp(A @ (p.x0 - REF))

@@ -117,6 +117,7 @@ CASES = [
     ([*D, "--refine", "0"], 2, "--refine"),
     ([*D, "--seeds", "0"], 2, "--seeds"),
     ([*D, "--workers", "0"], 2, "--workers"),
+    ([*D, "--workers", "100000"], 2, "--workers = 100000 must be at most 256"),
     ([*D, "--static", "newton"], 2, "--static"),
     ([*CR, "--duration-days", "-1"], 2, "--duration-days"),
     ([*CR, "--stress-fraction", "1.5"], 2, "--stress-fraction"),
@@ -145,6 +146,8 @@ CASES = [
     ([*CAL, "--free", "ms.q9"], 2, "the free-able fields of [ms]"),
     ([*CAL, "--free", "csl.G_s", "--method", "newton"], 2, "--method"),
     ([*CAL, "--free", "csl.G_s", "--jacobian", "secant"], 2, "--jacobian"),
+    ([*CAL, "--free", "csl.G_s", "--workers", "0"], 2, "--workers = 0 must be an integer >= 1"),
+    ([*CAL, "--free", "csl.G_s", "--workers", "300"], 2, "--workers = 300 must be at most 256"),
     (
         [*CAL, "--free", "csl.G_s", "--jacobian", "broyden", "--method", "nelder-mead"],
         2,
