@@ -92,9 +92,10 @@ def entry_is_complete(directory) -> bool:
 SCHEDULER_TIMEOUT_S = 10.0
 
 
-def check_scheduler(address: str | None) -> None:
-    """``ValueError`` naming ``--scheduler`` unless a Dask scheduler answers at ``address``
-    within ``SCHEDULER_TIMEOUT_S`` (None: a local cluster, nothing to check)."""
+def check_scheduler(address: str | None, name: str = "--scheduler") -> None:
+    """``ValueError`` naming ``name`` (the option, or ``Cluster``'s argument) unless a Dask
+    scheduler answers at ``address`` within ``SCHEDULER_TIMEOUT_S`` (None: a local cluster,
+    nothing to check)."""
     if address is None:
         return
     import socket
@@ -106,13 +107,13 @@ def check_scheduler(address: str | None) -> None:
     except ValueError:
         host = port = None
     if not host or not port:
-        raise ValueError(f"--scheduler = {address!r} must be an address such as tcp://host:8786")
+        raise ValueError(f"{name} = {address!r} must be an address such as tcp://host:8786")
     try:
         with socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT_S):
             pass
     except OSError as err:
         raise ValueError(
-            f"--scheduler = {address!r}: no Dask scheduler answers there ({err.strerror or err})"
+            f"{name} = {address!r}: no Dask scheduler answers there ({err.strerror or err})"
         ) from None
     # something answers: a Dask scheduler only if it speaks Dask's protocol
     from dask.distributed import Client
@@ -121,7 +122,7 @@ def check_scheduler(address: str | None) -> None:
         Client(address, timeout=SCHEDULER_TIMEOUT_S).close()
     except Exception as err:  # not Dask: its replies read as garbage (a timeout, a huge frame)
         raise ValueError(
-            f"--scheduler = {address!r}: what answers there is not a Dask scheduler ({type(err).__name__})"
+            f"{name} = {address!r}: what answers there is not a Dask scheduler ({type(err).__name__})"
         ) from None
 
 
@@ -162,7 +163,7 @@ class Cluster:
 
             # the workers' semaphores are the resource tracker's to clean, not the user's to read of
             os.environ.setdefault("PYTHONWARNINGS", "ignore::UserWarning:multiprocessing.resource_tracker")
-            check_scheduler(self.scheduler)
+            check_scheduler(self.scheduler, "scheduler")
             if self.scheduler is None:
                 # worker processes ignore SIGINT from their start (jobs.worker_setup)
                 preload = {"preload": ["cslbench.jobs.worker_setup"]} if self.processes else {}
