@@ -4,7 +4,8 @@ the same run with the derivatives along p = 3 parameters (forward-mode JAX throu
 or load step), their ratio (goal <= 1 + p), an evaluation of one strength target against its
 run alone (a short explicit run in tension, so that the set-up, spec, lattice, protocol, law and
 measurement, weighs the most it can; goal <= 1.3), the same for a two-seed ensemble, whose runs
-go in parallel on the fit's Dask cluster, against its longest run (goal <= 1.3), and, with ``--whole``, a whole 3-parameter
+go in parallel on the fit's Dask cluster, against its longest run (goal <= 1.3), the secant steps
+of a Jacobian side by side on two workers against one by one (goal <= 1.3 / 2), and, with ``--whole``, a whole 3-parameter
 calibration against the paper's targets of ``dilger-calibrated`` (free G_s, G_t, c0 from
 ``cusatis2011-si``; the shipped set frees four, docs/calibration.md) (goal <= 15 min on 2 cores).
 
@@ -106,6 +107,38 @@ def ensemble_overhead(s: float, seeds=(0, 1), fresh: bool = False) -> dict:
     }
 
 
+def secants_side_by_side(s: float, workers: int = 2) -> dict:
+    """The secant steps of a Jacobian (``Problem.evaluate(jacobian=True, forward=False)``) of one
+    strength target in p = 2 free parameters, one seed: in one sweep on a cluster of
+    ``workers`` workers against one by one in this process (the baseline, in the same run),
+    each after two evaluations that compiled the steps (on each worker)."""
+    import materials
+    from cslbench.calibration.problem import Problem
+    from cslbench.calibration.targets import Target
+
+    ps = materials.parameter_set("cusatis2011-si")
+    target = Target("strength", 5.0, mode="tension", rate_per_s=1.0, integrator="explicit")
+    walls = {}
+    for w in (None, workers):
+        with tempfile.TemporaryDirectory() as cache:
+            problem = Problem([target], ("csl.G_s", "csl.sigma_t"), ps, particles_scale=s, cache=cache, workers=w)
+            try:
+                problem.evaluate_points([problem.x0, problem.x0 - 0.03])  # compiles (side by side: on each worker)
+                start = time.perf_counter()
+                problem.evaluate(problem.x0, jacobian=True, forward=False)
+                walls[w] = time.perf_counter() - start
+            finally:
+                problem.close()
+    return {
+        "case": f"secant steps (p = 2, one seed) on {workers} workers / one by one",
+        "particles_scale": s,
+        "seconds": walls[workers],
+        "run_seconds": walls[None],
+        "ratio_to_run": walls[workers] / walls[None],
+        "goal_ratio": round(1.3 / workers, 2),
+    }
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--particles-scale", type=float, default=0.15)
@@ -114,7 +147,7 @@ def main(argv=None):
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
     s = args.particles_scale
-    records = [evaluation_overhead(s), ensemble_overhead(s), ensemble_overhead(s, fresh=True)]
+    records = [evaluation_overhead(s), ensemble_overhead(s), ensemble_overhead(s, fresh=True), secants_side_by_side(s)]
     for integrator in () if args.evaluation_only else ("dynamic-relaxation", "stepped-relaxation"):
         # a first run of each kind compiles; the timed ones reuse the compiled steps
         _timed(integrator=integrator, particles_scale=s)

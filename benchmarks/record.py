@@ -133,12 +133,12 @@ TABLES = [
     ),
     (
         "calibration_evaluation",
-        "Calibration: an evaluation at a new point against its runs alone (one seed; a two-seed ensemble on the fit's Dask cluster, and on a fresh cluster as before the fit kept one)",
+        "Calibration: an evaluation at a new point against its runs alone (one seed; a two-seed ensemble on the fit's Dask cluster, and on a fresh cluster as before the fit kept one), and a Jacobian's secant steps on two workers against the same steps one by one",
         "python benchmarks/calibration.py --evaluation-only --json benchmarks/results/calibration_evaluation.json",
         [
             ("case", "case", "{}"),
             ("evaluation (s)", "seconds", "{:.1f}"),
-            ("run alone (s)", "run_seconds", "{:.1f}"),
+            ("baseline (s)", "run_seconds", "{:.1f}"),
             ("ratio", "ratio_to_run", "{:.2f}"),
             ("goal", "goal_ratio", "≤ {}"),
         ],
