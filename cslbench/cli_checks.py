@@ -158,7 +158,8 @@ def count(option: str, value, minimum: int = 1, maximum: int | None = None):
     """An integer option in [minimum, maximum]; ``maximum`` bounds what the run would hold
     (steps, rows, files) before it starts."""
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ValueError(f"{option} = {value!r} must be an integer >= {minimum}")
+        within = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum:,}]"
+        raise ValueError(f"{option} = {value!r} must be an integer {within}")
     if maximum is not None and value > maximum:
         raise ValueError(f"{option} = {value} must be at most {maximum:,} (a bound on the run's size)")
 

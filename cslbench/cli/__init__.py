@@ -119,8 +119,8 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt as err:
         why = str(err) or "SIGINT"
-        if getattr(args, "command", None) == "calibrate":  # its finished runs are cached all the same
-            said = "before its first evaluation was complete: no fit was written, a rerun resumes"
+        if getattr(args, "command", None) == "calibrate":
+            said = f"before its first evaluation was complete: no fit was written; {_runs_kept(args.out)}"
         else:
             said = "before any row was complete: nothing was written"
         print(f"{name}: interrupted ({why}) {said}", file=sys.stderr)
@@ -175,3 +175,15 @@ def _as_option(message: str, args) -> str:
     # (``targets.toml: target 1: particles_scale = -1``), which keep their names
     head, sep, tail = message.partition(": ")
     return re.sub(r"(?<![-\w.])([a-z][A-Za-z0-9_]*) = ", option, head) + sep + tail
+
+
+def _runs_kept(out) -> str:
+    """What a rerun of a calibration interrupted before its first evaluation starts from: the
+    runs that finished on Dask workers are cached one by one (``cache/runs``); in this process
+    only a whole evaluation is."""
+    from ..calibration.ensemble import SWEEP_CACHE
+    from ..jobs.sweep import entry_is_complete
+
+    runs = Path(out) / "cache" / SWEEP_CACHE
+    n = sum(entry_is_complete(d) for d in runs.iterdir()) if runs.is_dir() else 0
+    return f"a rerun resumes from its {n} finished run{'s' if n != 1 else ''}" if n else "a rerun starts afresh"

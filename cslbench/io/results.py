@@ -62,7 +62,10 @@ class Result:
 
     def _write(self, d: Path, figure: bool) -> list[str]:
         written = [d / "results.csv", d / "meta.json"]
-        self.data.to_csv(written[0], index=False, float_format="%.10g")
+        # every float as its shortest round-trip text, read back bit for bit (``load``): a run on a
+        # Dask worker measures what the same run in this process gives (10 digits did not, and a
+        # fit's secants magnified the difference)
+        self.data.to_csv(written[0], index=False)
         written[1].write_text(json.dumps(self.meta, indent=2, default=json_default) + "\n")
         if self.spec is not None:
             written.append(d / "spec.toml")

@@ -250,7 +250,7 @@ def write_comparison(out, curves: pd.DataFrame, summary: pd.DataFrame, meta: dic
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"results": out / "results.csv", "summary": out / "summary.csv", "meta": out / "meta.json"}
-    curves.to_csv(paths["results"], index=False, float_format="%.10g")
+    curves.to_csv(paths["results"], index=False)  # every float as its round-trip text (io.results)
     summary.to_csv(paths["summary"], index=False, float_format="%.6g")
     write_json(paths["meta"], meta)
     return paths

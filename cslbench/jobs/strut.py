@@ -65,7 +65,7 @@ def run_strut_test(test: StrutTest, out, *, progress=None, figure: bool = True):
         "interrupted_reason": interrupted,
     }
     with staged(out) as d:
-        data.to_csv(d / "results.csv", index=False, float_format="%.10g")
+        data.to_csv(d / "results.csv", index=False)  # every float as its round-trip text (io.results)
         write_json(d / "meta.json", meta)
         (d / "spec.toml").write_text(spec_text(test))
         if figure:

@@ -112,9 +112,7 @@ def check_scheduler(address: str | None, name: str = "--scheduler") -> None:
         with socket.create_connection((host, port), timeout=SCHEDULER_TIMEOUT_S):
             pass
     except OSError as err:
-        raise ValueError(
-            f"{name} = {address!r}: no Dask scheduler answers there ({err.strerror or err})"
-        ) from None
+        raise ValueError(f"{name} = {address!r}: no Dask scheduler answers there ({err.strerror or err})") from None
     # something answers: a Dask scheduler only if it speaks Dask's protocol
     from dask.distributed import Client
 

@@ -131,7 +131,7 @@ def test_a_bad_seed_list_is_refused(seeds, message):
 @pytest.mark.slow
 def test_the_parallel_sweep_gives_the_runs_in_process(tmp_path):
     """Two seeds' explicit runs of the 0.15 prism on the Dask sweep measure what the same runs
-    give in this process (to the 10 digits results.csv keeps), and a second evaluation reads
+    give in this process (bit for bit: results.csv keeps every float), and a second evaluation reads
     them from the sweep's cache."""
     target = Target("modulus", 21000.0, 0.01, mode="tension", rate_per_s=1.0, integrator="explicit")
     ps = materials.parameter_set("cusatis2011-si")
@@ -147,7 +147,7 @@ def test_the_parallel_sweep_gives_the_runs_in_process(tmp_path):
             assert p._cluster is cluster and cluster.started and p.lattice_runs == 4
         p.close()
         assert p._cluster is None
-    np.testing.assert_allclose(got[0].values, got[1].values, rtol=1e-9)
+    np.testing.assert_array_equal(got[0].values, got[1].values)
     np.testing.assert_allclose(got[0].scatter, got[1].scatter, rtol=1e-6)
     again = Problem([target], ("csl.E_a",), ps, particles_scale=0.15, seeds=(0, 1), cache=tmp_path / "True")
     (tmp_path / "True" / next(p.name for p in (tmp_path / "True").glob("values-*.json"))).unlink()

@@ -88,7 +88,10 @@ def test_a_failed_step_of_the_sweep_is_named_and_one_by_one_stops_there():
 
 
 def test_workers_are_checked():
-    for bad, message in ((0, "workers = 0 must be an integer >= 1"), (1000, "workers = 1000 must be at most 256")):
+    for bad, message in (
+        (0, r"workers = 0 must be an integer in \[1, 256\]"),
+        (1000, "workers = 1000 must be at most 256"),
+    ):
         with pytest.raises(ValueError, match=message):
             Problem(TARGETS, FREE, START, particles_scale=0.15, workers=bad)
     one = Problem(TARGETS, FREE, START, particles_scale=0.15)
@@ -100,7 +103,7 @@ def test_workers_are_checked():
 def test_one_seeds_secant_steps_on_two_workers_give_the_runs_in_process(tmp_path):
     """The 0.15 prism's explicit runs of one seed: the values and both secant steps of a
     Jacobian on a two-worker cluster give the Jacobian of the same runs in this process (to the
-    10 digits results.csv keeps), and the steps' runs are in the sweep's cache."""
+    bit: results.csv keeps every float), and the steps' runs are in the sweep's cache."""
     target = Target("modulus", 21000.0, 0.01, mode="tension", rate_per_s=1.0, integrator="explicit")
     ps = materials.parameter_set("cusatis2011-si")
     got = []
@@ -109,6 +112,6 @@ def test_one_seeds_secant_steps_on_two_workers_give_the_runs_in_process(tmp_path
         got.append(p.evaluate(p.x0, jacobian=True, forward=False))
         assert p.lattice_runs == 3 and p.swept == (workers == 2)
         p.close()
-    np.testing.assert_allclose(got[0].values, got[1].values, rtol=1e-9)
-    np.testing.assert_allclose(got[0].jacobian, got[1].jacobian, rtol=1e-6)
+    np.testing.assert_array_equal(got[0].values, got[1].values)
+    np.testing.assert_array_equal(got[0].jacobian, got[1].jacobian)
     assert len(list((tmp_path / "2" / "runs").glob("*/results.csv"))) == 3

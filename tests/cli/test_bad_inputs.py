@@ -146,7 +146,7 @@ CASES = [
     ([*CAL, "--free", "ms.q9"], 2, "the free-able fields of [ms]"),
     ([*CAL, "--free", "csl.G_s", "--method", "newton"], 2, "--method"),
     ([*CAL, "--free", "csl.G_s", "--jacobian", "secant"], 2, "--jacobian"),
-    ([*CAL, "--free", "csl.G_s", "--workers", "0"], 2, "--workers = 0 must be an integer >= 1"),
+    ([*CAL, "--free", "csl.G_s", "--workers", "0"], 2, "--workers = 0 must be an integer in [1, 256]"),
     ([*CAL, "--free", "csl.G_s", "--workers", "300"], 2, "--workers = 300 must be at most 256"),
     (
         [*CAL, "--free", "csl.G_s", "--jacobian", "broyden", "--method", "nelder-mead"],

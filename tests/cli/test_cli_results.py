@@ -178,7 +178,9 @@ def test_result_save_load_roundtrip(tmp_path, paper):
     assert res.meta["law"]["params"]["G_s"] == paper.csl.G_s
     assert res.meta["wall_time_s"] > 0 and res.meta["specimen"]["length_mm"] == 10.0
     back = cslbench.Result.load(res.save(tmp_path / "r"))
-    np.testing.assert_allclose(back.data["stress_M_MPa"], res.data["stress_M_MPa"], rtol=1e-9)
+    # bit for bit: results.csv keeps every float's round-trip text
+    for name in res.data.columns:
+        np.testing.assert_array_equal(back.data[name].to_numpy(), res.data[name].to_numpy(), err_msg=name)
     assert back.meta["protocol"]["kind"] == "monotonic"
     fig = back.plot()
     assert len(fig.axes) == 3

@@ -189,3 +189,21 @@ def test_an_interrupt_between_two_strut_rates_keeps_the_first(tmp_path, capsys, 
     assert rows["rate_per_s"].unique().tolist() == [1e-3]
     meta = json.loads((out / "meta.json").read_text())
     assert meta["interrupted"] is True and meta["runs"][-1]["rows"] == 0
+
+
+def test_a_calibration_interrupted_before_its_first_evaluation_says_what_a_rerun_reads(tmp_path):
+    """Before its first evaluation a fit has written no evaluation; a rerun reads the runs that
+    finished on Dask workers (complete ``cache/runs`` entries, a damaged one not counted), and
+    starts afresh where there are none (runs in this process are cached only as a whole
+    evaluation)."""
+    from cslbench.cli import _runs_kept
+    from cslbench.jobs.sweep import CHECKSUMS, _checksums
+
+    assert _runs_kept(tmp_path) == "a rerun starts afresh"
+    runs = tmp_path / "cache" / "runs"
+    for name in ("a", "b", "damaged"):
+        (runs / name).mkdir(parents=True)
+        (runs / name / "results.csv").write_text("t\n0\n")
+        (runs / name / CHECKSUMS).write_text(json.dumps(_checksums(runs / name)))
+    (runs / "damaged" / "results.csv").write_text("t\n1\n")
+    assert _runs_kept(tmp_path) == "a rerun resumes from its 2 finished runs"

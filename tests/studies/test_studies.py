@@ -318,5 +318,5 @@ def test_a_sweeps_cluster_and_its_options_are_checked_before_any_run(tmp_path):
     # from Python the messages name Cluster's arguments, not the command's options
     with pytest.raises(ValueError, match="^scheduler = 'nohost' must be an address such as tcp://host:8786"):
         Cluster(scheduler="nohost").client()
-    with pytest.raises(ValueError, match="^workers = 0 must be an integer >= 1"):
+    with pytest.raises(ValueError, match="^workers = 0 must be an integer in \\[1, 256\\]"):
         Cluster(workers=0)
