@@ -217,8 +217,10 @@ def write_figures(problem: Problem, first: Evaluation, best: Evaluation, evals, 
     fig.tight_layout()
     fig.savefig(Path(out) / "convergence.png", dpi=120)
     plt.close(fig)
-    keys = list(best.curves)
-    if not keys:  # the best point's runs kept no curves (they failed): no curves to draw
+    # the problem's runs that either point has a curve of: an entry an earlier version cached
+    # may name its runs otherwise (its curves then not drawn), and a failed point has none
+    keys = [k for k in problem.runs if k in best.curves or k in first.curves]
+    if not keys:
         return ["convergence.png"]
     fig, axes = plt.subplots(1, len(keys), figsize=(4.5 * len(keys), 4), squeeze=False)
     for ax, k in zip(axes[0], keys):

@@ -366,6 +366,25 @@ def test_an_entry_under_the_former_key_is_read_and_written_again(tmp_path):
     assert (tmp_path / "cache" / f"values-{p._key(p.x0, 'values')}.json").is_file()
 
 
+def test_the_figures_skip_curves_a_former_version_keyed_otherwise(tmp_path):
+    """An entry an earlier version cached may key its curves by another run name: the figures
+    draw the runs they know and leave those out, rather than fail after the fit (a resumed
+    refit failed so at its end)."""
+    from cslbench.calibration.report import write_figures
+
+    p = _problem(tmp_path)
+    v = C * np.exp(A @ (p.x0 - REF))
+    curve = {"strain": [0.0, 1e-3], "stress": [0.0, 20.0]}
+    (known,) = p.runs
+    stale = Evaluation(p.x0, v, curves={"0123456789ab": curve})
+    assert write_figures(p, stale, stale, [("values", stale)], tmp_path) == ["convergence.png"]
+    best = Evaluation(p.x0, v, curves={known: curve, "0123456789ab": curve})
+    assert write_figures(p, stale, best, [("values", stale), ("values", best)], tmp_path) == [
+        "convergence.png",
+        "curves.png",
+    ]
+
+
 def test_no_derivative_is_spent_once_the_budget_is_reached(tmp_path):
     """At the --max-iter stop the fit takes no derivative evaluation at the last point: no values
     evaluation could follow it (one run per free parameter, spent for nothing)."""
