@@ -26,6 +26,7 @@ from .constants import (
     MAX_STRUT_STEPS,
     MAX_STUDY_RUNS,
     MAX_WORKERS,
+    WORKERS_WHY,
 )
 
 LOAD_STEPPERS = ("quasistatic", "equilibrium", "stepped-relaxation", "newton")
@@ -154,14 +155,14 @@ def number(option: str, value, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_o
         raise ValueError(f"{option} = {_fmt(value)} must lie in {bounds}{(' ' + unit) if unit else ''}")
 
 
-def count(option: str, value, minimum: int = 1, maximum: int | None = None):
+def count(option: str, value, minimum: int = 1, maximum: int | None = None, why: str = "a bound on the run's size"):
     """An integer option in [minimum, maximum]; ``maximum`` bounds what the run would hold
-    (steps, rows, files) before it starts."""
+    (steps, rows, files, processes) before it starts, ``why`` says so in its message."""
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        within = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum:,}]"
+        within = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
         raise ValueError(f"{option} = {value!r} must be an integer {within}")
     if maximum is not None and value > maximum:
-        raise ValueError(f"{option} = {value} must be at most {maximum:,} (a bound on the run's size)")
+        raise ValueError(f"{option} = {value} must be at most {maximum:,} ({why})")
 
 
 def rate(option: str, value, *, signed: bool):
@@ -408,7 +409,7 @@ def check(args) -> None:
                 raise ValueError(f"--seed {args.seed} and --seeds {args.seeds}: give one (--seeds is the ensemble)")
         count("--max-iter", args.max_iter, maximum=MAX_FIT_ITERATIONS)
         if args.workers is not None:
-            count("--workers", args.workers, maximum=MAX_WORKERS)
+            count("--workers", args.workers, maximum=MAX_WORKERS, why=WORKERS_WHY)
         if args.jacobian != "auto" and args.method != "gradient":
             raise ValueError(f"--jacobian {args.jacobian} applies to --method gradient only, not {args.method!r}")
         from .spec.free import check_free_syntax
@@ -419,7 +420,7 @@ def check(args) -> None:
             text = str(err)
             raise ValueError(f"--free {text[7:]}" if text.startswith("free = ") else f"--free: {text}") from None
     elif cmd == "study":
-        count("--workers", args.workers, maximum=MAX_WORKERS)
+        count("--workers", args.workers, maximum=MAX_WORKERS, why=WORKERS_WHY)
         from .jobs.sweep import check_scheduler
 
         check_scheduler(args.scheduler)  # at once, not after the first runs

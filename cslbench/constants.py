@@ -57,6 +57,8 @@ more is a typo, not a study; a cluster's user splits a larger sweep into studies
 MAX_WORKERS = 256
 """Most workers of a local Dask cluster (``--workers``): each a process with its own JAX, so more
 than a machine's cores is a typo; a bigger sweep goes to a running scheduler (``--scheduler``)."""
+WORKERS_WHY = "each worker is a process of its own"
+"""Why ``MAX_WORKERS`` bounds the workers, in their error message."""
 MAX_FIT_ITERATIONS = 1000
 """Most evaluations of the targets a calibration may ask for (``--max-iter``): each is one or more
 lattice runs, and a fit that has not met its targets in 1000 will not."""

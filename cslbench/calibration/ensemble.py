@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 SWEEP_CACHE = "runs"
-"""The folder, under the calibration's cache, of the ensemble runs' sweep entries."""
+"""The folder, under the calibration's cache, of the sweep entries of the runs that went on Dask
+workers (an ensemble's, or any with ``workers`` > 1)."""
 
 
 def mean_and_error(values) -> tuple[float, float]:

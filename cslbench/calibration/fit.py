@@ -149,7 +149,7 @@ def fit(problem: Problem, *, method: str = "gradient", max_iter: int = 20, histo
     except _Budget:
         reason = f"budget: {max_iter} evaluations (--max-iter)"
     except KeyboardInterrupt as exc:
-        kept = "not, but its finished runs are" if problem.swept else "not"
+        kept = "not, but the runs it finished on the Dask workers are" if problem.swept else "not"
         reason = (
             f"interrupted ({str(exc) or 'SIGINT'}): the finished evaluations are cached, the one under way is {kept}"
         )

@@ -16,7 +16,7 @@ from integrators.errors import ConvergenceError, IntegrationError
 from materials.free import values, with_values
 
 from .. import cli_checks, registry
-from ..constants import MAX_WORKERS
+from ..constants import MAX_WORKERS, WORKERS_WHY
 from ..spec.free import check_free
 from .admissible import admissible_box
 from .ensemble import mean_and_error
@@ -37,6 +37,11 @@ reflective method keeps its iterates strictly inside the bounds, and stops (xtol
 short of one it is pressed against (measured: G_s 3.5e-4 above its long-strut bound)."""
 BOUND_FACTOR = 10.0
 """Default bounds of a free parameter: its start value divided and multiplied by this."""
+
+
+RUN_ERRORS = (ValueError, IntegrationError)
+"""What a target's run may raise that makes its evaluation a failed one (its ``error``, cached)
+rather than the fit's error."""
 
 
 class Problem:
@@ -69,7 +74,7 @@ class Problem:
         self.targets: tuple[Target, ...] = tuple(targets)
         self.parallel = bool(parallel)
         if workers is not None:
-            cli_checks.count("workers", workers, maximum=MAX_WORKERS)
+            cli_checks.count("workers", workers, maximum=MAX_WORKERS, why=WORKERS_WHY)
         self.workers = workers
         self.free = check_free(free)
         self.start = start
@@ -110,7 +115,7 @@ class Problem:
         # the revisions above 1 of the runs' integrators (spec.base.AbstractTest.revisions): in
         # the cache keys, so that an evaluation of an earlier revision is computed again
         self.revisions = {k: v for i in self.runs.values() for k, v in self._test(i, start).revisions().items()}
-        self._cluster = None  # the ensemble's Dask cluster, started by its first sweep
+        self._cluster = None  # the fit's Dask cluster (an ensemble, or workers > 1), started by its first sweep
 
     def check_runs(self) -> None:
         """Every run of the targets built as its spec at the start set (so checked), and a creep
@@ -131,7 +136,7 @@ class Problem:
         return self._cluster is not None
 
     def close(self) -> None:
-        """Close the ensemble's Dask cluster, if one was started (``calibrate`` does, at the end)."""
+        """Close the fit's Dask cluster, if one was started (``calibrate`` does, at the end)."""
         if self._cluster is not None:
             self._cluster.close()
             self._cluster = None
@@ -218,7 +223,7 @@ class Problem:
         goal, tolerance or weight reuses the runs).  The set's label is left out: a set
         written to a file and read back is the same."""
         ps = dataclasses.replace(self.parameters(x), source="")
-        wanted = range(len(self.targets)) if only is None else only
+        wanted = self._wanted(only)
         d = {
             "kind": kind,
             **({"only": list(only)} if only is not None else {}),
@@ -280,7 +285,7 @@ class Problem:
         start = time.perf_counter()
         try:
             ev = self._compute(x, jacobian, only, forward)
-        except (ValueError, IntegrationError) as err:
+        except RUN_ERRORS as err:
             ev = _failed(x, err, len(self.targets))
         return self._store(path, ev, time.perf_counter() - start)
 
@@ -307,14 +312,14 @@ class Problem:
         jobs = [(self.parameters(points[i]), k, seed) for i in todo for k, seed in needed]
         try:
             rows = self._run_all(jobs) if jobs else []
-        except (ValueError, IntegrationError) as err:
+        except RUN_ERRORS as err:
             rows = [err] * len(jobs)
         wall = time.perf_counter() - start  # the sweep's: its points ran side by side
         for n, i in enumerate(todo):
             mine = dict(zip(needed, rows[n * len(needed) : (n + 1) * len(needed)]))
             try:
                 ev = self._measured(points[i], only, mine)
-            except (ValueError, IntegrationError) as err:
+            except RUN_ERRORS as err:
                 ev = _failed(points[i], err, len(self.targets))
             out[i] = self._store(found[i][0], ev, wall)
         return out
@@ -322,11 +327,15 @@ class Problem:
     def _needed(self, only) -> list:
         """The (run key, seed) pairs the targets ``only`` (None: all) measure, in the order of
         their keys and seeds."""
-        wanted = range(len(self.targets)) if only is None else only
+        wanted = self._wanted(only)
         pairs = {
             (run_key(i), k) for j in wanted for k in self.seeds_of(self.targets[j]) for i in self.targets[j].runs()
         }
         return sorted(pairs, key=lambda ks: (ks[0], -1 if ks[1] is None else ks[1]))
+
+    def _wanted(self, only):
+        """The indices of the targets ``only`` names (None: every target)."""
+        return range(len(self.targets)) if only is None else only
 
     def _only(self, only):
         """``only`` as sorted indices, or None for every target."""
@@ -352,6 +361,7 @@ class Problem:
 
     @staticmethod
     def _store(path, ev: Evaluation, wall_s: float) -> Evaluation:
+        """``ev`` with its wall time, written to the cache at ``path`` (None: no cache); returns it."""
         ev.wall_s = wall_s
         if path is not None:
             write_entry(path, ev)
@@ -398,8 +408,9 @@ class Problem:
 
     def _run_all(self, jobs) -> list:
         """``RunRows`` of each (parameter set, run key, seed) of ``jobs``, in order: in this
-        process one after another, or (``_on_cluster``) all on the Dask sweep, cached under the
-        calibration's cache; a run that failed there is its ``ValueError`` in the list.  A
+        process one after another, or (``_on_cluster``) on the Dask sweep, cached under the
+        calibration's cache: the lattice runs in one sweep, then the strut creep runs in another;
+        a run that failed there, or whose spec was refused, is its ``ValueError`` in the list.  A
         lattice run that stops where it finds no equilibrium keeps its rows in both (as
         ``_run``: Newton's snap-back holds the peak)."""
         if not self._on_cluster([(k, seed) for _, k, seed in jobs]):
@@ -410,15 +421,19 @@ class Problem:
         from ..spec import LatticeTest
         from .ensemble import SWEEP_CACHE, sweep_results, workers_for
 
-        tests = [self._test(self.runs[k], ps, seed=seed) for ps, k, seed in jobs]
+        out, tests = [None] * len(jobs), {}
+        for n, (ps, k, seed) in enumerate(jobs):
+            try:  # a spec refused at one point is that point's error, not the sweep's
+                tests[n] = self._test(self.runs[k], ps, seed=seed)
+            except ValueError as err:
+                out[n] = err
         if self._cluster is None:  # one for the fit: its workers keep their compiled steps and lattices
             self._cluster = Cluster(workers=self.workers or workers_for(len(tests)))
-        out = [None] * len(tests)
         with tempfile.TemporaryDirectory() as tmp:
             where = Path(tmp) if self.cache is None else self.cache / SWEEP_CACHE
             # the sweep keeps a stopped run's rows for lattice tests only: two sweeps
             for lattice in (True, False):
-                mine = [n for n, t in enumerate(tests) if isinstance(t, LatticeTest) == lattice]
+                mine = [n for n, t in tests.items() if isinstance(t, LatticeTest) == lattice]
                 if not mine:
                     continue
                 results, computed = sweep_results([tests[n] for n in mine], where, self._cluster, keep_stopped=lattice)
@@ -448,7 +463,7 @@ class Problem:
         failed = next((r for r in rows.values() if isinstance(r, Exception)), None)
         if failed is not None:
             raise failed
-        wanted = range(len(self.targets)) if only is None else only
+        wanted = self._wanted(only)
         vals = np.full(len(self.targets), np.nan)
         scatter = np.zeros(len(self.targets))
         caveats = [None] * len(self.targets)
@@ -504,7 +519,7 @@ class Problem:
         rest = [i for i, src in enumerate(sources) if src != "jax"]
         if rest:
             h = np.where(x + SECANT_STEP <= self.upper, SECANT_STEP, -SECANT_STEP)  # towards the inside
-            steps = [x + h[j] * np.eye(len(x))[j] for j in range(len(x))]
+            steps = [x + h[j] * e for j, e in enumerate(np.eye(len(x)))]
             for j, ev in enumerate(self.evaluate_points(steps, only=rest)):  # side by side on the sweep
                 if ev.error is not None:
                     raise ValueError(f"the difference step of {self.free[j]} failed: {ev.error}")

@@ -186,4 +186,6 @@ def _runs_kept(out) -> str:
 
     runs = Path(out) / "cache" / SWEEP_CACHE
     n = sum(entry_is_complete(d) for d in runs.iterdir()) if runs.is_dir() else 0
-    return f"a rerun resumes from its {n} finished run{'s' if n != 1 else ''}" if n else "a rerun starts afresh"
+    return (
+        f"the same command resumes from its {n} finished run{'s' if n != 1 else ''}" if n else "a rerun starts afresh"
+    )

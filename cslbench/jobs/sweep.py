@@ -145,9 +145,9 @@ class Cluster:
 
     def __init__(self, *, scheduler: str | None = None, workers: int = 1, processes: bool = True):
         from .. import cli_checks
-        from ..constants import MAX_WORKERS
+        from ..constants import MAX_WORKERS, WORKERS_WHY
 
-        cli_checks.count("workers", workers, maximum=MAX_WORKERS)
+        cli_checks.count("workers", workers, maximum=MAX_WORKERS, why=WORKERS_WHY)
         self.scheduler, self.workers, self.processes = scheduler, workers, processes
         self._cluster = self._client = None
         self._closed = False
@@ -248,16 +248,19 @@ def run_sweep(
             raise ValueError(f"keep_stopped applies to lattice tests only; tests[{i}] is a {type(test).__name__}")
     cache = Path(cache)
     cache.mkdir(parents=True, exist_ok=True)
-    records, todo = [], []
+    records, todo, same = [], [], {}
     for test in tests:
         text = test.toml()  # the key's and the worker's: written once
         key = _key_of(text, keep_stopped, test.revisions())
         rec = {"test": test, "key": key, "directory": str(cache / key)}
-        if entry_is_complete(cache / key):
+        if key in same:  # the same test twice: run once (two workers would write one entry)
+            same[key].append(rec)
+        elif entry_is_complete(cache / key):
             rec["status"] = "cached"
         else:  # missing, or damaged: computed (again)
             shutil.rmtree(cache / key, ignore_errors=True)
             todo.append((rec, text))
+            same[key] = []
         records.append(rec)
     if not todo:
         return records
@@ -275,6 +278,8 @@ def run_sweep(
                     rec.update(fut.result())
                 except Exception as err:  # a lost worker, a serialisation failure
                     rec.update({"status": "failed", "error": f"{type(err).__name__}: {err}"})
+                for twin in same[rec["key"]]:
+                    twin.update({k: v for k, v in rec.items() if k != "test"})
         except KeyboardInterrupt:
             _quiet_shutdown(client, futures)
             raise

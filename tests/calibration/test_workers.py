@@ -115,3 +115,19 @@ def test_one_seeds_secant_steps_on_two_workers_give_the_runs_in_process(tmp_path
     np.testing.assert_array_equal(got[0].values, got[1].values)
     np.testing.assert_array_equal(got[0].jacobian, got[1].jacobian)
     assert len(list((tmp_path / "2" / "runs").glob("*/results.csv"))) == 3
+
+
+def test_a_sweep_of_some_targets_is_keyed_as_their_evaluation_one_by_one(tmp_path):
+    """Secant steps of one target of two (the other's row from forward mode): the sweep runs that
+    target's run only, at each point, and caches each under the key ``evaluate(x, only=...)``
+    reads one by one; the other target's value is not measured (NaN)."""
+    targets = [Target("strength", 20.0, 0.03), Target("strength", 5.0, 0.03, mode="tension")]
+    swept = Swept(targets, FREE, START, particles_scale=0.15, cache=tmp_path, workers=2)
+    steps = [swept.x0 + SECANT_STEP * e for e in np.eye(2)]
+    got = swept.evaluate_points(steps, only=[1])
+    assert swept.sweeps == [2]  # one run (the tension target's) at each of the two points
+    assert all(np.isnan(ev.values[0]) for ev in got)
+    alone = Swept(targets, FREE, START, particles_scale=0.15, cache=tmp_path, parallel=False)
+    for x, ev in zip(steps, got):
+        assert alone.evaluate(x, only=[1]).values[1] == ev.values[1] == pytest.approx(_strength(*np.exp(x)))
+    assert getattr(alone, "ran", 0) == 0

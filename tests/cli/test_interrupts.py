@@ -206,4 +206,4 @@ def test_a_calibration_interrupted_before_its_first_evaluation_says_what_a_rerun
         (runs / name / "results.csv").write_text("t\n0\n")
         (runs / name / CHECKSUMS).write_text(json.dumps(_checksums(runs / name)))
     (runs / "damaged" / "results.csv").write_text("t\n1\n")
-    assert _runs_kept(tmp_path) == "a rerun resumes from its 2 finished runs"
+    assert _runs_kept(tmp_path) == "the same command resumes from its 2 finished runs"

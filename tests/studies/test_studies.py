@@ -8,7 +8,7 @@ import pytest
 from helpers import tiny_lattice_run
 
 import materials
-from cslbench.jobs.sweep import cache_key, run_sweep, sweep_options
+from cslbench.jobs.sweep import cache_key, entry_is_complete, run_sweep, sweep_options
 from cslbench.spec import LatticeTest
 from cslbench.studies import dif
 
@@ -127,6 +127,26 @@ def test_a_failed_run_is_reported_and_the_sweep_goes_on(tmp_path):
     assert recs[1]["status"] == "done" and recs[1]["test"] == LatticeTest.create(**good)
     assert (tmp_path / "cache" / recs[1]["key"] / "spec.toml").read_text() == recs[1]["test"].toml()
     assert not (tmp_path / "cache" / recs[0]["key"]).exists()  # nothing cached for a failure
+
+
+def test_the_same_test_twice_in_a_sweep_runs_once(tmp_path, monkeypatch):
+    """Two equal specs in one sweep (two equal points of a calibration) share one entry, which
+    is computed once: two workers would write the same folder."""
+    import cslbench.jobs.sweep as sweep
+
+    log, real = tmp_path / "calls", sweep._call
+
+    def counted(text, directory, keep_stopped=False):  # the task is pickled: count in a file
+        with open(log, "a") as f:
+            f.write(directory + "\n")
+        return real(text, directory, keep_stopped)
+
+    monkeypatch.setattr(sweep, "_call", counted)
+    good = {"specimen": "prism", "mode": "tension", "rate": 5.0, "particles_scale": 0.15, "max_strain": 5e-5}
+    test = LatticeTest.create(snapshots=0, **good)
+    recs = run_sweep([test, test], tmp_path / "cache", processes=False)
+    assert len(log.read_text().split()) == 1 and [r["status"] for r in recs] == ["done", "done"]
+    assert recs[0]["directory"] == recs[1]["directory"] and entry_is_complete(recs[1]["directory"])
 
 
 def test_a_bad_run_is_refused_before_any_run_starts(tmp_path):
