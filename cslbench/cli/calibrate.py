@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..constants import EXIT_INTERRUPTED, EXIT_PHYSICS
-from .options import _out_option, _parameter_set, _params_options, _refine_option
+from .options import _out_option, _parameter_set, _params_options, _refine_option, integer
 
 
 def _calibrate_command(sub, names) -> None:
@@ -35,7 +35,7 @@ def _calibrate_command(sub, names) -> None:
         metavar="X",
         help="lattice size: about X times the paper specimen's particles (default: 0.15)",
     )
-    cal.add_argument("--seed", type=int, default=None, help="placement seed (default: 0)")
+    cal.add_argument("--seed", type=integer, default=None, help="placement seed (default: 0)")
     cal.add_argument(
         "--seeds",
         default=None,
@@ -54,7 +54,7 @@ def _calibrate_command(sub, names) -> None:
     )
     cal.add_argument(
         "--max-iter",
-        type=int,
+        type=integer,
         default=20,
         metavar="K",
         help="at most K evaluations of the targets' values; the gradient method adds one derivative "
@@ -70,7 +70,7 @@ def _calibrate_command(sub, names) -> None:
     )
     cal.add_argument(
         "--workers",
-        type=int,
+        type=integer,
         default=None,
         metavar="N",
         help="Dask workers of the runs (a local cluster): with N > 1 the runs of one evaluation, and the secant "

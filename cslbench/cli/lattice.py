@@ -16,6 +16,7 @@ from .options import (
     _params_options,
     _refine_option,
     add_test_options,
+    integer,
 )
 
 
@@ -65,7 +66,7 @@ def _lattice_commands(sub, names) -> None:
             "notches (default: prism)",
         )
         q.add_argument("--mix", default=None, metavar="FILE", help="mix-design TOML (default: the Dilger mix)")
-        q.add_argument("--seed", type=int, default=0, help="placement seed (default: 0)")
+        q.add_argument("--seed", type=integer, default=0, help="placement seed (default: 0)")
         _out_option(q)
     im = lsub.add_parser(
         "import",

@@ -53,6 +53,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def integer(text: str):
+    """argparse's type of an integer option: the integer, or what was typed (a float where it
+    reads as one) for ``cli_checks.count`` to refuse with the option's range, where argparse's
+    own ``type=int`` says "invalid int value" without it."""
+    try:
+        return int(text)
+    except ValueError:
+        try:
+            return float(text)
+        except ValueError:
+            return text
+
+
 def add_test_options(s, declared: dict, names) -> None:
     """One option per declared field (``spec.options.Option``, e.g. ``spec.options.LATTICE``):
     ``--field-name`` with the field's default (None where ``create`` resolves it), type and
@@ -67,7 +80,7 @@ def add_test_options(s, declared: dict, names) -> None:
         if kind is bool:
             kw["action"] = "store_true"
         else:
-            kw["type"] = kind
+            kw["type"] = integer if kind is int else kind
         choices = opt.choices
         if choices == "laws":
             choices, text = names.laws, text + names.law_help
@@ -157,7 +170,7 @@ REFINE_HELP = (
 
 def _refine_option(s):
     """--refine K: every command that runs an integrator takes it (``AbstractIntegrator.refine``)."""
-    s.add_argument("--refine", type=int, default=1, metavar="K", help=REFINE_HELP)
+    s.add_argument("--refine", type=integer, default=1, metavar="K", help=REFINE_HELP)
 
 
 def _output_options(s):

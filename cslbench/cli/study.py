@@ -8,7 +8,7 @@ from pathlib import Path
 
 from .. import cli_checks
 from ..constants import EXIT_INTERRUPTED
-from .options import OVERWRITE_HELP, RESUME_HELP, _params_options, _refine_option, _size_option
+from .options import OVERWRITE_HELP, RESUME_HELP, _params_options, _refine_option, _size_option, integer
 
 
 def _study_commands(sub, names) -> None:
@@ -30,8 +30,8 @@ def _study_commands(sub, names) -> None:
     df.add_argument(
         "--mode", required=True, choices=["compression", "tension"], help="uniaxial compression or tension of the prism"
     )
-    df.add_argument("--rates", type=int, default=5, metavar="N", help="number of rates (default: 5)")
-    df.add_argument("--seeds", type=int, default=1, metavar="K", help="placement seeds per rate (default: 1)")
+    df.add_argument("--rates", type=integer, default=5, metavar="N", help="number of rates (default: 5)")
+    df.add_argument("--seeds", type=integer, default=1, metavar="K", help="placement seeds per rate (default: 1)")
     df.add_argument(
         "--static",
         default="quasistatic",
@@ -100,13 +100,13 @@ def _study_commands(sub, names) -> None:
     )
     cr.add_argument("--duration-days", type=float, default=1e4, help="days under load (default: 1e4)")
     cr.add_argument("--age-days", type=float, default=28.0, help="age at loading, days (default: 28)")
-    cr.add_argument("--per-decade", type=int, default=5, help="time steps per decade (default: 5)")
-    cr.add_argument("--seed", type=int, default=0, help="particle placement seed (default: 0)")
+    cr.add_argument("--per-decade", type=integer, default=5, help="time steps per decade (default: 5)")
+    cr.add_argument("--seed", type=integer, default=0, help="particle placement seed (default: 0)")
     cr.add_argument("--law", default="ms", choices=names.laws, help="strut law (default: ms, the full MS law)")
     for q in (df, nt, cr, pp):
         _refine_option(q)
         q.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler (default: a local cluster)")
-        q.add_argument("--workers", type=int, default=1, help="local cluster workers (default: 1)")
+        q.add_argument("--workers", type=integer, default=1, help="local cluster workers (default: 1)")
         q.add_argument("--out", required=True, metavar="DIR", help=RESUME_HELP)
         q.add_argument("--overwrite", action="store_true", help=OVERWRITE_HELP)
 
