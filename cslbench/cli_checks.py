@@ -21,11 +21,13 @@ from .constants import (
     MAX_LOAD_STEPS,
     MAX_PER_DECADE,
     MAX_RATE_PER_S,
+    MAX_REFINE,
     MAX_SNAPSHOTS,
     MAX_STRAIN,
     MAX_STRUT_STEPS,
     MAX_STUDY_RUNS,
     MAX_WORKERS,
+    REFINE_WHY,
     WORKERS_WHY,
 )
 
@@ -355,7 +357,7 @@ def check(args) -> None:
     """Every option of the parsed command against its range (``ValueError``)."""
     cmd = args.command
     if hasattr(args, "refine"):
-        count("--refine", args.refine)
+        count("--refine", args.refine, maximum=MAX_REFINE, why=REFINE_WHY)
     if hasattr(args, "overrides"):
         overrides(args.overrides)
     if hasattr(args, "params") and args.params is not None and args.params not in shipped_sets():

@@ -44,6 +44,12 @@ MAX_STRUT_STEPS = 10**6
 MAX_LOAD_STEPS = 10**5
 """Most load steps (``--steps`` × ``--refine``) a load-stepped lattice run may take: each is one or
 more sparse solves, so 10⁵ is days on a CPU for the smallest prisms."""
+MAX_REFINE = 1000
+"""Largest ``--refine`` K on the command line: K multiplies every run's steps, and a convergence
+study halves and quarters the resolution; 1000 × a default run's steps is past the bounds above
+(the command says so before the run) or hours for a strut."""
+REFINE_WHY = "it multiplies the run's steps"
+"""Why ``MAX_REFINE`` bounds ``--refine``, in its error message."""
 MAX_SNAPSHOTS = 1000
 """Most VTK snapshots a lattice run may write (a file each)."""
 MAX_PER_DECADE = 10**4
