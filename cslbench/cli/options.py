@@ -164,7 +164,8 @@ def _geometry_option(s):
 
 REFINE_HELP = (
     "divide the integrator's numerical resolution by K: K x the load steps (and rtol / K), K x the "
-    "relaxation's drive, dt / K of the explicit and strut steps; a converged answer does not move (default: 1)"
+    "relaxation's drive, dt / K of the explicit and strut steps; a converged answer does not move; K <= 1000 "
+    "(default: 1)"
 )
 
 
