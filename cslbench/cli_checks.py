@@ -423,9 +423,6 @@ def check(args) -> None:
             raise ValueError(f"--free {text[7:]}" if text.startswith("free = ") else f"--free: {text}") from None
     elif cmd == "study":
         count("--workers", args.workers, maximum=MAX_WORKERS, why=WORKERS_WHY)
-        from .jobs.sweep import check_scheduler
-
-        check_scheduler(args.scheduler)  # at once, not after the first runs
         if args.study_command == "dif":
             if args.params is not None and args.overrides:
                 raise ValueError("--params and --set: give one (a study's cache key is the set or the overrides)")
@@ -437,3 +434,6 @@ def check(args) -> None:
             number("--age-days", args.age_days, 0.0, lo_open=True, unit="days")
             count("--per-decade", args.per_decade, maximum=MAX_PER_DECADE)
             count("--seed", args.seed, 0)
+        from .jobs.sweep import check_scheduler  # last: its import takes seconds
+
+        check_scheduler(args.scheduler)  # at once, not after the first runs
