@@ -192,10 +192,10 @@ CASES = [
     ([*R, "--integrator", "quasistatic", "--steps", "100000000"], 2, "--steps"),
     ([*R, "--snapshots", "100000000"], 2, "--snapshots"),
     ([*K, "--per-decade", "100000000"], 2, "--per-decade"),
-    # an integer option given a non-integer: the range is named, as for an integer out of it
-    ([*R, "--refine", "1.5"], 2, "--refine = 1.5 must be an integer in [1, 1000]"),
     (["demo", "--refine", "99999999999999999999"], 2, "--refine = 99999999999999999999 must be at most 1,000"),
     ([*K, "--refine", "1001"], 2, "--refine = 1001 must be at most 1,000 (it multiplies the run's steps)"),
+    # an integer option given a non-integer: the range is named, as for an integer out of it
+    ([*R, "--refine", "1.5"], 2, "--refine = 1.5 must be an integer in [1, 1000]"),
     ([*R, "--integrator", "quasistatic", "--steps", "x"], 2, "--steps = 'x' must be an integer >= 1"),
     ([*R, "--snapshots", "2.0"], 2, "--snapshots = 2.0 must be an integer in [0, 1000]"),
     ([*R, "--seed", "-1.5"], 2, "--seed = -1.5 must be an integer >= 0"),
