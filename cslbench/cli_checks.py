@@ -22,12 +22,15 @@ from .constants import (
     MAX_PER_DECADE,
     MAX_RATE_PER_S,
     MAX_REFINE,
+    MAX_SEED,
     MAX_SNAPSHOTS,
     MAX_STRAIN,
     MAX_STRUT_STEPS,
     MAX_STUDY_RUNS,
     MAX_WORKERS,
     REFINE_WHY,
+    SEED_WHY,
+    SPEC_KINDS,
     WORKERS_WHY,
 )
 
@@ -111,7 +114,7 @@ def lattice_test(args, opt=None) -> None:
     """The options of one lattice run (the ``lattice run`` command's, a ``LatticeTest``'s
     fields; ``opt`` names them)."""
     opt = opt or option_name
-    count(opt("seed"), args.seed, 0)
+    seed(opt("seed"), args.seed)
     rate(opt("rate"), args.rate, signed=True)  # with --mode a magnitude, its sign ignored
     if args.max_strain is not None:
         number(opt("max_strain"), args.max_strain, 0.0, MAX_STRAIN, lo_open=True)
@@ -167,6 +170,11 @@ def count(option: str, value, minimum: int = 1, maximum: int | None = None, why:
         raise ValueError(f"{option} = {value} must be at most {maximum:,} ({why})")
 
 
+def seed(option: str, value) -> None:
+    """A placement seed: an integer in [0, ``MAX_SEED``]."""
+    count(option, value, 0, MAX_SEED, why=SEED_WHY)
+
+
 def rate(option: str, value, *, signed: bool):
     """A strain rate, 1/s: finite, non-zero, |rate| <= MAX_RATE_PER_S; positive unless ``signed``."""
     if signed:
@@ -208,6 +216,31 @@ def existing_file(option: str, value):
         raise ValueError(f"{option} = {str(value)!r}: {_not_a_file(value)}")
     if value is not None and str(value).endswith(("/", os.sep)):  # pathlib drops the slash
         raise ValueError(f"{option} = {str(value)!r} ends with '/', but it is a file, not a folder")
+
+
+def spec_document(text: str, where: str = "spec") -> dict:
+    """A spec file's TOML ``text`` read into its tables, ``[test]`` of a kind in ``SPEC_KINDS``
+    and ``[parameters]`` (``ValueError`` starting with ``where``, which names the file).  The
+    fields' values are the spec class's to check (``spec.files.spec_from_text``)."""
+    import tomllib
+
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{where} is not valid TOML: {err}") from None
+    unknown = sorted(set(doc) - {"test", "parameters"})
+    if unknown or "test" not in doc or "parameters" not in doc:
+        raise ValueError(f"{where} must hold the tables [test] and [parameters] only (found {sorted(doc)})")
+    for name in ("test", "parameters"):
+        if not isinstance(doc[name], dict):
+            raise ValueError(f"{where}: {name} = {doc[name]!r} must be the table [{name}]")
+    for name, table in doc["parameters"].items():
+        if name not in ("source", "E_c_source") and not isinstance(table, dict):
+            raise ValueError(f"{where}: [parameters] {name} = {table!r} must be the table [parameters.{name}]")
+    kind = doc["test"].get("kind")
+    if kind not in SPEC_KINDS:
+        raise ValueError(f"{where}: [test] kind = {kind!r} must be one of {sorted(SPEC_KINDS)}")
+    return doc
 
 
 OPTION_NAMES = {"overrides": "--set", "stop_fraction": "--stop-post-peak"}
@@ -326,16 +359,18 @@ def seeds(option: str, value) -> tuple[int, ...]:
     integers >= 0, at least one and at most ``MAX_SEEDS``."""
     given = value
     if isinstance(value, str):
-        parts = [p.strip() for p in value.split(",") if p.strip()]
-        if not all(re.fullmatch(r"-?[0-9]+", p) for p in parts):
+        parts = [p.strip() for p in value.split(",")]
+        if not any(parts):
+            parts = []  # names no seed: said below
+        if not all(re.fullmatch(r"-?[0-9]+", p, re.ASCII) for p in parts):  # "0,,1" is a typo, not 0,1
             raise ValueError(f"{option} = {given!r} must be comma-separated integers >= 0, e.g. 0,1,2,3")
         value = [int(p) for p in parts]
     if not isinstance(value, (list, tuple)) or any(isinstance(v, bool) or not isinstance(v, int) for v in value):
         raise ValueError(f"{option} = {given!r} must be a list of integers >= 0, e.g. [0, 1, 2, 3]")
     if not value:
         raise ValueError(f"{option} = {given!r} names no seed; give at least one, e.g. 0,1,2,3")
-    if any(v < 0 for v in value):
-        raise ValueError(f"{option} = {given!r}: a seed must be an integer >= 0")
+    if any(not 0 <= v <= MAX_SEED for v in value):
+        raise ValueError(f"{option} = {given!r}: a seed must be an integer in [0, {MAX_SEED}] ({SEED_WHY})")
     if len(set(value)) != len(value):
         twice = sorted({v for v in value if value.count(v) > 1})
         raise ValueError(f"{option} = {given!r} repeats seed {twice[0]}: each lattice once (a repeat is no new sample)")
@@ -367,6 +402,12 @@ def check(args) -> None:
             )
     if cmd == "run":
         existing_file("SPEC", args.spec)
+        try:
+            text = Path(args.spec).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError):
+            text = None  # the spec's reader says why, in the words of every file the bench reads
+        if text is not None:
+            spec_document(text, f"SPEC = {str(args.spec)!r}")
         if Path(args.spec).resolve().parent == Path(args.out).resolve():
             # --overwrite would clear the spec before it is read, and the run writes its own spec.toml
             raise ValueError(f"--out {args.out} is the folder of SPEC {args.spec}: give another folder for the run")
@@ -390,7 +431,7 @@ def check(args) -> None:
         if args.lattice_command == "import":
             existing_file("--mix", args.mix)
         elif args.lattice_command in ("build", "elastic", "export"):
-            count("--seed", args.seed, 0)
+            seed("--seed", args.seed)
             existing_file("--mix", args.mix)
             if args.lattice_command == "elastic" and args.alpha is not None:
                 number("--alpha", args.alpha, 0.0, 1.0, lo_open=True)
@@ -404,7 +445,7 @@ def check(args) -> None:
         existing_file("--targets", args.targets)
         number("--particles-scale", args.particles_scale, 1e-3, 1e3)
         if args.seed is not None:
-            count("--seed", args.seed, 0)
+            seed("--seed", args.seed)
         if args.seeds is not None:
             seeds("--seeds", args.seeds)
             if args.seed is not None:
@@ -433,7 +474,7 @@ def check(args) -> None:
             number("--duration-days", args.duration_days, 0.0, 1e6, lo_open=True, unit="days")
             number("--age-days", args.age_days, 0.0, lo_open=True, unit="days")
             count("--per-decade", args.per_decade, maximum=MAX_PER_DECADE)
-            count("--seed", args.seed, 0)
-        from .jobs.sweep import check_scheduler  # last: its import takes seconds
+            seed("--seed", args.seed)
+        from .scheduler import check_scheduler  # Dask loads only where something answers
 
         check_scheduler(args.scheduler)  # at once, not after the first runs

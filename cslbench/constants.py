@@ -52,6 +52,11 @@ REFINE_WHY = "it multiplies the run's steps"
 """Why ``MAX_REFINE`` bounds ``--refine``, in its error message."""
 MAX_SNAPSHOTS = 1000
 """Most VTK snapshots a lattice run may write (a file each)."""
+MAX_SEED = 2**63 - 1
+"""Largest placement seed: a run writes its seed into ``spec.toml``, and TOML's integers are
+signed 64-bit (a larger one is a file that other TOML readers refuse)."""
+SEED_WHY = "spec.toml holds it, and TOML's integers are 64-bit"
+"""Why ``MAX_SEED`` bounds a seed, in its error message."""
 MAX_PER_DECADE = 10**4
 """Most time steps per decade of a creep run (one row each)."""
 CREEP_FIRST_HELD_DAYS = 1e-6
@@ -88,3 +93,5 @@ LATTICE_CREEP_RAMP_S = 1.0
 LATTICE_CREEP_FIRST_HELD_S = 100.0
 """First log-spaced time after loading of a lattice creep test, s: the creep coefficient's
 reference time (the ramp's effect on the compliance there is of order ramp / this = 1 %)."""
+SPEC_KINDS = ("lattice", "strut", "compare", "creep", "lattice-creep")
+"""The ``[test] kind`` of a spec file (``spec.files.KINDS`` maps each to its spec class)."""

@@ -57,13 +57,12 @@ def integer(text: str):
     """argparse's type of an integer option: the integer, or what was typed (a float where it
     reads as one) for ``cli_checks.count`` to refuse with the option's range, where argparse's
     own ``type=int`` says "invalid int value" without it."""
-    try:
+    if re.fullmatch(r"[-+]?[0-9]+", text, re.ASCII):  # not int()'s "1_000" nor other scripts' digits
         return int(text)
+    try:
+        return float(text) if re.fullmatch(r"[-+.0-9eE]+", text, re.ASCII) else text
     except ValueError:
-        try:
-            return float(text)
-        except ValueError:
-            return text
+        return text
 
 
 def add_test_options(s, declared: dict, names) -> None:

@@ -9,10 +9,16 @@ from dataclasses import dataclass
 import numpy as np
 
 import materials
-from integrators.base import check_count
 
-from .. import registry
-from ..constants import CREEP_FIRST_HELD_DAYS, LATTICE_CREEP_FIRST_HELD_S, MAX_PER_DECADE, SECONDS_PER_DAY
+from .. import cli_checks, registry
+from ..constants import (
+    CREEP_FIRST_HELD_DAYS,
+    LATTICE_CREEP_FIRST_HELD_S,
+    MAX_PER_DECADE,
+    MAX_REFINE,
+    REFINE_WHY,
+    SECONDS_PER_DAY,
+)
 from .base import AbstractTest
 from .options import CREEP
 from .strut import SOLVERS
@@ -102,7 +108,7 @@ class CreepTest(_AbstractHeldStress):
                 "held time"
             )
         _check_law_and_steps(self)
-        check_count("refine", self.refine)
+        cli_checks.count("refine", self.refine, maximum=MAX_REFINE, why=REFINE_WHY)
 
 
 @dataclass(frozen=True)
@@ -141,8 +147,7 @@ class LatticeCreepTest(_AbstractHeldStress):
             )
         if not 1e-3 <= self.particles_scale <= 1e3:
             raise ValueError(f"particles_scale = {self.particles_scale!r} must lie in [1e-3, 1e3]")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed = {self.seed!r} must be an integer >= 0")
+        cli_checks.seed("seed", self.seed)
         if not isinstance(self.uniform, bool):
             raise ValueError(f"uniform = {self.uniform!r} must be true or false")
         _check_law_and_steps(self)
@@ -156,11 +161,7 @@ class LatticeCreepTest(_AbstractHeldStress):
 
 def _check_law_and_steps(test) -> None:
     """A creep test's ``per_decade`` (a count, bounded) and ``solver`` (one of ``SOLVERS``)."""
-    check_count("per_decade", test.per_decade)
-    if test.per_decade > MAX_PER_DECADE:
-        raise ValueError(
-            f"per_decade = {test.per_decade} must be at most {MAX_PER_DECADE:,} (a bound on the run's size)"
-        )
+    cli_checks.count("per_decade", test.per_decade, maximum=MAX_PER_DECADE)
     if test.solver not in SOLVERS:
         raise ValueError(f"solver = {test.solver!r} must be one of {list(SOLVERS)}")
 

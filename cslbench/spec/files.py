@@ -6,12 +6,11 @@ a parameter file that may change later."""
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 
 import materials
 from materials.files import read_text, toml_table, toml_value
 
-from .. import registry
+from .. import cli_checks, registry
 from .creep import CreepTest, LatticeCreepTest
 from .lattice import LatticeTest
 from .strut import CompareTest, StrutTest
@@ -23,7 +22,7 @@ KINDS = {
     "creep": CreepTest,
     "lattice-creep": LatticeCreepTest,
 }
-"""``[test] kind`` → the spec class it names."""
+"""``[test] kind`` (``constants.SPEC_KINDS``) → the spec class it names."""
 HEADER = "# A cslbench test spec: `cslbench run THIS_FILE --out DIR` runs it again.\n"
 
 
@@ -49,23 +48,9 @@ def load_spec(path, *, option: str = "spec"):
 def spec_from_text(text: str, where: str = "spec", source: str = "spec") -> object:
     """The test of a spec's TOML ``text`` (``where`` names it in an error; ``source`` labels a
     parameter set that carries no label of its own)."""
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{where} is not valid TOML: {err}") from None
-    unknown = sorted(set(doc) - {"test", "parameters"})
-    if unknown or "test" not in doc or "parameters" not in doc:
-        raise ValueError(f"{where} must hold the tables [test] and [parameters] only (found {sorted(doc)})")
-    for name in ("test", "parameters"):
-        if not isinstance(doc[name], dict):
-            raise ValueError(f"{where}: {name} = {doc[name]!r} must be the table [{name}]")
-    for name, table in doc["parameters"].items():
-        if name not in ("source", "E_c_source") and not isinstance(table, dict):
-            raise ValueError(f"{where}: [parameters] {name} = {table!r} must be the table [parameters.{name}]")
+    doc = cli_checks.spec_document(text, where)
     fields = dict(doc["test"])
-    kind = fields.pop("kind", None)
-    if kind not in KINDS:
-        raise ValueError(f"{where}: [test] kind = {kind!r} must be one of {sorted(KINDS)}")
+    kind = fields.pop("kind")
     cls = KINDS[kind]
     tables = dict(doc["parameters"])
     # the set's own labels, kept: a replay's meta.json names the set as the run did

@@ -11,10 +11,10 @@ import numpy as np
 
 import materials
 from integrators import LoadStepping
-from integrators.base import check_count
 from integrators.interfaces import AbstractLatticeSpecimen
 
 from .. import cli_checks, registry
+from ..constants import MAX_REFINE, MAX_SNAPSHOTS, REFINE_WHY
 from .base import AbstractTest
 from .free import check_free
 from .options import CHOICES, DEFAULT_MAX_STRAIN, LATTICE, MODES
@@ -114,13 +114,11 @@ class LatticeTest(AbstractTest):
         _number("stop_fraction", self.stop_fraction)
         if not 0 <= self.ramp_fraction <= 1:
             raise ValueError(f"ramp_fraction = {self.ramp_fraction!r} must lie in [0, 1]")
-        if isinstance(self.snapshots, bool) or not isinstance(self.snapshots, int) or self.snapshots < 0:
-            raise ValueError(f"snapshots = {self.snapshots!r} must be an integer >= 0")
+        cli_checks.count("snapshots", self.snapshots, 0, MAX_SNAPSHOTS)
         if self.stop_fraction is not None and not 0 < self.stop_fraction < 1:
             raise ValueError(f"stop_fraction = {self.stop_fraction!r} must lie in (0, 1)")
-        check_count("refine", self.refine)
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ValueError(f"seed = {self.seed!r} must be an integer >= 0")
+        cli_checks.count("refine", self.refine, maximum=MAX_REFINE, why=REFINE_WHY)
+        cli_checks.seed("seed", self.seed)
         for name, choices in CHOICES.items():
             if getattr(self, name) not in choices:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be one of {list(choices)}")

@@ -198,14 +198,22 @@ CASES = [
     ([*R, "--refine", "1.5"], 2, "--refine = 1.5 must be an integer in [1, 1000]"),
     ([*R, "--integrator", "quasistatic", "--steps", "x"], 2, "--steps = 'x' must be an integer >= 1"),
     ([*R, "--snapshots", "2.0"], 2, "--snapshots = 2.0 must be an integer in [0, 1000]"),
-    ([*R, "--seed", "-1.5"], 2, "--seed = -1.5 must be an integer >= 0"),
+    ([*R, "--seed", "-1.5"], 2, "--seed = -1.5 must be an integer in [0, 9223372036854775807]"),
     ([*R, "--integrator", "explicit", "--record-every", "1e3"], 2, "--record-every = 1000.0 must be an integer >= 1"),
-    (["lattice", "build", "--seed", "x"], 2, "--seed = 'x' must be an integer >= 0"),
+    (["lattice", "build", "--seed", "x"], 2, "--seed = 'x' must be an integer in [0, 9223372036854775807]"),
     ([*S, "--steps-per-segment", "2.5"], 2, "--steps-per-segment = 2.5 must be an integer >= 1"),
     ([*K, "--per-decade", "x"], 2, "--per-decade = 'x' must be an integer in [1, 10000]"),
     ([*D, "--rates", "2.5"], 2, "--rates = 2.5 must be an integer in [2, 1000]"),
     ([*D, "--seeds", "x"], 2, "--seeds = 'x' must be an integer in [1, 200]"),
-    ([*CR, "--seed", "0.5"], 2, "--seed = 0.5 must be an integer >= 0"),
+    ([*CR, "--seed", "0.5"], 2, "--seed = 0.5 must be an integer in [0, 9223372036854775807]"),
+    # int() reads "1_000" and other scripts' digits; an option does not
+    ([*R, "--snapshots", "1_0"], 2, "--snapshots = '1_0' must be an integer in [0, 1000]"),
+    ([*R, "--snapshots", "\uff11"], 2, "--snapshots = '\uff11' must be an integer in [0, 1000]"),
+    ([*D, "--seeds", "1_0"], 2, "--seeds = '1_0' must be an integer in [1, 200]"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", "0,,1"], 2, "--seeds = '0,,1' must be comma-separated integers"),
+    # a seed is written into spec.toml, whose integers are 64-bit
+    ([*R, "--seed", str(2**63)], 2, "--seed = 9223372036854775808 must be at most 9,223,372,036,854,775,807"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", f"0,{2**63}"], 2, "a seed must be an integer in [0, 9223372036854775807]"),
     ([*CAL, "--free", "csl.G_s", "--max-iter", "1.5"], 2, "--max-iter = 1.5 must be an integer in [1, 1000]"),
     ([*CAL, "--free", "csl.G_s", "--workers", "two"], 2, "--workers = 'two' must be an integer in [1, 256]"),
     # unknown keys, wrong types
@@ -331,8 +339,13 @@ def test_there_are_at_least_sixty_cases():
         ["lattice", "run", "--rate", "1e300", "--out", "x"],
         # the free names' syntax (spec.free) is checked before the laws load
         ["calibrate", "--targets", "pyproject.toml", "--free", "csl.G_s,csl.G_s", "--out", "x"],
+        # a study's scheduler address: Dask and the jobs load only where something answers
+        ["study", "dif", "--mode", "tension", "--scheduler", "nonsense", "--out", "x"],
+        # a spec file that is not TOML, or of no known kind
+        ["run", "pyproject.toml", "--out", "x"],
+        ["run", "README.md", "--out", "x"],
     ],
-    ids=["lattice-run", "calibrate-free"],
+    ids=["lattice-run", "calibrate-free", "scheduler", "spec-kind", "spec-toml"],
 )
 def test_bad_input_is_refused_before_jax_is_imported(argv):
     """The command line checks its options before any heavy import, so a bad option fails at once."""

@@ -131,6 +131,15 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
     assert not (tmp_path / "out").exists()
 
 
+def test_the_kinds_the_option_checks_know_are_the_specs():
+    """``cli_checks.spec_document`` reads a spec's kind before JAX loads, from
+    ``constants.SPEC_KINDS``: the kinds ``spec.files.KINDS`` maps to their classes."""
+    from cslbench.constants import SPEC_KINDS
+    from cslbench.spec.files import KINDS
+
+    assert sorted(KINDS) == sorted(SPEC_KINDS)
+
+
 def test_a_missing_spec_is_refused_before_jax(tmp_path, capsys):
     assert main(["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "out")]) == 2
     assert "SPEC = " in capsys.readouterr().err
@@ -215,7 +224,13 @@ def test_a_former_integrator_name_is_read_as_its_name(capsys):
 @pytest.mark.parametrize(
     "options, names",
     [
-        (dict(seed=-1), "seed = -1 must be an integer >= 0"),
+        (dict(seed=-1), "seed = -1 must be an integer in [0, 9223372036854775807]"),
+        # spec.toml could not hold it: TOML's integers are signed 64-bit
+        (dict(seed=2**63), "seed = 9223372036854775808 must be at most 9,223,372,036,854,775,807"),
+        # the bounds the command line names, named by the spec as well
+        (dict(snapshots=1.5), "snapshots = 1.5 must be an integer in [0, 1000]"),
+        (dict(snapshots=1001), "snapshots = 1001 must be at most 1,000"),
+        (dict(refine=1001), "refine = 1001 must be at most 1,000 (it multiplies the run's steps)"),
         (dict(end="glued"), "end = 'glued' must be one of"),
         (dict(platen="floppy"), "platen = 'floppy' must be one of"),
         (dict(control="force"), "control = 'force' must be one of"),
@@ -224,7 +239,20 @@ def test_a_former_integrator_name_is_read_as_its_name(capsys):
         (dict(ramp_fraction="x"), "ramp_fraction = 'x' must be a number"),
         (dict(specimen=["prism"]), "specimen = ['prism'] must be a name"),
     ],
-    ids=["seed", "end", "platen", "control", "jump length", "jump factor", "ramp", "specimen"],
+    ids=[
+        "seed",
+        "seed above 2**63",
+        "snapshots 1.5",
+        "snapshots 1001",
+        "refine 1001",
+        "end",
+        "platen",
+        "control",
+        "jump length",
+        "jump factor",
+        "ramp",
+        "specimen",
+    ],  # fmt: skip
 )
 def test_a_bad_lattice_test_names_its_field_before_the_build(options, names):
     with pytest.raises(ValueError) as err:
