@@ -206,7 +206,14 @@ def overrides(items) -> dict:
 
 def _not_a_file(value) -> str:
     """Why ``value`` is not a file the user can give."""
-    return "is a folder, not a file" if Path(value).is_dir() else "no such file"
+    p = Path(value)
+    if p.is_dir():
+        return "is a folder, not a file"
+    try:
+        exists = p.exists()
+    except OSError:  # a loop of links
+        exists = False
+    return "is not a regular file (a device, a pipe or a socket)" if exists else "no such file"
 
 
 def existing_file(option: str, value):
@@ -224,10 +231,12 @@ def spec_document(text: str, where: str = "spec") -> dict:
     fields' values are the spec class's to check (``spec.files.spec_from_text``)."""
     import tomllib
 
-    try:
+    try:  # materials.files.parse_toml's reading, here without its package's JAX
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ValueError(f"{where} is not valid TOML: {err}") from None
+    except RecursionError:
+        raise ValueError(f"{where} nests arrays or tables too deeply to be read") from None
     unknown = sorted(set(doc) - {"test", "parameters"})
     if unknown or "test" not in doc or "parameters" not in doc:
         raise ValueError(f"{where} must hold the tables [test] and [parameters] only (found {sorted(doc)})")
@@ -238,6 +247,8 @@ def spec_document(text: str, where: str = "spec") -> dict:
         if name not in ("source", "E_c_source") and not isinstance(table, dict):
             raise ValueError(f"{where}: [parameters] {name} = {table!r} must be the table [parameters.{name}]")
     kind = doc["test"].get("kind")
+    if kind is None:
+        raise ValueError(f"{where}: [test] has no kind; give kind = one of {sorted(SPEC_KINDS)}")
     if kind not in SPEC_KINDS:
         raise ValueError(f"{where}: [test] kind = {kind!r} must be one of {sorted(SPEC_KINDS)}")
     return doc
@@ -403,7 +414,7 @@ def check(args) -> None:
     if cmd == "run":
         existing_file("SPEC", args.spec)
         try:
-            text = Path(args.spec).read_text(encoding="utf-8")
+            text = Path(args.spec).read_text(encoding="utf-8-sig")
         except (OSError, UnicodeDecodeError):
             text = None  # the spec's reader says why, in the words of every file the bench reads
         if text is not None:
@@ -477,4 +488,9 @@ def check(args) -> None:
             seed("--seed", args.seed)
         from .scheduler import check_scheduler  # Dask loads only where something answers
 
+        if args.scheduler is not None and args.workers != 1:  # the scheduler's own workers run the study
+            raise ValueError(
+                f"--workers {args.workers} starts a local cluster's workers; with --scheduler the scheduler's "
+                "own workers run the study: give one of them"
+            )
         check_scheduler(args.scheduler)  # at once, not after the first runs

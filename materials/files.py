@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import tomllib
 from pathlib import Path
 
 
@@ -21,13 +22,24 @@ def read_text(path, name: str, what: str = "file") -> str:
     if not p.is_file():
         raise ValueError(f"{name} = {str(p)!r} is not a file (a {what} is expected)")
     try:
-        return p.read_text(encoding="utf-8")
+        return p.read_text(encoding="utf-8-sig")  # a byte-order mark (Windows editors write one) dropped
     except UnicodeDecodeError as err:
         raise ValueError(
             f"{name} = {str(p)!r} is not UTF-8 text (byte {err.start}: {err.reason}); save the {what} as UTF-8"
         ) from None
     except OSError as err:
         raise ValueError(f"{name} = {str(p)!r} cannot be read: {err.strerror}") from None
+
+
+def parse_toml(text: str, where: str) -> dict:
+    """The tables of the TOML ``text``; ``ValueError`` starting with ``where`` (which names the
+    file) if it is not TOML, or nests deeper than the parser's recursion allows."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{where} is not valid TOML: {err}") from None
+    except RecursionError:  # tomllib recurses per level of [[[...]]]
+        raise ValueError(f"{where} nests arrays or tables too deeply to be read") from None
 
 
 def toml_value(v) -> str:

@@ -9,7 +9,6 @@ checked: validation happens where a user builds the object.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
@@ -18,7 +17,7 @@ import equinox as eqx
 import jax
 import numpy as np
 
-from .files import read_text, toml_table
+from .files import parse_toml, read_text, toml_table
 
 INF = math.inf
 
@@ -308,10 +307,7 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
     else:
         text = read_text(path, "params", "parameter file")
         source = str(Path(path))
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"params = {source!r} is not valid TOML: {err}") from None
+    doc = parse_toml(text, f"params = {source!r}")
     return parameters_from_tables(doc, source, sections=sections, **overrides)
 
 

@@ -26,11 +26,10 @@ import dataclasses
 import hashlib
 import json
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from materials.files import read_text
+from materials.files import parse_toml, read_text
 
 from .quantities import QUASI_STATIC_PER_S, _number, quantity
 
@@ -187,10 +186,7 @@ def load_targets(path) -> tuple[tuple[Target, ...], dict]:
     every field checked (``ValueError`` naming the file, the target and the field)."""
     p = Path(path)
     src = f"targets = {str(p)!r}"  # the command line names it --targets
-    try:
-        doc = tomllib.loads(read_text(path, "targets", "targets file"))
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"targets = {str(p)!r} is not valid TOML: {err}") from None
+    doc = parse_toml(read_text(path, "targets", "targets file"), src)
     unknown = sorted(set(doc) - {"target", "bounds"})
     if unknown:
         raise ValueError(f"{src}: unknown table(s) {unknown}; a targets file has [[target]] tables and [bounds]")

@@ -54,15 +54,12 @@ class _Parser(argparse.ArgumentParser):
 
 
 def integer(text: str):
-    """argparse's type of an integer option: the integer, or what was typed (a float where it
-    reads as one) for ``cli_checks.count`` to refuse with the option's range, where argparse's
-    own ``type=int`` says "invalid int value" without it."""
+    """argparse's type of an integer option: the integer, or the text as typed for
+    ``cli_checks.count`` to refuse with the option's range (argparse's own ``type=int`` says
+    "invalid int value" without it; a float would echo ``1e3`` as the in-range ``1000.0``)."""
     if re.fullmatch(r"[-+]?[0-9]+", text, re.ASCII):  # not int()'s "1_000" nor other scripts' digits
         return int(text)
-    try:
-        return float(text) if re.fullmatch(r"[-+.0-9eE]+", text, re.ASCII) else text
-    except ValueError:
-        return text
+    return text
 
 
 def add_test_options(s, declared: dict, names) -> None:

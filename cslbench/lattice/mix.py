@@ -8,14 +8,13 @@ mix designs and converted to t/mm³ (1 kg/m³ = 1e-12 t/mm³).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from materials.files import read_text
+from materials.files import parse_toml, read_text
 
 KG_PER_M3 = 1e-12
 """t/mm³ per kg/m³."""
@@ -125,10 +124,7 @@ class MixDesign:
         else:
             text = read_text(path, "mix", "mix file")
         where = "mix file" if path is None else f"mix = {str(Path(path))!r}"
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as err:
-            raise ValueError(f"{where} is not valid TOML: {err}") from None
+        doc = parse_toml(text, where)
         valid = {
             "name",
             "aggregate_cement_ratio",

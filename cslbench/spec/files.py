@@ -52,6 +52,9 @@ def spec_from_text(text: str, where: str = "spec", source: str = "spec") -> obje
     fields = dict(doc["test"])
     kind = fields.pop("kind")
     cls = KINDS[kind]
+    # TOML writes 1 for 1.0: a float field holds a float, as the command line's --rate 1 gives
+    floats = {f.name for f in dataclasses.fields(cls) if str(f.type).partition(" |")[0] == "float"}
+    fields = {k: float(v) if k in floats and type(v) is int else v for k, v in fields.items()}
     tables = dict(doc["parameters"])
     # the set's own labels, kept: a replay's meta.json names the set as the run did
     labels = {key: tables.pop(key, default) for key, default in (("source", source), ("E_c_source", "file"))}

@@ -18,24 +18,26 @@ def freeable(declared=None) -> tuple[str, ...]:
     return tuple(n for n, p in declared.items() if not p.static)
 
 
-def check_free_syntax(names) -> tuple[str, ...]:
+def check_free_syntax(names, name: str = "free") -> tuple[str, ...]:
     """``names`` (a sequence or a comma-separated string) as a tuple of ``section.field``
-    names, none twice (what the command line checks before JAX loads)."""
+    names, none twice (what the command line checks before JAX loads); ``name`` is the
+    argument's in the messages (``differentiate`` for a lattice test's)."""
     given = names
     if isinstance(names, str):
         names = [n.strip() for n in names.split(",") if n.strip()]
     names = tuple(names)
     if not names:
-        raise ValueError(f"free = {given!r} names no parameter; give section.field names, e.g. csl.G_s,ms.q2")
+        raise ValueError(f"{name} = {given!r} names no parameter; give section.field names, e.g. csl.G_s,ms.q2")
     if len(set(names)) != len(names):
-        raise ValueError(f"free = {list(names)} names a parameter twice")
+        raise ValueError(f"{name} = {list(names)} names a parameter twice")
     return names
 
 
-def check_free(names, declared=None) -> tuple[str, ...]:
+def check_free(names, declared=None, name: str = "free") -> tuple[str, ...]:
     """``names`` checked against the declared parameters (``freeable``); ``ValueError`` names
-    the offending entry and the valid fields of its table (or the tables)."""
-    names = check_free_syntax(names)
+    the argument (``name``), the offending entry and the valid fields of its table (or the tables)."""
+    arg = name
+    names = check_free_syntax(names, arg)
     valid = freeable(declared)
     sections = sorted({v.partition(".")[0] for v in valid})
     for n in names:
@@ -45,12 +47,12 @@ def check_free(names, declared=None) -> tuple[str, ...]:
         if not section:
             close = [v for v in valid if v.endswith(f".{field}")]
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"free = {n!r} is not one a calibration can free{hint}; name it section.field")
+            raise ValueError(f"{arg} = {n!r} is not a free-able parameter{hint}; name it section.field")
         if section not in sections:
-            raise ValueError(f"free = {n!r}: no law declares a table [{section}]; the tables: {sections}")
+            raise ValueError(f"{arg} = {n!r}: no law declares a table [{section}]; the tables: {sections}")
         own = [v for v in valid if v.startswith(f"{section}.")]
         raise ValueError(
-            f"free = {n!r} is not one a calibration can free (undeclared, or static: it picks a code path); "
+            f"{arg} = {n!r} is not a free-able parameter (undeclared, or static: it picks a code path); "
             f"the free-able fields of [{section}]: {own}"
         )
     return names

@@ -162,7 +162,7 @@ class LatticeTest(AbstractTest):
                     f"integrator = {self.integrator!r} cannot propagate derivatives; differentiate needs "
                     "'quasistatic' (or 'dynamic-relaxation', 'explicit')"
                 )
-            object.__setattr__(self, "differentiate", tuple(check_free(self.differentiate)))
+            object.__setattr__(self, "differentiate", tuple(check_free(self.differentiate, name="differentiate")))
 
     @property
     def duration(self) -> float:

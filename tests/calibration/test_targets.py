@@ -99,7 +99,7 @@ def test_missing_file_is_named(tmp_path):
 @pytest.mark.parametrize(
     "names, message",
     [
-        ("G_s", r"'G_s' is not one a calibration can free \(did you mean 'csl.G_s'\?\)"),
+        ("G_s", r"'G_s' is not a free-able parameter \(did you mean 'csl.G_s'\?\)"),
         ("csl.long_strut_margin", r"static: it picks a code path"),
         ("ms.q9", r"the free-able fields of \[ms\]: \['ms.q1c', 'ms.q2'"),
         ("steel.E", r"no law declares a table \[steel\]; the tables: \['csl', 'ms'\]"),

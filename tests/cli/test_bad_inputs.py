@@ -165,6 +165,11 @@ CASES = [
     (["calibrate", "--targets", "latin1.toml", "--free", "csl.G_s"], 2, "--targets"),
     (["calibrate", "--targets", "a_folder", "--free", "csl.G_s"], 2, "--targets"),
     (["lattice", "build", "--mix", "latin1.toml"], 2, "--mix"),
+    (["run", "/dev/null"], 2, "SPEC = '/dev/null': is not a regular file"),
+    # nested deeper than tomllib recurses (it was a RecursionError traceback)
+    (["calibrate", "--targets", "deep.toml", "--free", "csl.G_s"], 2, "nests arrays or tables too deeply"),
+    ([*S, "--params", "deep.toml"], 2, "--params 'deep.toml' nests arrays or tables too deeply"),
+    (["lattice", "build", "--mix", "deep.toml"], 2, "nests arrays or tables too deeply"),
     # sizes bounded before the run: steps, rows
     ([*S, "--strain-step", "1e-12"], 2, "--strain-step"),
     ([*S, "--strain-step", "1e-9", "--refine", "3"], 2, "--strain-step"),
@@ -195,17 +200,17 @@ CASES = [
     (["demo", "--refine", "99999999999999999999"], 2, "--refine = 99999999999999999999 must be at most 1,000"),
     ([*K, "--refine", "1001"], 2, "--refine = 1001 must be at most 1,000 (it multiplies the run's steps)"),
     # an integer option given a non-integer: the range is named, as for an integer out of it
-    ([*R, "--refine", "1.5"], 2, "--refine = 1.5 must be an integer in [1, 1000]"),
+    ([*R, "--refine", "1.5"], 2, "--refine = '1.5' must be an integer in [1, 1000]"),
     ([*R, "--integrator", "quasistatic", "--steps", "x"], 2, "--steps = 'x' must be an integer >= 1"),
-    ([*R, "--snapshots", "2.0"], 2, "--snapshots = 2.0 must be an integer in [0, 1000]"),
-    ([*R, "--seed", "-1.5"], 2, "--seed = -1.5 must be an integer in [0, 9223372036854775807]"),
-    ([*R, "--integrator", "explicit", "--record-every", "1e3"], 2, "--record-every = 1000.0 must be an integer >= 1"),
+    ([*R, "--snapshots", "2.0"], 2, "--snapshots = '2.0' must be an integer in [0, 1000]"),
+    ([*R, "--seed", "-1.5"], 2, "--seed = '-1.5' must be an integer in [0, 9223372036854775807]"),
+    ([*R, "--integrator", "explicit", "--record-every", "1e3"], 2, "--record-every = '1e3' must be an integer >= 1"),
     (["lattice", "build", "--seed", "x"], 2, "--seed = 'x' must be an integer in [0, 9223372036854775807]"),
-    ([*S, "--steps-per-segment", "2.5"], 2, "--steps-per-segment = 2.5 must be an integer >= 1"),
+    ([*S, "--steps-per-segment", "2.5"], 2, "--steps-per-segment = '2.5' must be an integer >= 1"),
     ([*K, "--per-decade", "x"], 2, "--per-decade = 'x' must be an integer in [1, 10000]"),
-    ([*D, "--rates", "2.5"], 2, "--rates = 2.5 must be an integer in [2, 1000]"),
+    ([*D, "--rates", "2.5"], 2, "--rates = '2.5' must be an integer in [2, 1000]"),
     ([*D, "--seeds", "x"], 2, "--seeds = 'x' must be an integer in [1, 200]"),
-    ([*CR, "--seed", "0.5"], 2, "--seed = 0.5 must be an integer in [0, 9223372036854775807]"),
+    ([*CR, "--seed", "0.5"], 2, "--seed = '0.5' must be an integer in [0, 9223372036854775807]"),
     # int() reads "1_000" and other scripts' digits; an option does not
     ([*R, "--snapshots", "1_0"], 2, "--snapshots = '1_0' must be an integer in [0, 1000]"),
     ([*R, "--snapshots", "\uff11"], 2, "--snapshots = '\uff11' must be an integer in [0, 1000]"),
@@ -214,7 +219,7 @@ CASES = [
     # a seed is written into spec.toml, whose integers are 64-bit
     ([*R, "--seed", str(2**63)], 2, "--seed = 9223372036854775808 must be at most 9,223,372,036,854,775,807"),
     ([*CAL, "--free", "csl.G_s", "--seeds", f"0,{2**63}"], 2, "a seed must be an integer in [0, 9223372036854775807]"),
-    ([*CAL, "--free", "csl.G_s", "--max-iter", "1.5"], 2, "--max-iter = 1.5 must be an integer in [1, 1000]"),
+    ([*CAL, "--free", "csl.G_s", "--max-iter", "1.5"], 2, "--max-iter = '1.5' must be an integer in [1, 1000]"),
     ([*CAL, "--free", "csl.G_s", "--workers", "two"], 2, "--workers = 'two' must be an integer in [1, 256]"),
     # unknown keys, wrong types
     (["lattice", "build", "--mix", "bool_mix.toml"], 2, "--mix 'bool_mix.toml': cement_content_kg_m3 = True"),
@@ -238,6 +243,12 @@ CASES = [
     (["study", "dif", "--mode", "tension", "--rates", "100000"], 2, "--rates"),
     (["study", "dif", "--mode", "tension", "--rates", "10", "--seeds", "1000"], 2, "--seeds"),
     ([*CAL, "--free", "csl.G_s", "--max-iter", "100000000"], 2, "--max-iter"),
+    # a scheduler address of the wrong form, refused before anything connects
+    (["study", "notched", "--scheduler", " tcp://127.0.0.1:1"], 2, "must be an address such as tcp://host:8786"),
+    (["study", "notched", "--scheduler", "TCP://127.0.0.1:1"], 2, "its protocol must be one of ['tcp', 'tls'"),
+    (["study", "notched", "--scheduler", "tcp://127.0.0.1:1/x"], 2, "without a path, query or user"),
+    (["study", "notched", "--scheduler", "tcp://me@127.0.0.1:1"], 2, "without a path, query or user"),
+    (["study", "notched", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"], 2, "--workers 2 starts a local"),
     # files named by their option, a file's own fields by theirs
     ([*S, "--params", "extra_table.toml"], 2, "--params 'extra_table.toml' has unknown table(s) ['extra']"),
     (["lattice", "build", "--mix", "unknown_mix.toml"], 2, "--mix 'unknown_mix.toml' has unknown field(s) ['bogus']"),
@@ -266,6 +277,7 @@ BAD_FILES = {
     "bool_params.toml": PAPER.replace("mu = ", "mu = true # ", 1).encode(),
     "extra_table.toml": (PAPER + "\n[extra]\nx = 1\n").encode(),
     "twice.csv": b"time_s,strain_N,time_s\n0,0,0\n1,1e-4,1\n",
+    "deep.toml": b"x = " + b"[" * 1000 + b"]" * 1000 + b"\n",
     "bounds_not_free.toml": (Path(CAL[2]).read_text() + '\n[bounds]\n"csl.sigma_t" = [1.0, 10.0]\n').encode(),
 }
 
@@ -465,6 +477,41 @@ def test_a_scheduler_address_where_something_else_answers_is_refused(tmp_path, c
     rc = main(["study", "dif", "--mode", "tension", "--scheduler", address, "--out", str(tmp_path / "o")])
     line = capsys.readouterr().err.strip()
     assert rc == 2 and "--scheduler" in line and "not a Dask scheduler" in line and "\n" not in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_server_that_never_replies_is_refused_within_the_timeout(tmp_path, capsys, monkeypatch):
+    """A server that accepts and waits to be spoken to (a web server, here a bare socket) is
+    refused once the timeout has passed; Dask's client waited on it without end, and the study
+    with it, silent. The timeout is shortened to keep the test fast: the bound is the same code."""
+    import socket
+    import time
+
+    import cslbench.scheduler as scheduler
+
+    monkeypatch.setattr(scheduler, "SCHEDULER_TIMEOUT_S", 0.5)
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
+        start = time.monotonic()
+        rc = main(["study", "notched", "--scheduler", address, "--out", str(tmp_path / "o")])
+        seconds = time.monotonic() - start
+    line = capsys.readouterr().err.strip()
+    assert rc == 2 and "not a Dask scheduler (it sent no handshake within 0.5 s)" in line and "\n" not in line
+    assert seconds < 5.0  # bounded by the timeout, not by the server
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_scheduler_without_workers_is_refused(tmp_path, capsys):
+    """A running scheduler with no worker would leave the study's runs waiting for ever."""
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=0, processes=True, dashboard_address=":0") as cluster:
+        address = cluster.scheduler_address
+        rc = main(["study", "dif", "--mode", "tension", "--scheduler", address, "--out", str(tmp_path / "o")])
+    line = capsys.readouterr().err.strip()
+    assert rc == 2 and f"--scheduler = {address!r}: the scheduler has no workers" in line, line
     assert not (tmp_path / "o").exists()
 
 

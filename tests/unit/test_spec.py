@@ -131,6 +131,45 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.parametrize(
+    "text, names",
+    [
+        ("[test]\n" + "x = " + "[" * 1000 + "]" * 1000 + "\n[parameters]\n", "nests arrays or tables too deeply"),
+        ("[test]\nseed = 0\n[parameters]\n", "[test] has no kind; give kind = one of"),
+    ],
+    ids=["deep", "no kind"],
+)
+def test_a_spec_the_reader_cannot_take_is_refused_before_jax(tmp_path, text, names):
+    """Refused by the option checks (``cli_checks.spec_document``), one line, exit 2, without
+    JAX: tomllib recursed into a RecursionError traceback on a deep nesting."""
+    import subprocess
+    import sys
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(text)
+    code = f"import sys; from cslbench.cli import main; rc = main(['run', {str(spec)!r}, '--out', 'o']); print(rc, 'jax' in sys.modules)"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.stdout.split() == ["2", "False"] and names in proc.stderr, proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_spec_with_a_byte_order_mark_and_whole_numbers_reads_as_written(tmp_path):
+    """What an editor may write: a UTF-8 byte-order mark first, ``rate = 1`` for 1.0. The test
+    reads back equal to the one written, every float field a float (the cache key is its text)."""
+    test = LatticeTest.create(mode="tension", rate=1.0, integrator="newton", steps=3)
+    text = spec_text(test).replace("rate = 1.0\n", "rate = 1\n")
+    assert "rate = 1\n" in text
+    spec = tmp_path / "s.toml"
+    spec.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    back = load_spec(spec)
+    assert back == test and isinstance(back.rate, float) and spec_text(back) == spec_text(test)
+
+
+def test_a_bad_differentiate_is_named_as_such():
+    with pytest.raises(ValueError, match=r"differentiate = 'nope' is not a free-able parameter"):
+        LatticeTest.create(mode="tension", rate=1e-3, integrator="quasistatic", differentiate=("nope",))
+
+
 def test_the_kinds_the_option_checks_know_are_the_specs():
     """``cli_checks.spec_document`` reads a spec's kind before JAX loads, from
     ``constants.SPEC_KINDS``: the kinds ``spec.files.KINDS`` maps to their classes."""
