@@ -404,6 +404,11 @@ def check(args) -> None:
     cmd = args.command
     if hasattr(args, "refine"):
         count("--refine", args.refine, maximum=MAX_REFINE, why=REFINE_WHY)
+        if getattr(args, "convergence", False) and 2 * args.refine > MAX_REFINE:
+            raise ValueError(
+                f"--refine = {args.refine} with --convergence runs at {2 * args.refine}: it must be at most "
+                f"{MAX_REFINE // 2:,} ({REFINE_WHY})"
+            )
     if hasattr(args, "overrides"):
         overrides(args.overrides)
     if hasattr(args, "params") and args.params is not None and args.params not in shipped_sets():

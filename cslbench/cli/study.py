@@ -85,6 +85,12 @@ def _study_commands(sub, names) -> None:
     )
     _size_option(pp, "the studies' small specimens", "the paper's specimens")
     pp.add_argument("--law", default="csl-rate", choices=names.laws, help="strut law (default: csl-rate)")
+    pp.add_argument(
+        "--convergence",
+        action="store_true",
+        help="run the whole study at --refine K and at 2K (DIR/refine-K, DIR/refine-2K); the report gives "
+        "every number at both and its relative change",
+    )
     cr = ssub.add_parser(
         "creep",
         help="a lattice prism under sustained compression with the MS law, its compliance against B3",
@@ -150,7 +156,7 @@ def _run_study(args) -> int:
         "out": args.out,
     }
     if args.study_command == "paper":
-        res = paper_study(params=args.params, **common)
+        res = paper_study(params=args.params, convergence=args.convergence, **common)
         print(res["table"].to_string(index=False))
         _print_study_files(args.out)
         return 0

@@ -32,18 +32,62 @@ PRINTED = "cusatis2011"
 
 
 def paper_study(
-    *, params="dilger-calibrated", size="small", law="csl-rate", refine=1, scheduler=None, workers=1, out
+    *,
+    params="dilger-calibrated",
+    size="small",
+    law="csl-rate",
+    refine=1,
+    convergence=False,
+    scheduler=None,
+    workers=1,
+    out,
 ) -> dict:
     """Run the paper's studies for the printed set and ``params`` into ``out``/printed and
     ``out``/<name>; write ``out``/report.md (one table: paper | printed | ``params``),
     ``out``/paper.csv and the figures ``fig2a_stress_strain.png``, ``fig2c_dif_compression.png``,
     ``fig2f_dif_tension.png``, ``fig3b_notched.png``; ``refine``: every run's
-    ``lattice_run(refine=...)``.  Cached: the same call resumes."""
-    start = time.perf_counter()
+    ``lattice_run(refine=...)``.  Cached: the same call resumes.
+
+    ``convergence``: the whole study at ``refine`` K and at 2K (each in ``out``/refine-K, with its
+    own report), and ``out``/paper.csv and report.md give every number at both with its relative
+    change (``convergence_table``): a number that moves when the resolution is halved is not
+    yet the model's."""
     if size not in SIZES:
         raise ValueError(f"size = {size!r} must be one of {list(SIZES)}")
     check_params(params)  # both sets, before the printed set's runs
+    kw = {"params": params, "size": size, "law": law, "scheduler": scheduler, "workers": workers}
+    if not convergence:
+        return _single(refine=refine, out=Path(out), **kw)
+    start = time.perf_counter()
     out = Path(out)
+    runs = {k: _single(refine=k, out=out / f"refine-{k}", **kw) for k in (refine, 2 * refine)}
+    table = convergence_table(runs[refine]["table"], runs[2 * refine]["table"], refine)
+    table.to_csv(out / "paper.csv", index=False, float_format="%.6g")
+    figures = [f"refine-{2 * refine}/{f}" for f in runs[2 * refine]["figures"]]
+    wall = time.perf_counter() - start
+    _report(table, {"printed": PRINTED, "calibrated": params}, size, law, figures, wall, out, refine=refine)
+    return {"table": table, "runs": runs, "wall_time_s": wall, "figures": figures}
+
+
+def convergence_table(coarse: pd.DataFrame, fine: pd.DataFrame, refine: int) -> pd.DataFrame:
+    """The paper table at ``refine`` K (``coarse``) beside the same at 2K (``fine``): per set,
+    its column at K, ``<set>_refine_2K`` and ``<set>_change`` = fine / coarse − 1 (NaN where
+    either is missing or the coarse value is 0)."""
+    if list(coarse["quantity"]) != list(fine["quantity"]):
+        raise ValueError("the two tables must list the same quantities in the same order")
+    out = coarse[["quantity", "paper"]].copy()
+    for label in ("printed", "calibrated"):
+        a, b = coarse[label].to_numpy(float), fine[label].to_numpy(float)
+        out[label] = a
+        out[f"{label}_refine_{2 * refine}"] = b
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[f"{label}_change"] = np.where(a != 0, b / a - 1.0, np.nan)
+    return out
+
+
+def _single(*, params, size, law, refine, scheduler, workers, out) -> dict:
+    """The study at one ``refine``: its runs, table, figures and report in ``out``."""
+    start = time.perf_counter()
     sets = {"printed": PRINTED, "calibrated": params}
     results = {}
     for label, name in sets.items():
@@ -188,23 +232,47 @@ def _figures(results, sets, out) -> list[str]:
     return names
 
 
-def _report(table, sets, size, law, figures, wall, out):
+def _report(table, sets, size, law, figures, wall, out, refine=None):
+    """``out``/report.md: the table (with ``refine`` K, each set at K, at 2K and the change)."""
     fmt = lambda v: "—" if not np.isfinite(v) else f"{v:.3g}"
+    pct = lambda v: "—" if not np.isfinite(v) else f"{100 * v:+.1f} %"
+    names = {label: f"{label} (`{name}`)" for label, name in sets.items()}
+    if refine is None:
+        head = f"| quantity | paper | {names['printed']} | {names['calibrated']} |"
+        rows = [f"| {r.quantity} | {r.paper} | {fmt(r.printed)} | {fmt(r.calibrated)} |" for r in table.itertuples()]
+        rule = "|---|---|---|---|"
+        said = ""
+    else:
+        fine = 2 * refine
+        cols = [f"{names[label]} {k}" for label in sets for k in (f"K={refine}", f"K={fine}", "change")]
+        head = "| quantity | paper | " + " | ".join(cols) + " |"
+        rule = "|---|---|" + "---:|" * len(cols)
+        rows = []
+        for r in table.to_dict("records"):
+            cells = [fmt(r[label]) if k == 0 else fmt(r[f"{label}_refine_{fine}"]) if k == 1 else pct(r[f"{label}_change"])
+                     for label in sets for k in range(3)]  # fmt: skip
+            rows.append(f"| {r['quantity']} | {r['paper']} | " + " | ".join(cells) + " |")
+        said = (
+            f" Every run at `--refine {refine}` and at `--refine {fine}` (half its load step and time step; "
+            f"`refine-{refine}/`, `refine-{fine}/`): the change is the K={fine} value over the K={refine} "
+            "one, less 1; the figures are the finer runs'."
+        )
     lines = [
         "# The paper's results, side by side",
         "",
         f"Size `{size}`, law `{law}`; parameter sets: printed = `{sets['printed']}`, "
-        f"calibrated = `{sets['calibrated']}`. Inertia-free runs: quasistatic (dynamic relaxation); with "
-        "inertia: explicit dynamics where affordable (dif.csv says which). DIF reference: the inertia-free "
-        f"strength at {RATES[0]:g}/s. Notched: hinged top platen, the paper's boundary (§7).",
+        f"calibrated = `{sets['calibrated']}`. Inertia-free runs: quasistatic (load steps relaxed to "
+        "equilibrium); with inertia: explicit dynamics where affordable (dif.csv says which). DIF reference: "
+        f"the inertia-free strength at {RATES[0]:g}/s. Notched: hinged top platen, the paper's boundary (§7).{said}",
         "",
-        f"| quantity | paper | printed (`{sets['printed']}`) | calibrated (`{sets['calibrated']}`) |",
-        "|---|---|---|---|",
-        *[f"| {r.quantity} | {r.paper} | {fmt(r.printed)} | {fmt(r.calibrated)} |" for r in table.itertuples()],
+        head,
+        rule,
+        *rows,
         "",
         *[f"![{f}]({f})" for f in figures],
         "",
-        "Each set's own study reports: `printed/` and `calibrated/` (dif-compression, dif-tension, notched).",
+        "Each set's own study reports: `printed/` and `calibrated/` (dif-compression, dif-tension, notched)"
+        + ("." if refine is None else f", under `refine-{refine}/` and `refine-{2 * refine}/`."),
         "",
         f"Wall time {wall:.0f} s. Versions: `{json.dumps(versions())}`",
         "",

@@ -124,6 +124,7 @@ CASES = [
     ([*CR, "--per-decade", "0"], 2, "--per-decade"),
     (["study", "notched", "--size", "huge"], 2, "--size"),
     (["study", "paper", "--size", "huge"], 2, "--size"),
+    (["study", "paper", "--convergence", "--refine", "501"], 2, "--refine = 501 with --convergence runs at 1002"),
     ([*D, "--params", "cusatis2011-si", "--set", "csl.c1=0"], 2, "--params and --set"),
     (["study", "notched", "--params", "nope"], 2, "--params"),
     ([*R, "--control", "opening"], 2, "--control"),  # a prism has no notches

@@ -210,4 +210,4 @@ def test_study_commands_reach_their_study(tmp_path, monkeypatch, capsys, study):
         assert main(["study", study, "--out", str(out)]) == 0
     assert Path(seen["out"]) == out
     if study == "paper":
-        assert seen["params"] == "dilger-calibrated" and seen["size"] == "small"
+        assert seen["params"] == "dilger-calibrated" and seen["size"] == "small" and seen["convergence"] is False
