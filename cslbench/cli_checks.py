@@ -178,7 +178,8 @@ def seed(option: str, value) -> None:
 def rate(option: str, value, *, signed: bool):
     """A strain rate, 1/s: finite, non-zero, |rate| <= MAX_RATE_PER_S; positive unless ``signed``."""
     if signed:
-        if not (isinstance(value, float) and math.isfinite(value) and value != 0 and abs(value) <= MAX_RATE_PER_S):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        if not (ok and value != 0 and abs(value) <= MAX_RATE_PER_S):
             raise ValueError(
                 f"{option} = {_fmt(value)} must be non-zero with |rate| <= {MAX_RATE_PER_S:g} 1/s "
                 "(negative = compression)"
@@ -252,6 +253,29 @@ def spec_document(text: str, where: str = "spec") -> dict:
     if kind not in SPEC_KINDS:
         raise ValueError(f"{where}: [test] kind = {kind!r} must be one of {sorted(SPEC_KINDS)}")
     return doc
+
+
+def lattice_spec_fields(doc: dict, where: str) -> None:
+    """A lattice spec's ``[test]`` fields through ``lattice_test``, the checks its class makes
+    of them (``spec.lattice.LatticeTest``), here before JAX loads; the fields left out take the
+    class's defaults.  Other kinds, and fields of a type these checks do not read (a name that
+    is not a string), are the spec class's to refuse."""
+    from types import SimpleNamespace
+
+    from .spec.options import LATTICE
+
+    test = doc["test"]
+    if test.get("kind") != "lattice" or any(
+        not isinstance(test.get(name, ""), str) for name in ("specimen", "integrator", "control", "law")
+    ):
+        return
+    fields = {name: opt.default for name, opt in LATTICE.items()} | {"refine": 1}
+    fields |= {k: v for k, v in test.items() if k != "kind"}
+    try:
+        lattice_test(SimpleNamespace(**fields), opt=str)
+        count("refine", fields["refine"], maximum=MAX_REFINE, why=REFINE_WHY)
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
 
 
 OPTION_NAMES = {"overrides": "--set", "stop_fraction": "--stop-post-peak"}
@@ -420,10 +444,15 @@ def check(args) -> None:
         existing_file("SPEC", args.spec)
         try:
             text = Path(args.spec).read_text(encoding="utf-8-sig")
-        except (OSError, UnicodeDecodeError):
+        except UnicodeDecodeError as err:  # as materials.files.read_text says it, here before JAX
+            raise ValueError(
+                f"SPEC = {str(args.spec)!r} is not UTF-8 text (byte {err.start}: {err.reason}); "
+                "save the test spec as UTF-8"
+            ) from None
+        except OSError:
             text = None  # the spec's reader says why, in the words of every file the bench reads
         if text is not None:
-            spec_document(text, f"SPEC = {str(args.spec)!r}")
+            lattice_spec_fields(spec_document(text, f"SPEC = {str(args.spec)!r}"), f"SPEC = {str(args.spec)!r}")
         if Path(args.spec).resolve().parent == Path(args.out).resolve():
             # --overwrite would clear the spec before it is read, and the run writes its own spec.toml
             raise ValueError(f"--out {args.out} is the folder of SPEC {args.spec}: give another folder for the run")

@@ -136,8 +136,19 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
     [
         ("[test]\n" + "x = " + "[" * 1000 + "]" * 1000 + "\n[parameters]\n", "nests arrays or tables too deeply"),
         ("[test]\nseed = 0\n[parameters]\n", "[test] has no kind; give kind = one of"),
+        # a lattice spec's fields, through the checks its class makes (cli_checks.lattice_test)
+        (
+            '[test]\nkind = "lattice"\nintegrator = "quasistatic"\nsteps = 0\n[parameters]\n',
+            "SPEC = 's.toml': steps = 0 must be an integer >= 1",
+        ),
+        ('[test]\nkind = "lattice"\nseed = -1\n[parameters]\n', "seed = -1 must be an integer in [0, "),
+        ('[test]\nkind = "lattice"\nsnapshots = 5000\n[parameters]\n', "snapshots = 5000 must be at most 1,000"),
+        ('[test]\nkind = "lattice"\nrefine = 1.5\n[parameters]\n', "refine = 1.5 must be an integer in [1, 1000]"),
+        ('[test]\nkind = "lattice"\nrate = 0.0\n[parameters]\n', "rate = 0 must be non-zero"),
+        ('[test]\nkind = "lattice"\ncontrol = "opening"\n[parameters]\n', "control opening needs specimen notched"),
+        ("[test]\nkind = 'b\xe9ton'\n[parameters]\n", "is not UTF-8 text (byte 16: invalid continuation byte)"),
     ],
-    ids=["deep", "no kind"],
+    ids=["deep", "no kind", "steps", "seed", "snapshots", "refine", "rate", "control", "latin-1"],
 )
 def test_a_spec_the_reader_cannot_take_is_refused_before_jax(tmp_path, text, names):
     """Refused by the option checks (``cli_checks.spec_document``), one line, exit 2, without
@@ -145,9 +156,8 @@ def test_a_spec_the_reader_cannot_take_is_refused_before_jax(tmp_path, text, nam
     import subprocess
     import sys
 
-    spec = tmp_path / "s.toml"
-    spec.write_text(text)
-    code = f"import sys; from cslbench.cli import main; rc = main(['run', {str(spec)!r}, '--out', 'o']); print(rc, 'jax' in sys.modules)"
+    (tmp_path / "s.toml").write_bytes(text.encode("latin-1"))
+    code = "import sys; from cslbench.cli import main; rc = main(['run', 's.toml', '--out', 'o']); print(rc, 'jax' in sys.modules)"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert proc.stdout.split() == ["2", "False"] and names in proc.stderr, proc.stdout + proc.stderr
     assert "Traceback" not in proc.stderr
