@@ -152,12 +152,14 @@ def _fmt(v) -> str:
 
 def number(option: str, value, lo=-math.inf, hi=math.inf, *, lo_open=False, hi_open=False, unit: str = ""):
     """``ValueError`` unless ``value`` is finite and within the bounds."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    ok = is_number and math.isfinite(value)
     ok = ok and (value > lo if lo_open else value >= lo) and (value < hi if hi_open else value <= hi)
     if not ok:
         left, right = ("(" if lo_open else "["), (")" if hi_open else "]")
         bounds = f"{left}{_fmt(lo)}, {_fmt(hi)}{right}".replace("inf]", "inf)").replace("[-inf", "(-inf")
-        raise ValueError(f"{option} = {_fmt(value)} must lie in {bounds}{(' ' + unit) if unit else ''}")
+        what = "lie in" if is_number else "be a number in"  # '0.001' (a string) or True would read as in range
+        raise ValueError(f"{option} = {_fmt(value)} must {what} {bounds}{(' ' + unit) if unit else ''}")
 
 
 def count(option: str, value, minimum: int = 1, maximum: int | None = None, why: str = "a bound on the run's size"):
@@ -181,7 +183,7 @@ def rate(option: str, value, *, signed: bool):
         ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
         if not (ok and value != 0 and abs(value) <= MAX_RATE_PER_S):
             raise ValueError(
-                f"{option} = {_fmt(value)} must be non-zero with |rate| <= {MAX_RATE_PER_S:g} 1/s "
+                f"{option} = {_fmt(value)} must be a non-zero number with |rate| <= {MAX_RATE_PER_S:g} 1/s "
                 "(negative = compression)"
             )
     else:
@@ -262,12 +264,17 @@ def lattice_spec_fields(doc: dict, where: str) -> None:
     is not a string), are the spec class's to refuse."""
     from types import SimpleNamespace
 
-    from .spec.options import LATTICE
+    from .spec.options import LATTICE, LATTICE_FIELDS
 
     test = doc["test"]
-    if test.get("kind") != "lattice" or any(
-        not isinstance(test.get(name, ""), str) for name in ("specimen", "integrator", "control", "law")
-    ):
+    if test.get("kind") != "lattice":
+        return
+    extra = sorted(set(test) - {"kind", *LATTICE_FIELDS})
+    if extra:  # before the checks below, which would read a misspelt field's default
+        raise ValueError(
+            f"{where}: [test] has unknown field(s) {extra}; the lattice test's fields: {sorted(LATTICE_FIELDS)}"
+        )
+    if any(not isinstance(test.get(name, ""), str) for name in ("specimen", "integrator", "control", "law")):
         return
     fields = {name: opt.default for name, opt in LATTICE.items()} | {"refine": 1}
     fields |= {k: v for k, v in test.items() if k != "kind"}

@@ -311,15 +311,18 @@ def load_parameters(path: str | Path | None = None, *, sections=(), **overrides)
     return parameters_from_tables(doc, source, sections=sections, **overrides)
 
 
-def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) -> ParameterSet:
+def parameters_from_tables(doc: dict, source: str, *, sections=(), named=None, **overrides) -> ParameterSet:
     """The ``ParameterSet`` of a parameter file's parsed tables ``doc`` ({"csl": {...}, "ms":
     {...}, ...}), checked as ``load_parameters`` checks a file; ``source`` labels it (a test
-    spec's ``[parameters]`` tables are read this way)."""
+    spec's ``[parameters]`` tables are read this way); ``named`` says in a message where the
+    tables are and what a table is called there (``("[parameters]", "parameters.")`` for a
+    spec's), where the file's ``params = SOURCE`` and ``[csl]`` would mislead."""
+    said, prefix = named or (f"params = {source!r}", "")
     extra_names = sorted(set(sections) - {"csl", "ms"})
     valid = ["csl", "ms", *extra_names]
     unknown = sorted(set(doc) - set(valid))
     if unknown:
-        raise ValueError(f"params = {source!r} has unknown table(s) {unknown}; valid tables: {valid}")
+        raise ValueError(f"{said} has unknown table(s) {unknown}; valid tables: {valid}")
     csl_table = dict(doc.get("csl", {}))
     ms_table = dict(doc.get("ms", {}))
     extra = {name: dict(doc[name]) for name in extra_names if name in doc}
@@ -344,7 +347,7 @@ def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) 
             csl_table.pop("E_c_from_ms_duration_s", None)
     # every structural problem of the file at once (missing tables, unknown or missing fields)
     problems = [
-        f"the file has no [{name}] table"
+        f"there is no [{prefix}{name}] table"
         for name, table in (("csl", csl_table), ("ms", ms_table))
         if name not in doc and not table
     ]
@@ -371,7 +374,7 @@ def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) 
                 if key in declared and (isinstance(value, bool) or not isinstance(value, (int, float)))
             ]
     if problems:
-        raise ValueError(f"params = {source!r}: " + "; ".join(problems))
+        raise ValueError(f"{said}: " + "; ".join(problems))
     try:  # a value out of range: the message says where it came from
         ms = _build(MSParameters, ms_table, "ms", MS_PARAMETERS)
 
@@ -390,7 +393,7 @@ def parameters_from_tables(doc: dict, source: str, *, sections=(), **overrides) 
             e_c_source = "file"
         csl = _build(CSLParameters, csl_table, "csl", CSL_PARAMETERS, _CSL_DEFAULTS)
     except ValueError as err:
-        where = f"params = {source!r}" + (f" with overrides {sorted(overrides)}" if overrides else "")
+        where = said + (f" with overrides {sorted(overrides)}" if overrides else "")
         raise ValueError(f"{where}: {err}") from None
     if overrides:  # the label says what was changed, so a header or report built from it does too
         source += " with " + ", ".join(f"{k} = {v!r}" for k, v in overrides.items())

@@ -124,9 +124,11 @@ def _study(args) -> int:
     try:
         return _run_study(args)
     except KeyboardInterrupt as err:
+        # study paper composes the others: each of its studies keeps its own cache/ in its folder
+        where = f"the cache/ folders under {args.out}" if args.study_command == "paper" else f"{args.out}/cache"
         print(
             f"cslbench study {args.study_command}: interrupted ({str(err) or 'SIGINT'}): the finished runs are "
-            f"kept in {args.out}/cache; the same command resumes from there",
+            f"kept in {where}; the same command resumes from there",
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED
@@ -137,10 +139,10 @@ def _study(args) -> int:
             write_manifest(out, [n for n in ours if (out / n).stat().st_mtime >= start - 1.0])
 
 
-def _print_study_files(out) -> None:
-    """The success line of a study: every file it wrote (its cache aside)."""
+def _print_study_files(out, cache: str = "cache/") -> None:
+    """The success line of a study: every file it wrote (its cache, ``cache``, aside)."""
     names = sorted(p.name for p in Path(out).iterdir() if p.is_file() and not p.name.startswith("."))
-    print(f"wrote {out}/: " + ", ".join(names) + "; runs cached under cache/")
+    print(f"wrote {out}/: " + ", ".join(names) + f"; runs cached under {cache}")
 
 
 def _run_study(args) -> int:
@@ -158,7 +160,7 @@ def _run_study(args) -> int:
     if args.study_command == "paper":
         res = paper_study(params=args.params, convergence=args.convergence, **common)
         print(res["table"].to_string(index=False))
-        _print_study_files(args.out)
+        _print_study_files(args.out, "each study's cache/ in its folder")
         return 0
 
     if args.study_command == "creep":

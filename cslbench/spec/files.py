@@ -62,12 +62,15 @@ def spec_from_text(text: str, where: str = "spec", source: str = "spec") -> obje
         if not isinstance(label, str):
             raise ValueError(f"{where}: [parameters] {key} = {label!r} must be a string")
     try:
-        ps = materials.parameters_from_tables(tables, labels["source"], sections=registry.law_sections())
-        ps = dataclasses.replace(ps, E_c_source=labels["E_c_source"])
+        # the test's own fields first: a misspelt one is named, whatever [parameters] holds
         known = {f for f in cls.__dataclass_fields__ if f != "parameters"}
         extra = sorted(set(fields) - known)
         if extra:
             raise ValueError(f"[test] has unknown field(s) {extra}; the {kind} test's fields: {sorted(known)}")
+        ps = materials.parameters_from_tables(
+            tables, labels["source"], sections=registry.law_sections(), named=("[parameters]", "parameters.")
+        )
+        ps = dataclasses.replace(ps, E_c_source=labels["E_c_source"])
         return cls(parameters=ps, **fields)
     except (ValueError, TypeError, IndexError) as err:
         raise ValueError(f"{where}: {err}") from None

@@ -25,7 +25,12 @@ def check_free_syntax(names, name: str = "free") -> tuple[str, ...]:
     given = names
     if isinstance(names, str):
         names = [n.strip() for n in names.split(",") if n.strip()]
+    if not isinstance(names, (list, tuple)):
+        raise ValueError(f"{name} = {given!r} must be parameter names (a list, or comma-separated), e.g. csl.G_s")
     names = tuple(names)
+    odd = [n for n in names if not isinstance(n, str)]
+    if odd:
+        raise ValueError(f"{name} = {given!r}: {odd[0]!r} is not a parameter's name (section.field, a string)")
     if not names:
         raise ValueError(f"{name} = {given!r} names no parameter; give section.field names, e.g. csl.G_s,ms.q2")
     if len(set(names)) != len(names):

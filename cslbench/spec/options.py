@@ -221,3 +221,8 @@ COMPARE = {
     **STRUT_GEOMETRY,
 }
 """``CompareTest``'s fields that ``compare`` offers."""
+
+
+LATTICE_FIELDS = (*LATTICE, "jump", "differentiate", "refine")
+"""A lattice test's fields (``spec.lattice.LatticeTest``, but its parameter set): the options
+above, the rate jump, the differentiated parameters and ``--refine``."""

@@ -144,11 +144,30 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
         ('[test]\nkind = "lattice"\nseed = -1\n[parameters]\n', "seed = -1 must be an integer in [0, "),
         ('[test]\nkind = "lattice"\nsnapshots = 5000\n[parameters]\n', "snapshots = 5000 must be at most 1,000"),
         ('[test]\nkind = "lattice"\nrefine = 1.5\n[parameters]\n', "refine = 1.5 must be an integer in [1, 1000]"),
-        ('[test]\nkind = "lattice"\nrate = 0.0\n[parameters]\n', "rate = 0 must be non-zero"),
+        ('[test]\nkind = "lattice"\nrate = 0.0\n[parameters]\n', "rate = 0 must be a non-zero number"),
         ('[test]\nkind = "lattice"\ncontrol = "opening"\n[parameters]\n', "control opening needs specimen notched"),
         ("[test]\nkind = 'b\xe9ton'\n[parameters]\n", "is not UTF-8 text (byte 16: invalid continuation byte)"),
+        # a misspelt field is named, not read as its default (integrator: explicit, which has no steps)
+        (
+            '[test]\nkind = "lattice"\nintegrater = "quasistatic"\nsteps = 20\n[parameters]\n',
+            "[test] has unknown field(s) ['integrater']; the lattice test's fields:",
+        ),
+        # a string that reads as in range is not a number
+        ('[test]\nkind = "lattice"\nmax_strain = "0.001"\n[parameters]\n', "max_strain = '0.001' must be a number in"),
     ],
-    ids=["deep", "no kind", "steps", "seed", "snapshots", "refine", "rate", "control", "latin-1"],
+    ids=[
+        "deep",
+        "no kind",
+        "steps",
+        "seed",
+        "snapshots",
+        "refine",
+        "rate",
+        "control",
+        "latin-1",
+        "misspelt",
+        "string number",
+    ],  # fmt: skip
 )
 def test_a_spec_the_reader_cannot_take_is_refused_before_jax(tmp_path, text, names):
     """Refused by the option checks (``cli_checks.spec_document``), one line, exit 2, without
@@ -178,6 +197,22 @@ def test_a_spec_with_a_byte_order_mark_and_whole_numbers_reads_as_written(tmp_pa
 def test_a_bad_differentiate_is_named_as_such():
     with pytest.raises(ValueError, match=r"differentiate = 'nope' is not a free-able parameter"):
         LatticeTest.create(mode="tension", rate=1e-3, integrator="quasistatic", differentiate=("nope",))
+    # a number among the names was an AttributeError traceback
+    with pytest.raises(ValueError, match=r"differentiate = \(1,\): 1 is not a parameter's name"):
+        LatticeTest.create(mode="tension", rate=1e-3, integrator="quasistatic", differentiate=[1])
+    with pytest.raises(ValueError, match=r"differentiate = 5 must be parameter names"):
+        LatticeTest.create(mode="tension", rate=1e-3, integrator="quasistatic", differentiate=5)
+
+
+def test_a_spec_names_its_own_field_and_tables_before_its_parameters():
+    """An unknown [test] field is named whatever [parameters] holds, and a missing parameter
+    table is named as the spec holds it ([parameters.csl]), not as a parameter file would."""
+    from cslbench.spec import spec_from_text
+
+    with pytest.raises(ValueError, match=r"\[test\] has unknown field\(s\) \['speed'\]"):
+        spec_from_text('[test]\nkind = "strut"\nspeed = 2\n[parameters]\n')
+    with pytest.raises(ValueError, match=r"\[parameters\]: there is no \[parameters.csl\] table"):
+        spec_from_text('[test]\nkind = "strut"\n[parameters]\nsource = "cusatis2011"\n')
 
 
 def test_the_kinds_the_option_checks_know_are_the_specs():
@@ -462,7 +497,7 @@ def test_a_spec_is_checked_as_the_command_line_is(tmp_path, capsys):
     text = spec_text(LatticeTest.create(mode="tension", rate=1e-3, integrator="quasistatic", steps=3))
     for edit, names in (
         (("rtol", "rtol = 5.0\n"), "rtol = 5 must lie in [1e-12, 1)"),
-        (("rtol", "rtol = true\n"), "rtol = True must lie in [1e-12, 1)"),
+        (("rtol", "rtol = true\n"), "rtol = True must be a number in [1e-12, 1)"),
         (("steps", "steps = 1000000\n"), "more than 100,000"),
     ):
         spec = tmp_path / f"{edit[0]}.toml"
