@@ -224,6 +224,14 @@ def test_the_kinds_the_option_checks_know_are_the_specs():
     assert sorted(KINDS) == sorted(SPEC_KINDS)
 
 
+def test_the_lattice_fields_the_option_checks_know_are_the_specs():
+    """``cli_checks.lattice_spec_fields`` names a misspelt field before JAX loads from
+    ``spec.options.LATTICE_FIELDS``: the fields ``LatticeTest`` has."""
+    from cslbench.spec.options import LATTICE_FIELDS
+
+    assert sorted(LATTICE_FIELDS) == sorted(LatticeTest.option_names())
+
+
 def test_a_missing_spec_is_refused_before_jax(tmp_path, capsys):
     assert main(["run", str(tmp_path / "none.toml"), "--out", str(tmp_path / "out")]) == 2
     assert "SPEC = " in capsys.readouterr().err
