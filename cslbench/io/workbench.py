@@ -110,7 +110,9 @@ def _indices(values, lines, path, name, bound, bound_name):
     return ints
 
 
-def _paths(prefix: str) -> dict:
+def geometry_files(prefix: str) -> dict:
+    """{kind: path} of the Workbench geometry ``prefix``'s files, ``WorkbenchFileError`` (a
+    ``ValueError``) naming the first that is missing."""
     paths = {k: Path(prefix + s) for k, s in SUFFIXES.items()}
     for key, path in paths.items():
         if not path.is_file():
@@ -231,7 +233,7 @@ def read_workbench(prefix, *, mix: MixDesign | None = None) -> LatticeData:
     facet whose vertices do not enclose its volume is a ``WorkbenchFileError`` (a
     ``ValueError``) naming the file and the line."""
     prefix = _prefix(prefix)
-    paths = _paths(prefix)
+    paths = geometry_files(prefix)
     pts, diam, line = _particles(paths)
     n = len(pts)
     tets = _tetrahedra(paths, n)

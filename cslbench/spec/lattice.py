@@ -135,6 +135,13 @@ class LatticeTest(AbstractTest):
                 f"geometry = {self.geometry!r} is the lattice: specimen, seed and particles_scale do not apply "
                 f"(given {self.specimen!r}, {self.seed!r}, {self.particles_scale!r})"
             )
+        if self.geometry is not None:  # its files there now, not after the run has said it reads them
+            from ..io.workbench import geometry_files
+
+            try:
+                geometry_files(self.geometry)
+            except ValueError as err:
+                raise ValueError(f"geometry = {self.geometry!r}: {err}") from None
         if self.control == "opening":
             if self.specimen != "notched":
                 raise ValueError(f"control = 'opening' needs the notched specimen, not {self.specimen!r}")

@@ -330,6 +330,8 @@ def test_a_former_integrator_name_is_read_as_its_name(capsys):
         (dict(jump=(0.9, -2.0)), "jump = (0.9, -2.0) must be"),
         (dict(ramp_fraction="x"), "ramp_fraction = 'x' must be a number"),
         (dict(specimen=["prism"]), "specimen = ['prism'] must be a name"),
+        # a Workbench geometry's files, there when the test is made (not once the run reads them)
+        (dict(geometry="/nonexistent/geo"), "geometry = '/nonexistent/geo': /nonexistent/geo-data-nodes.dat: no such"),
     ],
     ids=[
         "seed",
@@ -344,6 +346,7 @@ def test_a_former_integrator_name_is_read_as_its_name(capsys):
         "jump factor",
         "ramp",
         "specimen",
+        "geometry",
     ],  # fmt: skip
 )
 def test_a_bad_lattice_test_names_its_field_before_the_build(options, names):
