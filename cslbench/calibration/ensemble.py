@@ -32,7 +32,9 @@ def sweep_results(tests: list, cache: Path, cluster, keep_stopped: bool = False)
     """Run the specs ``tests`` on ``cluster`` (a ``jobs.sweep.Cluster``, kept open across a
     fit's evaluations) by ``run_sweep`` (``keep_stopped`` as its), its entries under ``cache``;
     returns (per test, in order, its ``Result``, or for a failed run a ``ValueError`` naming it
-    (its evaluation's error); the number computed rather than read from the cache)."""
+    (its evaluation's error); the number computed rather than read from the cache).  A run that
+    failed with an error of the code or the worker, not its own, raises ``WorkerFailure``."""
+    from ..errors import WorkerFailure
     from ..io.results import Result
     from ..jobs.sweep import run_sweep
 
@@ -41,6 +43,11 @@ def sweep_results(tests: list, cache: Path, cluster, keep_stopped: bool = False)
     for r in records:
         if r.get("status") == "failed":
             where = f"seed {r['test'].seed}" if hasattr(r["test"], "seed") else "a run"
+            if not r.get("run_error"):  # cached as the evaluation's failure, a rerun would read it back
+                raise WorkerFailure(
+                    f"the run of {where} failed on its worker with {r['error']}: an error of the code or the "
+                    "worker, not of the run, so the evaluation is not cached; the same command computes it again"
+                )
             out.append(ValueError(f"the run of {where} failed: {r['error']}"))
         else:
             out.append(Result.load(r["directory"]))

@@ -137,9 +137,9 @@ def main(argv=None) -> int:
     except Exception as err:
         from integrators.errors import IntegrationError
 
-        from ..errors import PhysicsRefused
+        from ..errors import PhysicsRefused, WorkerFailure
 
-        if not isinstance(err, (IntegrationError, PhysicsRefused)):
+        if not isinstance(err, (IntegrationError, PhysicsRefused, WorkerFailure)):
             raise
         # the physics refused, or the run started but could not go on: say where (step, time, strut)
         print(f"{name}: run stopped: {_as_option(_one_line(err), args)}", file=sys.stderr)

@@ -60,8 +60,17 @@ def _call(text: str, directory: str, keep_stopped: bool = False) -> dict:
     try:
         run_test(spec_from_text(text, f"the cached spec {final.name}"), out=tmp, keep_stopped=keep_stopped)
     except Exception as err:  # reported per run, the sweep goes on
+        from integrators.errors import IntegrationError
+
         shutil.rmtree(tmp, ignore_errors=True)
-        return {"status": "failed", "error": f"{type(err).__name__}: {err}", "traceback": traceback.format_exc()}
+        return {
+            "status": "failed",
+            "error": f"{type(err).__name__}: {err}",
+            "traceback": traceback.format_exc(),
+            # the run's own failure (its inputs, its physics), which the same run would repeat;
+            # anything else is the code's or the worker's (a version skew, a missing module)
+            "run_error": isinstance(err, (ValueError, IntegrationError)),
+        }
     (tmp / CHECKSUMS).write_text(json.dumps(_checksums(tmp), indent=1, sort_keys=True) + "\n")
     shutil.rmtree(final, ignore_errors=True)
     tmp.rename(final)

@@ -154,3 +154,34 @@ def test_the_parallel_sweep_gives_the_runs_in_process(tmp_path):
     assert again.evaluate(again.x0).values[0] == pytest.approx(got[0].values[0], rel=1e-12)
     assert again.lattice_runs == 0  # both runs read from the sweep's cache
     assert again._cluster is None or not again._cluster.started  # no run: no cluster started
+
+
+def test_a_worker_side_error_of_the_code_is_not_an_evaluations_failure(monkeypatch, tmp_path):
+    """A run that fails on its worker with its own error (a ValueError, an integration error)
+    is the evaluation's failure, which the calibration caches; one that fails with the code's
+    or the worker's (here an AttributeError, as a worker that imported a module of another
+    version raised) stops the fit with ``WorkerFailure`` instead, and nothing is cached: a
+    rerun would read the cached failure back as the fit's."""
+    import cslbench.jobs.sweep as sweep
+    from cslbench.calibration.ensemble import sweep_results
+    from cslbench.errors import WorkerFailure
+
+    class Test:
+        seed = 0
+
+    for raised, run_error in ((ValueError("no equilibrium"), True), (AttributeError("no spec_document"), False)):
+
+        def run_test(*args, raised=raised, **kwargs):
+            raise raised
+
+        monkeypatch.setattr("cslbench.jobs.tests.run_test", run_test)
+        monkeypatch.setattr("cslbench.spec.spec_from_text", lambda *args: Test())
+        rec = sweep._call("ignored", tmp_path / "entry")
+        assert rec["status"] == "failed" and rec["run_error"] is run_error
+        monkeypatch.setattr(sweep, "run_sweep", lambda *a, rec=rec, **k: [{**rec, "test": Test()}])
+        if run_error:
+            (err,), _ = sweep_results([Test()], tmp_path, cluster=None)
+            assert isinstance(err, ValueError) and "the run of seed 0 failed: ValueError: no equilibrium" in str(err)
+        else:
+            with pytest.raises(WorkerFailure, match="failed on its worker with AttributeError: no spec_document"):
+                sweep_results([Test()], tmp_path, cluster=None)
