@@ -18,7 +18,9 @@ def _host_port(address: str, name: str) -> tuple[str, str, int]:
     """(scheme, host, port) of ``address``, or ``ValueError`` naming what is wrong with its form."""
     from urllib.parse import urlsplit
 
-    if address != address.strip() or not address:
+    if not address.strip():
+        raise ValueError(f"{name} = {address!r} {_FORM}, or be left out for a local cluster")
+    if address != address.strip():
         raise ValueError(f"{name} = {address!r} {_FORM} (without spaces)")
     scheme = address.partition("://")[0] if "://" in address else "tcp"
     if scheme not in SCHEMES:

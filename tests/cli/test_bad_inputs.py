@@ -246,6 +246,7 @@ CASES = [
     ([*CAL, "--free", "csl.G_s", "--max-iter", "100000000"], 2, "--max-iter"),
     # a scheduler address of the wrong form, refused before anything connects
     (["study", "notched", "--scheduler", " tcp://127.0.0.1:1"], 2, "must be an address such as tcp://host:8786"),
+    (["study", "notched", "--scheduler", ""], 2, "tcp://host:8786, or be left out for a local cluster"),
     (["study", "notched", "--scheduler", "TCP://127.0.0.1:1"], 2, "its protocol must be one of ['tcp', 'tls'"),
     (["study", "notched", "--scheduler", "tcp://127.0.0.1:1/x"], 2, "without a path, query or user"),
     (["study", "notched", "--scheduler", "tcp://me@127.0.0.1:1"], 2, "without a path, query or user"),
