@@ -449,17 +449,17 @@ def check(args) -> None:
             )
     if cmd == "run":
         existing_file("SPEC", args.spec)
+        where = f"SPEC = {str(args.spec)!r}"
         try:
             text = Path(args.spec).read_text(encoding="utf-8-sig")
         except UnicodeDecodeError as err:  # as materials.files.read_text says it, here before JAX
             raise ValueError(
-                f"SPEC = {str(args.spec)!r} is not UTF-8 text (byte {err.start}: {err.reason}); "
-                "save the test spec as UTF-8"
+                f"{where} is not UTF-8 text (byte {err.start}: {err.reason}); save the test spec as UTF-8"
             ) from None
         except OSError:
             text = None  # the spec's reader says why, in the words of every file the bench reads
         if text is not None:
-            lattice_spec_fields(spec_document(text, f"SPEC = {str(args.spec)!r}"), f"SPEC = {str(args.spec)!r}")
+            lattice_spec_fields(spec_document(text, where), where)
         if Path(args.spec).resolve().parent == Path(args.out).resolve():
             # --overwrite would clear the spec before it is read, and the run writes its own spec.toml
             raise ValueError(f"--out {args.out} is the folder of SPEC {args.spec}: give another folder for the run")

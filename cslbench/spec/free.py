@@ -41,8 +41,7 @@ def check_free_syntax(names, name: str = "free") -> tuple[str, ...]:
 def check_free(names, declared=None, name: str = "free") -> tuple[str, ...]:
     """``names`` checked against the declared parameters (``freeable``); ``ValueError`` names
     the argument (``name``), the offending entry and the valid fields of its table (or the tables)."""
-    arg = name
-    names = check_free_syntax(names, arg)
+    names = check_free_syntax(names, name)
     valid = freeable(declared)
     sections = sorted({v.partition(".")[0] for v in valid})
     for n in names:
@@ -52,12 +51,12 @@ def check_free(names, declared=None, name: str = "free") -> tuple[str, ...]:
         if not section:
             close = [v for v in valid if v.endswith(f".{field}")]
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"{arg} = {n!r} is not a free-able parameter{hint}; name it section.field")
+            raise ValueError(f"{name} = {n!r} is not a free-able parameter{hint}; name it section.field")
         if section not in sections:
-            raise ValueError(f"{arg} = {n!r}: no law declares a table [{section}]; the tables: {sections}")
+            raise ValueError(f"{name} = {n!r}: no law declares a table [{section}]; the tables: {sections}")
         own = [v for v in valid if v.startswith(f"{section}.")]
         raise ValueError(
-            f"{arg} = {n!r} is not a free-able parameter (undeclared, or static: it picks a code path); "
+            f"{name} = {n!r} is not a free-able parameter (undeclared, or static: it picks a code path); "
             f"the free-able fields of [{section}]: {own}"
         )
     return names

@@ -249,8 +249,11 @@ def _report(table, sets, size, law, figures, wall, out, refine=None):
         rule = "|---|---|" + "---:|" * len(cols)
         rows = []
         for r in table.to_dict("records"):
-            cells = [fmt(r[label]) if k == 0 else fmt(r[f"{label}_refine_{fine}"]) if k == 1 else pct(r[f"{label}_change"])
-                     for label in sets for k in range(3)]  # fmt: skip
+            cells = [
+                cell
+                for label in sets
+                for cell in (fmt(r[label]), fmt(r[f"{label}_refine_{fine}"]), pct(r[f"{label}_change"]))
+            ]
             rows.append(f"| {r['quantity']} | {r['paper']} | " + " | ".join(cells) + " |")
         said = (
             f" Every run at `--refine {refine}` and at `--refine {fine}` (half its load step and time step; "

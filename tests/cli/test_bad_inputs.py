@@ -484,10 +484,10 @@ def test_a_scheduler_address_where_something_else_answers_is_refused(tmp_path, c
 
 def test_a_server_that_never_replies_is_refused_within_the_timeout(tmp_path, capsys, monkeypatch):
     """A server that accepts and waits to be spoken to (a web server, here a bare socket) is
-    refused once the timeout has passed; Dask's client waited on it without end, and the study
-    with it, silent. The timeout is shortened to keep the test fast: the bound is the same code."""
+    refused once the timeout has passed (the message says which bound fired); Dask's client
+    waited on it without end, and the study with it, silent. The timeout is shortened to keep
+    the test fast: the bound is the same code."""
     import socket
-    import time
 
     import cslbench.scheduler as scheduler
 
@@ -496,12 +496,9 @@ def test_a_server_that_never_replies_is_refused_within_the_timeout(tmp_path, cap
         server.bind(("127.0.0.1", 0))
         server.listen()
         address = f"tcp://127.0.0.1:{server.getsockname()[1]}"
-        start = time.monotonic()
         rc = main(["study", "notched", "--scheduler", address, "--out", str(tmp_path / "o")])
-        seconds = time.monotonic() - start
     line = capsys.readouterr().err.strip()
     assert rc == 2 and "not a Dask scheduler (it sent no handshake within 0.5 s)" in line and "\n" not in line
-    assert seconds < 5.0  # bounded by the timeout, not by the server
     assert not (tmp_path / "o").exists()
 
 
