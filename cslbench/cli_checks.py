@@ -259,11 +259,12 @@ def spec_document(text: str, where: str = "spec") -> dict:
 
 def lattice_spec_fields(doc: dict, where: str) -> None:
     """A lattice spec's ``[test]`` fields through ``lattice_test``, the checks its class makes
-    of them (``spec.lattice.LatticeTest``), here before JAX loads; the fields left out take the
-    class's defaults.  Other kinds, and fields of a type these checks do not read (a name that
+    of them (``spec.lattice.LatticeTest``), and its specimen, integrator and law against the
+    registered names, here before JAX loads; the fields left out take the class's defaults.  Other kinds, and fields of a type these checks do not read (a name that
     is not a string), are the spec class's to refuse."""
     from types import SimpleNamespace
 
+    from . import registry
     from .spec.options import LATTICE, LATTICE_FIELDS
 
     test = doc["test"]
@@ -279,6 +280,14 @@ def lattice_spec_fields(doc: dict, where: str) -> None:
     fields = {name: opt.default for name, opt in LATTICE.items()} | {"refine": 1}
     fields |= {k: v for k, v in test.items() if k != "kind"}
     try:
+        registry.specimens.check(fields["specimen"], "specimen")  # by the entry points' names, nothing imported
+        registry.laws.check(fields["law"], "law")
+        integrator = registry.integrators.canonical(fields["integrator"])
+        if integrator not in registry.offered_lattice_integrators():
+            raise ValueError(
+                f"integrator = {integrator!r} is not an integrator of a lattice; choose one of "
+                f"{registry.offered_lattice_integrators()}"
+            )
         lattice_test(SimpleNamespace(**fields), opt=str)
         count("refine", fields["refine"], maximum=MAX_REFINE, why=REFINE_WHY)
     except ValueError as err:
@@ -404,7 +413,8 @@ def seeds(option: str, value) -> tuple[int, ...]:
         parts = [p.strip() for p in value.split(",")]
         if not any(parts):
             parts = []  # names no seed: said below
-        if not all(re.fullmatch(r"-?[0-9]+", p, re.ASCII) for p in parts):  # "0,,1" is a typo, not 0,1
+        # "0,,1" and "-0,1" are typos, not 0,1
+        if not all(re.fullmatch(r"[0-9]+", p, re.ASCII) for p in parts):
             raise ValueError(f"{option} = {given!r} must be comma-separated integers >= 0, e.g. 0,1,2,3")
         value = [int(p) for p in parts]
     if not isinstance(value, (list, tuple)) or any(isinstance(v, bool) or not isinstance(v, int) for v in value):

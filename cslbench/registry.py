@@ -165,6 +165,17 @@ def lattice_integrator_names() -> list[str]:
     return [n for n in integrators.names() if issubclass(integrators.get(n).specimen_type, AbstractLatticeSpecimen)]
 
 
+STRUT_INTEGRATORS = ("strut-control",)
+"""The built-in integrators of a single strut, left out of the names offered for a lattice."""
+
+
+def offered_lattice_integrators() -> list[str]:
+    """The integrators a lattice is offered, by name (no import): every registered one but
+    ``STRUT_INTEGRATORS``.  A plugin's strut integrator is listed, and refused once its class
+    is loaded (``lattice_integrator_names``)."""
+    return [n for n in integrators.names() if n not in STRUT_INTEGRATORS]
+
+
 def load_stepped(name: str) -> bool:
     """Whether the registered integrator ``name`` steps loads to equilibrium (a ``LoadStepping``:
     opening control, derivatives that hold past cracking where its steps converged)."""

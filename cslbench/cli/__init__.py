@@ -34,6 +34,16 @@ from .strut import (
 )
 from .study import _resumable_job, _study, _study_commands
 
+if sys.modules.get("__mp_main__") not in (None, sys.modules.get("__main__")):
+    # a local Dask worker, spawned, runs the command's main module (which imports this one) as
+    # __mp_main__ before distributed (in the command's own process, multiprocessing names
+    # __main__ so): a Ctrl-C reaches the whole process group, and ignored from here the worker
+    # prints no traceback while it starts; the command's own process stops the runs
+    # (jobs.worker_setup ignores it once the worker runs, for workers of a user's own script)
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
 
 def _parser() -> argparse.ArgumentParser:
     # nothing heavy here (no JAX): a bad option is refused at once
@@ -42,8 +52,7 @@ def _parser() -> argparse.ArgumentParser:
     names = SimpleNamespace(
         laws=law_names(),
         law_help=law_help(),
-        # by name, without importing the classes; lattice_run refuses any other single-strut integrator
-        lattice_integrators=[n for n in registry.integrators.names() if n != "strut-control"],
+        lattice_integrators=registry.offered_lattice_integrators(),
         former_integrators=[old for old, _ in registry.integrators.aliases],
         specimens=registry.specimens.names(),
     )

@@ -40,13 +40,17 @@ SET_HELP = (
 )
 
 
+_NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+
+
 class _Parser(argparse.ArgumentParser):
     """An argument parser that reads every negative number as a value, scientific notation
-    included (``--rate -1e-3``), where argparse's own pattern knows only ``-1`` and ``-0.5``."""
+    and comma-separated lists included (``--rate -1e-3``, ``--seeds -1,2``: the option's check
+    refuses them by name), where argparse's own pattern knows only ``-1`` and ``-0.5``."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+        self._negative_number_matcher = re.compile(rf"^-{_NUMBER}(,[-+]?{_NUMBER})*$")
 
     def error(self, message):
         """One line, naming the option (argparse's message does), exit 2; ``--help`` has the usage."""
@@ -60,6 +64,18 @@ def integer(text: str):
     if re.fullmatch(r"[-+]?[0-9]+", text, re.ASCII):  # not int()'s "1_000" nor other scripts' digits
         return int(text)
     return text
+
+
+class _Offered(list):
+    """An option's choices: the names offered (argparse lists them in its "invalid choice"
+    message) and former names ``also`` read but not offered."""
+
+    def __init__(self, offered, also=()):
+        super().__init__(offered)
+        self.also = tuple(also)
+
+    def __contains__(self, name):
+        return list.__contains__(self, name) or name in self.also
 
 
 def add_test_options(s, declared: dict, names) -> None:
@@ -84,9 +100,9 @@ def add_test_options(s, declared: dict, names) -> None:
             choices = names.specimens
         elif choices == "lattice_integrators":  # a former name is still read, not offered
             kw["metavar"] = "{" + ",".join(names.lattice_integrators) + "}"
-            choices = names.lattice_integrators + names.former_integrators
+            choices = _Offered(names.lattice_integrators, also=names.former_integrators)
         if choices is not None:
-            kw["choices"] = list(choices)
+            kw["choices"] = choices if isinstance(choices, _Offered) else list(choices)
         if opt.metavar is not None:
             kw["metavar"] = opt.metavar
         if opt.nargs is not None:

@@ -217,6 +217,9 @@ CASES = [
     ([*R, "--snapshots", "\uff11"], 2, "--snapshots = '\uff11' must be an integer in [0, 1000]"),
     ([*D, "--seeds", "1_0"], 2, "--seeds = '1_0' must be an integer in [1, 200]"),
     ([*CAL, "--free", "csl.G_s", "--seeds", "0,,1"], 2, "--seeds = '0,,1' must be comma-separated integers"),
+    # a list starting with a minus sign is the option's value, not an option (argparse's reading)
+    ([*CAL, "--free", "csl.G_s", "--seeds", "-0,1"], 2, "--seeds = '-0,1' must be comma-separated integers >= 0"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", "-1,2"], 2, "--seeds = '-1,2' must be comma-separated integers >= 0"),
     # a seed is written into spec.toml, whose integers are 64-bit
     ([*R, "--seed", str(2**63)], 2, "--seed = 9223372036854775808 must be at most 9,223,372,036,854,775,807"),
     ([*CAL, "--free", "csl.G_s", "--seeds", f"0,{2**63}"], 2, "a seed must be an integer in [0, 9223372036854775807]"),
@@ -303,6 +306,18 @@ def test_bad_input(tmp_path, capsys, monkeypatch, argv, code, option):
     assert option in lines[0], lines[0]
     assert "Traceback" not in err and "np.float64" not in err
     assert not out.exists(), sorted(p.name for p in out.rglob("*"))
+
+
+def test_a_misspelt_integrator_is_offered_the_current_names_only(capsys):
+    """The former name ``equilibrium`` is still read (``test_spec``), but a misspelt name is
+    offered the integrators a lattice runs, not the alias nor ``strut-control``."""
+    with pytest.raises(SystemExit) as exc:
+        main([*R, "--integrator", "equilbrium", "--out", "unused"])
+    err = capsys.readouterr().err
+    assert exc.value.code == 2
+    offered = re.search(r"choose from (.*)\)", err).group(1)
+    assert "'quasistatic'" in offered and "'newton'" in offered
+    assert "equilibrium" not in offered and "strut-control" not in offered, err
 
 
 @pytest.mark.parametrize(

@@ -207,3 +207,28 @@ def test_a_calibration_interrupted_before_its_first_evaluation_says_what_a_rerun
         (runs / name / CHECKSUMS).write_text(json.dumps(_checksums(runs / name)))
     (runs / "damaged" / "results.csv").write_text("t\n1\n")
     assert _runs_kept(tmp_path) == "the same command resumes from its 2 finished runs"
+
+
+def test_a_process_spawned_from_the_command_ignores_sigint_from_its_start(tmp_path):
+    """A Ctrl-C reaches the whole process group, a local Dask worker that is still starting
+    included, and there it printed a KeyboardInterrupt traceback (measured: 3 of 6 interrupts
+    while a study's cluster started).  A process spawned from the command imports the
+    command's main module as ``__mp_main__`` before it runs anything else: from there it
+    ignores SIGINT, while the command itself keeps it."""
+    script = tmp_path / "main.py"
+    script.write_text(
+        "import multiprocessing, signal\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)  # a terminal's, whatever the suite's\n"
+        "import cslbench.cli\n\n\n"
+        "def probe(q):\n"
+        "    q.put(signal.getsignal(signal.SIGINT) is signal.SIG_IGN)\n\n\n"
+        "if __name__ == '__main__':\n"
+        "    ctx = multiprocessing.get_context('spawn')\n"
+        "    q = ctx.Queue()\n"
+        "    p = ctx.Process(target=probe, args=(q,))\n"
+        "    p.start()\n"
+        "    print(q.get(timeout=120), signal.getsignal(signal.SIGINT) is signal.default_int_handler)\n"
+        "    p.join()\n"
+    )
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert proc.stdout.split() == ["True", "True"], proc.stdout + proc.stderr

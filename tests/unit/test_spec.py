@@ -154,6 +154,13 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
         ),
         # a string that reads as in range is not a number
         ('[test]\nkind = "lattice"\nmax_strain = "0.001"\n[parameters]\n', "max_strain = '0.001' must be a number in"),
+        # registered names, by the entry points (before the [parameters] tables are read)
+        ('[test]\nkind = "lattice"\nlaw = "csl-rat"\n[parameters]\n', "law = 'csl-rat' is not a registered law"),
+        ('[test]\nkind = "lattice"\nspecimen = "cube"\n[parameters]\n', "specimen = 'cube' is not a registered"),
+        (
+            '[test]\nkind = "lattice"\nintegrator = "strut-control"\n[parameters]\n',
+            "integrator = 'strut-control' is not an integrator of a lattice; choose one of ['dynamic-relaxation',",
+        ),
     ],
     ids=[
         "deep",
@@ -167,6 +174,9 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
         "latin-1",
         "misspelt",
         "string number",
+        "law",
+        "specimen",
+        "strut integrator",
     ],  # fmt: skip
 )
 def test_a_spec_the_reader_cannot_take_is_refused_before_jax(tmp_path, text, names):
