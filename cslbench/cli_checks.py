@@ -34,7 +34,7 @@ from .constants import (
     WORKERS_WHY,
 )
 
-LOAD_STEPPERS = ("quasistatic", "equilibrium", "stepped-relaxation", "newton")
+LOAD_STEPPERS = ("quasistatic", "stepped-relaxation", "newton")
 INTEGRATOR_OPTIONS = {
     "--steps": ("steps", LOAD_STEPPERS),
     "--rtol": ("rtol", LOAD_STEPPERS),
@@ -83,14 +83,17 @@ def integrator_options(args, opt=None) -> None:
     """Refuse a ``lattice run`` option that the chosen built-in integrator has no setting for,
     and an integrator option's value out of its range (``opt`` names them: the options, or a
     spec's fields)."""
+    from . import registry
+
     opt = opt or option_name
     known = {name for _, owners in INTEGRATOR_OPTIONS.values() for name in owners} | {"explicit"}
+    name = registry.integrators.canonical(args.integrator) if isinstance(args.integrator, str) else None
     for dest, owners in INTEGRATOR_OPTIONS.values():
-        if args.integrator in known and getattr(args, dest) is not None and args.integrator not in owners:
-            takes = [opt(d) for d, own in INTEGRATOR_OPTIONS.values() if args.integrator in own]
+        if name in known and getattr(args, dest) is not None and name not in owners:
+            takes = [opt(d) for d, own in INTEGRATOR_OPTIONS.values() if name in own]
             raise ValueError(
-                f"{opt(dest)} is not a setting of {opt('integrator')} {args.integrator!r} (it sets "
-                f"{', '.join(owners)}); {args.integrator!r} takes {', '.join(takes)}"
+                f"{opt(dest)} is not a setting of {opt('integrator')} {name!r} (it sets "
+                f"{', '.join(owners)}); {name!r} takes {', '.join(takes)}"
             )
     if args.record_every is not None:
         count(opt("record_every"), args.record_every)
@@ -260,8 +263,8 @@ def spec_document(text: str, where: str = "spec") -> dict:
 def lattice_spec_fields(doc: dict, where: str) -> None:
     """A lattice spec's ``[test]`` fields through ``lattice_test``, the checks its class makes
     of them (``spec.lattice.LatticeTest``), and its specimen, integrator and law against the
-    registered names, here before JAX loads; the fields left out take the class's defaults.  Other kinds, and fields of a type these checks do not read (a name that
-    is not a string), are the spec class's to refuse."""
+    registered names, here before JAX loads; the fields left out take the class's defaults.
+    Other kinds are the spec class's to check."""
     from types import SimpleNamespace
 
     from . import registry
@@ -275,8 +278,9 @@ def lattice_spec_fields(doc: dict, where: str) -> None:
         raise ValueError(
             f"{where}: [test] has unknown field(s) {extra}; the lattice test's fields: {sorted(LATTICE_FIELDS)}"
         )
-    if any(not isinstance(test.get(name, ""), str) for name in ("specimen", "integrator", "control", "law")):
-        return
+    for name in ("specimen", "integrator", "law", "control", "platen", "end"):
+        if not isinstance(test.get(name, ""), str):  # the class's words, before the names are read
+            raise ValueError(f"{where}: {name} = {test[name]!r} must be a name (a string)")
     fields = {name: opt.default for name, opt in LATTICE.items()} | {"refine": 1}
     fields |= {k: v for k, v in test.items() if k != "kind"}
     try:
@@ -284,9 +288,9 @@ def lattice_spec_fields(doc: dict, where: str) -> None:
         registry.laws.check(fields["law"], "law")
         integrator = registry.integrators.canonical(fields["integrator"])
         if integrator not in registry.offered_lattice_integrators():
+            what = "an integrator of a lattice" if integrator in registry.integrators.names() else "registered"
             raise ValueError(
-                f"integrator = {integrator!r} is not an integrator of a lattice; choose one of "
-                f"{registry.offered_lattice_integrators()}"
+                f"integrator = {integrator!r} is not {what}; choose one of {registry.offered_lattice_integrators()}"
             )
         lattice_test(SimpleNamespace(**fields), opt=str)
         count("refine", fields["refine"], maximum=MAX_REFINE, why=REFINE_WHY)

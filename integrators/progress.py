@@ -13,6 +13,8 @@ import time
 
 from tqdm.auto import tqdm
 
+from . import interrupts
+
 LOG_EVERY_S = 10.0
 """Longest wait between two progress lines off a terminal, s: a run that moves says so."""
 
@@ -38,6 +40,7 @@ class Progress:
         _running().append(self)
 
     def update(self, steps: int) -> None:
+        interrupts.check()  # after each chunk of steps: an interrupt that Python dropped stops here
         self.bar.update(steps)
         self.done += steps
         if not self.log:
@@ -87,7 +90,9 @@ def _running() -> list:
 
 def beat() -> None:
     """The innermost running ``Progress``'s ``beat``; nothing when no run shows progress.
-    Called by a solver's iterations, which do not hold the run's progress bar."""
+    Called by a solver's iterations, which do not hold the run's progress bar; an interrupt
+    that Python dropped (``interrupts``) is raised here."""
+    interrupts.check()
     if _running():
         _running()[-1].beat()
 

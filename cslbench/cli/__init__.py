@@ -18,6 +18,7 @@ from types import SimpleNamespace
 
 from .. import cli_checks
 from ..constants import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_PHYSICS
+from . import spawned  # noqa: F401  (before the heavy imports: a spawned worker ignores SIGINT)
 from .calibrate import _calibrate, _calibrate_command
 from .lattice import _lattice, _lattice_commands
 from .options import _Parser, law_help, law_names
@@ -33,16 +34,6 @@ from .strut import (
     _strut_commands,
 )
 from .study import _resumable_job, _study, _study_commands
-
-if sys.modules.get("__mp_main__") not in (None, sys.modules.get("__main__")):
-    # a local Dask worker, spawned, runs the command's main module (which imports this one) as
-    # __mp_main__ before distributed (in the command's own process, multiprocessing names
-    # __main__ so): a Ctrl-C reaches the whole process group, and ignored from here the worker
-    # prints no traceback while it starts; the command's own process stops the runs
-    # (jobs.worker_setup ignores it once the worker runs, for workers of a user's own script)
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -86,9 +77,17 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
-def _raise_on_sigterm(signum, frame):
-    # SIGTERM stops a run like Ctrl-C: at the next step, with the rows so far written
-    raise KeyboardInterrupt("SIGTERM")
+def _on_signal(signum, frame):
+    """SIGINT and SIGTERM stop a run alike: at the next step, with the rows so far written.
+    The interrupt is recorded first: raised inside a garbage-collection callback Python would
+    drop it (``integrators.interrupts``)."""
+    import signal
+
+    reason = signal.Signals(signum).name
+    interrupts = sys.modules.get("integrators.interrupts")  # loaded with the jobs, before a run
+    if interrupts is not None:
+        interrupts.request(reason)
+    raise KeyboardInterrupt(reason)
 
 
 def main(argv=None) -> int:
@@ -101,7 +100,9 @@ def main(argv=None) -> int:
 
     args = _parser().parse_args(argv)
     name = f"cslbench {args.command}"
-    previous = signal.signal(signal.SIGTERM, _raise_on_sigterm)
+    previous = {signal.SIGTERM: signal.signal(signal.SIGTERM, _on_signal)}
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where a shell ignores it
+        previous[signal.SIGINT] = signal.signal(signal.SIGINT, _on_signal)
     try:
         cli_checks.check(args)
         out = getattr(args, "out", None)
@@ -158,7 +159,10 @@ def main(argv=None) -> int:
             print(f"{name}: the rows up to the last converged step are in {args.out}", file=sys.stderr)
         return EXIT_PHYSICS
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        if "integrators.interrupts" in sys.modules:  # the next command in this process starts afresh
+            sys.modules["integrators.interrupts"].clear()
 
 
 def _one_line(err) -> str:

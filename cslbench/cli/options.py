@@ -40,17 +40,16 @@ SET_HELP = (
 )
 
 
-_NUMBER = r"(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
-
-
 class _Parser(argparse.ArgumentParser):
-    """An argument parser that reads every negative number as a value, scientific notation
-    and comma-separated lists included (``--rate -1e-3``, ``--seeds -1,2``: the option's check
-    refuses them by name), where argparse's own pattern knows only ``-1`` and ``-0.5``."""
+    """An argument parser that reads as a value whatever starts like a negative number (a minus
+    sign, then a digit, a point and a digit, ``inf`` or ``nan``): scientific notation, lists and
+    typos included (``--rate -1e-3``, ``--seeds -1,2``, ``-0x1``), which the option's check then
+    refuses by name, where argparse knows only ``-1`` and ``-0.5`` and says of the rest that the
+    option "expected one argument".  No option of the command line starts so."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self._negative_number_matcher = re.compile(rf"^-{_NUMBER}(,[-+]?{_NUMBER})*$")
+        self._negative_number_matcher = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
 
     def error(self, message):
         """One line, naming the option (argparse's message does), exit 2; ``--help`` has the usage."""

@@ -251,7 +251,7 @@ def run_sweep(
             ]
             for (rec, _), fut in zip(todo, futures):
                 try:
-                    rec.update(fut.result())
+                    rec.update(_result(fut))
                 except Exception as err:  # a lost worker, a serialisation failure
                     rec.update({"status": "failed", "error": f"{type(err).__name__}: {err}"})
                 for twin in same[rec["key"]]:
@@ -263,6 +263,24 @@ def run_sweep(
         if own:
             cluster.close()
     return records
+
+
+INTERRUPT_CHECK_S = 1.0
+"""Longest wait for a run's result between two checks for an interrupt that Python dropped, s."""
+
+
+def _result(fut):
+    """The future's result, waited for in waits of ``INTERRUPT_CHECK_S``: between them an
+    interrupt that Python dropped (``integrators.interrupts``) is raised again."""
+    from integrators import interrupts
+
+    while True:
+        interrupts.check()
+        try:
+            return fut.result(timeout=INTERRUPT_CHECK_S)
+        except TimeoutError:
+            if fut.done():  # the run's own TimeoutError, not the wait's
+                raise
 
 
 def _close_half_started() -> None:

@@ -118,7 +118,8 @@ def test_an_ensemble_fit_goes_on_to_the_tolerance_and_counts_the_standard_error_
     [
         ("", "names no seed"),
         ("0,1,1", "repeats seed 1"),
-        ("0,-1", r"a seed must be an integer in \[0, 9223372036854775807\]"),
+        ("0,-1", "comma-separated integers >= 0"),
+        ((0, -1), r"a seed must be an integer in \[0, 9223372036854775807\]"),
         ("0,x", "comma-separated integers"),
         ((0, 1.5), "a list of integers"),
     ],

@@ -232,3 +232,61 @@ def test_a_process_spawned_from_the_command_ignores_sigint_from_its_start(tmp_pa
     )
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert proc.stdout.split() == ["True", "True"], proc.stdout + proc.stderr
+
+
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")  # the dropped interrupt
+def test_an_interrupt_that_python_drops_still_stops_the_run(tmp_path, capsys, monkeypatch):
+    """A signal handler's KeyboardInterrupt raised inside a garbage-collection callback (JAX
+    registers one) is printed as "Exception ignored" and dropped: a ``study dif`` given Ctrl-C
+    went on to its end so (1 of 10 tries).  The command line's handler records the interrupt
+    first, and the run stops at its next step all the same: exit 130, its rows kept."""
+    import gc
+
+    from cslbench import cli
+    from integrators import progress
+
+    fired, dropped = [], []
+
+    def callback(phase, info):
+        if phase == "start" and not fired:
+            fired.append(phase)
+            cli._on_signal(signal.SIGINT, None)  # its KeyboardInterrupt is dropped by gc
+
+    real = progress.Progress.update
+
+    def update(self, steps):
+        if self.done and not fired:  # after the first chunk of steps: a collection in the run
+            gc.callbacks.append(callback)
+            try:
+                gc.collect()
+                dropped.append(True)  # gc.collect() returned: the interrupt raised in it is gone
+            finally:
+                gc.callbacks.remove(callback)
+        real(self, steps)
+
+    monkeypatch.setattr(progress.Progress, "update", update)
+    out = tmp_path / "strut"
+    rc = cli.main(["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert fired and dropped  # the interrupt was raised, and dropped
+    assert rc == 130 and "interrupted (SIGINT)" in err, err
+    meta = json.loads((out / "meta.json").read_text())
+    assert meta["interrupted"] is True and meta["interrupted_reason"] == "SIGINT"
+    assert 1 <= len(pd.read_csv(out / "results.csv"))
+
+
+def test_a_sweep_waiting_for_its_runs_raises_an_interrupt_that_python_dropped(tmp_path):
+    """The sweep waits for its runs in short waits and raises, between them, an interrupt the
+    command line's handler recorded but Python dropped (``integrators.interrupts``)."""
+    from helpers import tiny_lattice_run
+
+    from cslbench.jobs.sweep import sweep_options
+    from cslbench.spec import LatticeTest
+    from integrators import interrupts
+
+    interrupts.request("SIGINT")
+    try:
+        with pytest.raises(KeyboardInterrupt, match="SIGINT"):
+            sweep_options(LatticeTest, [tiny_lattice_run(steps=2)], tmp_path / "cache", processes=False)
+    finally:
+        interrupts.clear()
