@@ -220,6 +220,7 @@ CASES = [
     # a list starting with a minus sign is the option's value, not an option (argparse's reading)
     ([*CAL, "--free", "csl.G_s", "--seeds", "-0,1"], 2, "--seeds = '-0,1' must be comma-separated integers >= 0"),
     ([*CAL, "--free", "csl.G_s", "--seeds", "-1,2"], 2, "--seeds = '-1,2' must be comma-separated integers >= 0"),
+    ([*CAL, "--free", "csl.G_s", "--seeds", "-0x1"], 2, "--seeds = '-0x1' must be comma-separated integers >= 0"),
     # a seed is written into spec.toml, whose integers are 64-bit
     ([*R, "--seed", str(2**63)], 2, "--seed = 9223372036854775808 must be at most 9,223,372,036,854,775,807"),
     ([*CAL, "--free", "csl.G_s", "--seeds", f"0,{2**63}"], 2, "a seed must be an integer in [0, 9223372036854775807]"),

@@ -161,6 +161,8 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
             '[test]\nkind = "lattice"\nintegrator = "strut-control"\n[parameters]\n',
             "integrator = 'strut-control' is not an integrator of a lattice; choose one of ['dynamic-relaxation',",
         ),
+        # a name of another type is named first, not skipped with every name check after it
+        ('[test]\nkind = "lattice"\ncontrol = 1\nintegrator = "nwton"\n[parameters]\n', "control = 1 must be a name"),
     ],
     ids=[
         "deep",
@@ -177,6 +179,7 @@ def test_a_bad_spec_is_refused_naming_the_file_and_the_field(tmp_path, capsys, e
         "law",
         "specimen",
         "strut integrator",
+        "name type",
     ],  # fmt: skip
 )
 def test_a_spec_the_reader_cannot_take_is_refused_before_jax(tmp_path, text, names):
