@@ -128,7 +128,7 @@ class Result:
             ax.set_ylabel(y.replace("_MPa", "").replace("_", " ") + " (MPa)")
             ax.set_title(title)
             ax.grid(alpha=0.3)
-        if label:
+        if label and np.ravel(axes)[-1].lines:  # not where the panel only says "no effective stress"
             np.ravel(axes)[-1].legend()
         return fig
 

@@ -84,12 +84,15 @@ def _figure(test, runs, frames, metas, path):
     fig = None
     for built, frame, m in zip(runs, frames, metas, strict=False):  # an interrupted job has fewer frames
         r = Result(frame, m)
+        drawn = len(fig.axes[-1].lines) if fig is not None else 0
         if fig is None:
             fig = r.plot()
         else:
             r.plot(fig.axes)
-        if built.rate is not None:
+        # a run interrupted before its stress left zero draws no line (the panel says so)
+        if built.rate is not None and len(fig.axes[-1].lines) > drawn:
             fig.axes[-1].lines[-1].set_label(f"{test.law} {built.rate:g}/s")
-    fig.axes[-1].legend()
+    if fig.axes[-1].lines:
+        fig.axes[-1].legend()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -290,3 +290,29 @@ def test_a_sweep_waiting_for_its_runs_raises_an_interrupt_that_python_dropped(tm
             sweep_options(LatticeTest, [tiny_lattice_run(steps=2)], tmp_path / "cache", processes=False)
     finally:
         interrupts.clear()
+
+
+def test_a_strut_run_interrupted_before_its_stress_left_zero_keeps_its_rows(tmp_path, capsys, monkeypatch):
+    """Interrupted before its first loaded row (in its first compile, say), a ``strut`` run with
+    a rate has rows of zero stress only, whose panel draws no line: the figure used to label
+    the line that was not there (IndexError, exit 1, nothing written).  Now exit 130, the rows
+    and the figure written, meta.json marked."""
+    import cslbench.jobs.strut as job
+    from cslbench.cli import main
+    from cslbench.io.results import Result
+
+    real = job.run
+
+    def run(*args, **kwargs):
+        res = real(*args, **kwargs)
+        return Result(res.data.iloc[:1], {**res.meta, "interrupted": True, "interrupted_reason": "SIGINT"})
+
+    monkeypatch.setattr(job, "run", run)
+    out = tmp_path / "s"
+    argv = ["strut", "--law", "csl", "--direction", "tension", "--rate", "1e-3", "--max-strain", "2e-4"]
+    assert main([*argv, "--out", str(out)]) == 130, capsys.readouterr().err
+    assert "interrupted (SIGINT)" in capsys.readouterr().err
+    rows = pd.read_csv(out / "results.csv")
+    assert len(rows) == 1 and (rows["effective_stress_MPa"] == 0).all()
+    assert json.loads((out / "meta.json").read_text())["interrupted"] is True
+    assert (out / "curves.png").stat().st_size > 0
