@@ -286,12 +286,13 @@ def lattice_spec_fields(doc: dict, where: str) -> None:
     try:
         registry.specimens.check(fields["specimen"], "specimen")  # by the entry points' names, nothing imported
         registry.laws.check(fields["law"], "law")
-        integrator = registry.integrators.canonical(fields["integrator"])
-        if integrator not in registry.offered_lattice_integrators():
+        integrator, offered = (
+            registry.integrators.canonical(fields["integrator"]),
+            registry.offered_lattice_integrators(),
+        )
+        if integrator not in offered:
             what = "an integrator of a lattice" if integrator in registry.integrators.names() else "registered"
-            raise ValueError(
-                f"integrator = {integrator!r} is not {what}; choose one of {registry.offered_lattice_integrators()}"
-            )
+            raise ValueError(f"integrator = {integrator!r} is not {what}; choose one of {offered}")
         lattice_test(SimpleNamespace(**fields), opt=str)
         count("refine", fields["refine"], maximum=MAX_REFINE, why=REFINE_WHY)
     except ValueError as err:

@@ -3,9 +3,9 @@
 A signal handler raises its ``KeyboardInterrupt`` in whatever Python code runs when the signal
 arrives.  Inside a garbage-collection callback (JAX registers one) or a ``__del__``, Python
 prints it as "Exception ignored" and drops it, and the job goes on as if nothing had been
-asked: a ``study dif`` given Ctrl-C went on to its end, 1 of 10 tries, its workers' runs
-failed.  The command line's handlers ``request`` the interrupt before they raise it; the run
-loops (``progress``) and the sweep's waits ``check`` at their safe points and raise it again.
+asked (a ``study dif`` given Ctrl-C went on to its end).  The command line's handlers
+``request`` the interrupt before they raise it; the run loops (``progress``) and the sweep's
+waits ``check`` at their safe points and raise it again.
 Without such a handler (the Python API) nothing is ever requested and nothing changes.
 """
 

@@ -7,7 +7,7 @@ included, which printed a KeyboardInterrupt traceback; ignored from here it prin
 the command's own process stops the runs.  (In the command's own process multiprocessing names
 ``__main__`` ``__mp_main__`` too.)  ``jobs.worker_setup`` ignores it as well once a worker
 runs, for the workers of a user's own script.  Python's own start-up, before any module of the
-command, stays open to a Ctrl-C: a traceback there is rare (2 of about 40 tries) and harmless.
+command, stays open to a Ctrl-C: a traceback there is rare and harmless.
 """
 
 import sys

@@ -211,10 +211,9 @@ def test_a_calibration_interrupted_before_its_first_evaluation_says_what_a_rerun
 
 def test_a_process_spawned_from_the_command_ignores_sigint_from_its_start(tmp_path):
     """A Ctrl-C reaches the whole process group, a local Dask worker that is still starting
-    included, and there it printed a KeyboardInterrupt traceback (measured: 3 of 6 interrupts
-    while a study's cluster started).  A process spawned from the command imports the
-    command's main module as ``__mp_main__`` before it runs anything else: from there it
-    ignores SIGINT, while the command itself keeps it."""
+    included, and there it printed a KeyboardInterrupt traceback.  A process spawned from the
+    command imports the command's main module as ``__mp_main__`` before it runs anything else:
+    from there it ignores SIGINT, while the command itself keeps it."""
     script = tmp_path / "main.py"
     script.write_text(
         "import multiprocessing, signal\n"
@@ -238,7 +237,7 @@ def test_a_process_spawned_from_the_command_ignores_sigint_from_its_start(tmp_pa
 def test_an_interrupt_that_python_drops_still_stops_the_run(tmp_path, capsys, monkeypatch):
     """A signal handler's KeyboardInterrupt raised inside a garbage-collection callback (JAX
     registers one) is printed as "Exception ignored" and dropped: a ``study dif`` given Ctrl-C
-    went on to its end so (1 of 10 tries).  The command line's handler records the interrupt
+    went on to its end so.  The command line's handler records the interrupt
     first, and the run stops at its next step all the same: exit 130, its rows kept."""
     import gc
 
